@@ -1,0 +1,5 @@
+//! Reports: SVG figures (plotters) and machine-readable results (JSON, CSV), always written
+//! atomically.
+
+pub mod output;
+pub mod plot;

@@ -1,0 +1,2 @@
+//! Ride simulation: the ride sequence, gondola swing (instantaneous equilibrium and the full
+//! equation of motion), and passenger g-forces.

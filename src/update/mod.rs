@@ -1,0 +1,2 @@
+//! Model updating: pairing measured and model modes (MAC), objective functions, eigenvalue
+//! sensitivities, and the argmin-driven update jobs.
