@@ -10,6 +10,8 @@
 //! - [`CsvStream`] yields blocks of rows so that long records (an hour of 16 channels at
 //!   1024 Hz) can be processed with bounded memory.
 
+pub mod sensors;
+
 use std::path::{Path, PathBuf};
 
 use serde::Serialize;

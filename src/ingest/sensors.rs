@@ -1,0 +1,165 @@
+//! Sensor layouts: where each channel's accelerometer sits on the wheel and which way it
+//! measures, read from a small TOML file.
+//!
+//! ```toml
+//! # Enterprise test: four accelerometers on booms near the gondola interface points.
+//! [[sensor]]
+//! channel = "s1"          # column name in the CSV
+//! boom_angle_deg = 0.0    # angle around the wheel axis, degrees
+//! direction = "normal"    # normal (out of the wheel plane), radial or tangential
+//! polarity = 1            # optional, +1 or -1 if the sensor was mounted upside down
+//! ```
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Location, Result};
+
+/// The direction a sensor measures in, relative to the wheel.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SensorDirection {
+    /// Normal to the wheel plane (along the wheel axis): "up" when the wheel is horizontal.
+    Normal,
+    /// Radially outward in the wheel plane.
+    Radial,
+    /// Tangential in the wheel plane, positive in the direction of increasing boom angle.
+    Tangential,
+}
+
+/// One sensor of a layout.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Sensor {
+    /// The CSV channel this sensor recorded.
+    pub channel: String,
+    /// Angle of the sensor's boom around the wheel axis, in degrees.
+    pub boom_angle_deg: f64,
+    /// Measuring direction.
+    pub direction: SensorDirection,
+    /// +1, or -1 for a sensor mounted the other way round.
+    #[serde(default = "default_polarity")]
+    pub polarity: i8,
+}
+
+fn default_polarity() -> i8 {
+    1
+}
+
+/// The sensors of one test, in file order.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensorLayout {
+    /// The sensors.
+    #[serde(rename = "sensor")]
+    pub sensors: Vec<Sensor>,
+}
+
+impl SensorLayout {
+    /// Parses and validates a layout from TOML text; `source` names the file in errors.
+    pub fn from_toml_str(text: &str, source: &Path) -> Result<Self> {
+        let layout: SensorLayout = toml::from_str(text).map_err(|e| {
+            let line = e
+                .span()
+                .map(|span| text[..span.start.min(text.len())].lines().count().max(1));
+            let mut loc = Location::file(source);
+            loc.line = line;
+            Error::input(loc, format!("invalid sensor layout: {}", e.message()))
+        })?;
+        layout.validate(source)?;
+        Ok(layout)
+    }
+
+    /// Reads and validates a layout file.
+    pub fn read(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        Self::from_toml_str(&text, path)
+    }
+
+    /// The sensor that recorded `channel`, if any.
+    pub fn sensor_for(&self, channel: &str) -> Option<&Sensor> {
+        self.sensors.iter().find(|s| s.channel == channel)
+    }
+
+    fn validate(&self, source: &Path) -> Result<()> {
+        if self.sensors.is_empty() {
+            return Err(Error::input(
+                Location::file(source),
+                "the layout lists no [[sensor]] entries",
+            ));
+        }
+        for (i, s) in self.sensors.iter().enumerate() {
+            let what = format!("sensor {} (`{}`)", i + 1, s.channel);
+            if !s.boom_angle_deg.is_finite() {
+                return Err(Error::input(
+                    Location::file(source),
+                    format!("{what}: boom_angle_deg must be a finite number of degrees"),
+                ));
+            }
+            if s.polarity != 1 && s.polarity != -1 {
+                return Err(Error::input(
+                    Location::file(source),
+                    format!("{what}: polarity must be 1 or -1, found {}", s.polarity),
+                ));
+            }
+            if self.sensors[..i].iter().any(|o| o.channel == s.channel) {
+                return Err(Error::input(
+                    Location::file(source),
+                    format!("{what}: channel listed twice"),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const FOUR: &str = r#"
+[[sensor]]
+channel = "s1"
+boom_angle_deg = 0
+direction = "normal"
+
+[[sensor]]
+channel = "s2"
+boom_angle_deg = 90.0
+direction = "normal"
+polarity = -1
+"#;
+
+    #[test]
+    fn parses_a_layout() {
+        let l = SensorLayout::from_toml_str(FOUR, Path::new("s.toml")).unwrap();
+        assert_eq!(l.sensors.len(), 2);
+        assert_eq!(l.sensors[1].boom_angle_deg, 90.0);
+        assert_eq!(l.sensors[1].polarity, -1);
+        assert_eq!(l.sensors[0].direction, SensorDirection::Normal);
+        assert!(l.sensor_for("s2").is_some());
+        assert!(l.sensor_for("s9").is_none());
+    }
+
+    #[test]
+    fn unknown_direction_names_file_and_line() {
+        let bad = FOUR.replace(
+            "direction = \"normal\"\npolarity",
+            "direction = \"up\"\npolarity",
+        );
+        let e = SensorLayout::from_toml_str(&bad, Path::new("s.toml")).unwrap_err();
+        let msg = e.to_string();
+        assert!(msg.contains("s.toml") && msg.contains("line"), "{msg}");
+        assert_eq!(e.exit_code(), 2);
+    }
+
+    #[test]
+    fn duplicate_channel_and_bad_polarity_are_rejected() {
+        let dup = FOUR.replace("\"s2\"", "\"s1\"");
+        assert!(SensorLayout::from_toml_str(&dup, Path::new("s.toml")).is_err());
+        let pol = FOUR.replace("polarity = -1", "polarity = 2");
+        let e = SensorLayout::from_toml_str(&pol, Path::new("s.toml")).unwrap_err();
+        assert!(e.to_string().contains("polarity"), "{e}");
+    }
+}
