@@ -214,10 +214,10 @@ impl Chart {
                 if !x.is_finite() {
                     continue;
                 }
-                if let Some(x_range) = self.x_range {
-                    if x < x_range.0 || x > x_range.1 {
-                        continue;
-                    }
+                if let Some(x_range) = self.x_range
+                    && (x < x_range.0 || x > x_range.1)
+                {
+                    continue;
                 }
                 if let Some(py) = self.plotted_y(y) {
                     xr = (xr.0.min(x), xr.1.max(x));
