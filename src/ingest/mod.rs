@@ -5,18 +5,48 @@
 //! turns them into a validated [`Recording`] with samples in SI units, or an error that names
 //! the file, line and column and says what was expected.
 //!
-//! Two entry points share one parser:
-//! - [`read_recording`] loads a whole file (the usual case: 60 s x 4 channels at 128 Hz);
+//! Two entry points share one parser ([`CsvStream`]):
+//! - [`read_recording`] (and [`parse_recording`] for text, [`read_recording_from`] for any
+//!   [`Read`]) loads a whole file (the usual case: 60 s x 4 channels at 128 Hz);
 //! - [`CsvStream`] yields blocks of rows so that long records (an hour of 16 channels at
 //!   1024 Hz) can be processed with bounded memory.
+//!
+//! The pipeline, one file per step:
+//! 1. [`tokenizer`]: bytes to records and fields, counting lines as an editor does;
+//! 2. [`dialect`]: delimiter and decimal-comma sniffing;
+//! 3. [`header`] and [`units`]: time column, channel names and units;
+//! 4. [`cell`]: numbers, and what is wrong with a cell that is none;
+//! 5. [`timing`]: nominal step, jitter, irregular steps (default tolerance 1 %, justified
+//!    there); [`resample`]: linear interpolation onto a uniform grid with `--resample`;
+//! 6. [`checks`]: flat channels, clipping, short records, unexpected sample rate.
+//!
+//! # File format
+//! A header row, then one row per sample. The time column (`time`, `t`, `Time (s)`,
+//! `time_s`, `timestamp`, `time (ms)`, `t_ms`, ...) is optional if the sample rate is given.
+//! Units in brackets or parentheses (`ax (m/s^2)`, `s1 [g]`, `F (N)`) or as a suffix
+//! (`acc_m_s2`, `s1_g`) are converted to SI; `--units g|m/s2` sets the unit of all
+//! acceleration channels (those with an acceleration unit or none).
 
+pub mod cell;
+pub mod checks;
+pub mod dialect;
+pub mod header;
+pub mod resample;
 pub mod sensors;
+pub mod stream;
+pub mod timing;
+mod tokenizer;
+pub mod units;
 
+use std::io::Read;
 use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
 use crate::error::{Error, Result};
+
+pub use dialect::Dialect;
+pub use stream::{ChannelInfo, CsvStream, FIRST_BLOCK_ROWS, SampleBlock, StreamSummary};
 
 /// Standard gravity in m/s^2, used to convert channels recorded in g.
 pub const STANDARD_GRAVITY_M_S2: f64 = 9.80665;
@@ -37,20 +67,79 @@ pub enum Unit {
     Unknown,
 }
 
-/// Options that control how a CSV recording is read and validated.
+impl Unit {
+    /// The input unit g for [`IngestOptions::units_override`] (`--units g`): represented as
+    /// `Unit::Other("g")` because samples are never stored in g; channels given in g are
+    /// multiplied by [`STANDARD_GRAVITY_M_S2`] and stored as [`Unit::MetersPerSecond2`].
+    pub fn g() -> Self {
+        Unit::Other("g".to_string())
+    }
+
+    /// Parses a `--units` value: `g` or `m/s2` (also `m/s^2`, `m/s²`).
+    pub fn parse_override(text: &str) -> Result<Self> {
+        let to_si = match units::parse_unit(text) {
+            units::ParsedUnit::Channel {
+                unit: Unit::MetersPerSecond2,
+                to_si,
+            } => to_si,
+            _ => f64::NAN,
+        };
+        if to_si == 1.0 {
+            Ok(Unit::MetersPerSecond2)
+        } else if to_si == STANDARD_GRAVITY_M_S2 {
+            Ok(Unit::g())
+        } else {
+            Err(Error::parameter(
+                "--units",
+                format!("expected g or m/s2, got `{text}`"),
+            ))
+        }
+    }
+
+    /// The unit's symbol (`m/s^2`, `m/s`, `N`, the header text, or `?` when unknown).
+    pub fn symbol(&self) -> &str {
+        match self {
+            Unit::MetersPerSecond2 => "m/s^2",
+            Unit::MetersPerSecond => "m/s",
+            Unit::Newton => "N",
+            Unit::Other(text) => text,
+            Unit::Unknown => "?",
+        }
+    }
+}
+
+impl std::fmt::Display for Unit {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.symbol())
+    }
+}
+
+/// Options that control how a CSV recording is read and validated. The CLI flags
+/// (`--sample-rate`, `--units`, `--resample`) map onto these fields.
 #[derive(Debug, Clone)]
 pub struct IngestOptions {
-    /// Sample rate in Hz for files without a time column (`--sample-rate`).
+    /// Sample rate in Hz for files without a time column (`--sample-rate`). If the file has a
+    /// time column anyway, the given rate wins and the column is only reported on.
     pub sample_rate_hz: Option<f64>,
-    /// Overrides the unit of every acceleration channel (`--units g|m/s2`).
+    /// Overrides the unit of every acceleration channel (`--units g|m/s2`): one whose header
+    /// gives an acceleration unit or none. `Some(Unit::MetersPerSecond2)` for m/s^2,
+    /// `Some(Unit::g())` for g; see [`Unit::parse_override`].
     pub units_override: Option<Unit>,
-    /// Resample irregular time stamps onto a uniform grid instead of rejecting them.
+    /// Resample onto a uniform grid at the nominal rate by linear interpolation instead of
+    /// rejecting irregular time stamps (`--resample`). When set, every file with a time
+    /// column is resampled (the decision cannot wait for the end of a stream).
     pub resample: bool,
-    /// Largest allowed deviation of a time step from the median step, relative to the median
-    /// step, before the sampling counts as irregular.
+    /// Largest allowed deviation of a time step from the nominal step, relative to the
+    /// nominal step, before the sampling counts as irregular; in (0, 0.5). Default 0.01; see
+    /// [`timing`] for why, and for the allowance made for rounded time stamps.
     pub jitter_tolerance: f64,
-    /// The sample rate the user expects in Hz; a different rate gives a warning.
+    /// The sample rate the user expects in Hz; a rate more than 1 % off gives a warning.
     pub expected_sample_rate_hz: Option<f64>,
+    /// Fewer channels than this are an error (identify's multi-channel methods set 2).
+    pub min_channels: usize,
+    /// The lowest frequency of interest in Hz; a record shorter than 10 of its periods gives
+    /// a warning.
+    pub lowest_frequency_hz: Option<f64>,
 }
 
 impl Default for IngestOptions {
@@ -59,25 +148,106 @@ impl Default for IngestOptions {
             sample_rate_hz: None,
             units_override: None,
             resample: false,
-            jitter_tolerance: 0.25,
+            jitter_tolerance: 0.01,
             expected_sample_rate_hz: None,
+            min_channels: 1,
+            lowest_frequency_hz: None,
         }
     }
 }
 
-/// How regular the time stamps were.
+impl IngestOptions {
+    /// Checks every option's range; the error names the option (its CLI flag where it has
+    /// one).
+    pub fn validate(&self) -> Result<()> {
+        let positive = |name: &str, value: Option<f64>| match value {
+            Some(v) if !(v.is_finite() && v > 0.0) => Err(Error::parameter(
+                name,
+                format!("must be a positive number of Hz, got {v}"),
+            )),
+            _ => Ok(()),
+        };
+        positive("--sample-rate", self.sample_rate_hz)?;
+        positive("expected_sample_rate_hz", self.expected_sample_rate_hz)?;
+        positive("lowest_frequency_hz", self.lowest_frequency_hz)?;
+        let tol = self.jitter_tolerance;
+        if !(tol.is_finite() && tol > 0.0 && tol < 0.5) {
+            return Err(Error::parameter(
+                "jitter_tolerance",
+                format!("must be in (0, 0.5) (a fraction of the time step), got {tol}"),
+            ));
+        }
+        if self.min_channels == 0 {
+            return Err(Error::parameter(
+                "min_channels",
+                "must be at least 1, got 0",
+            ));
+        }
+        match &self.units_override {
+            None | Some(Unit::MetersPerSecond2) => Ok(()),
+            Some(Unit::Other(t)) if t.trim().eq_ignore_ascii_case("g") => Ok(()),
+            Some(other) => Err(Error::parameter(
+                "--units",
+                format!("expected g or m/s2, got `{other}`"),
+            )),
+        }
+    }
+}
+
+/// How regular the time stamps were. Deviations are measured from the nominal step
+/// ([`timing`]): the median step of the first block of rows, refined by a trimmed mean.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct TimingReport {
-    /// Median time step in s (or 1 / the given sample rate).
+    /// Median time step in s of the first block of rows (or 1 / the given sample rate).
     pub median_step_s: f64,
-    /// Root-mean-square deviation of the time steps from the median step, in s.
+    /// Root-mean-square deviation of the time steps from the nominal step, in s.
     pub jitter_rms_s: f64,
-    /// Largest absolute deviation of a time step from the median step, in s.
+    /// Largest absolute deviation of a time step from the nominal step, in s.
     pub jitter_max_s: f64,
     /// Whether the samples were resampled onto a uniform grid.
     pub resampled: bool,
     /// Whether the time axis came from a time column (`false`: from `--sample-rate`).
     pub from_time_column: bool,
+    /// The nominal step in s that steps are checked against (and the resampling grid step).
+    pub nominal_step_s: f64,
+    /// Mean time step over the whole record in s (time span / number of steps).
+    pub mean_step_s: f64,
+    /// Shortest time step in s.
+    pub min_step_s: f64,
+    /// Longest time step in s.
+    pub max_step_s: f64,
+    /// Line (1-based) where the step with the largest deviation ends.
+    pub worst_step_line: Option<usize>,
+    /// Number of steps beyond the tolerance (non-zero only when resampled).
+    pub irregular_steps: usize,
+    /// The relative tolerance the steps were checked against.
+    pub jitter_tolerance: f64,
+}
+
+impl TimingReport {
+    /// The report for a perfectly uniform axis at `sample_rate_hz` (no time column used).
+    pub fn uniform(sample_rate_hz: f64) -> Self {
+        let step = 1.0 / sample_rate_hz;
+        Self {
+            median_step_s: step,
+            jitter_rms_s: 0.0,
+            jitter_max_s: 0.0,
+            resampled: false,
+            from_time_column: false,
+            nominal_step_s: step,
+            mean_step_s: step,
+            min_step_s: step,
+            max_step_s: step,
+            worst_step_line: None,
+            irregular_steps: 0,
+            jitter_tolerance: 0.0,
+        }
+    }
+
+    /// Largest step deviation relative to the nominal step (`jitter_max_s / nominal_step_s`).
+    pub fn relative_jitter_max(&self) -> f64 {
+        self.jitter_max_s / self.nominal_step_s
+    }
 }
 
 /// One measured channel.
@@ -149,6 +319,138 @@ impl Recording {
 
 /// Reads and validates a whole CSV recording.
 pub fn read_recording(path: &Path, options: &IngestOptions) -> Result<Recording> {
-    let _ = (path, options);
-    Err(Error::analysis("CSV ingest is not implemented yet"))
+    collect(CsvStream::open(path, options)?)
+}
+
+/// Reads and validates a whole CSV recording from any reader; `source` names it in messages.
+pub fn read_recording_from<R: Read>(
+    reader: R,
+    source: &Path,
+    options: &IngestOptions,
+) -> Result<Recording> {
+    collect(CsvStream::from_reader(reader, source, options)?)
+}
+
+/// Parses and validates CSV text; `source` names it in messages.
+pub fn parse_recording(text: &str, source: &Path, options: &IngestOptions) -> Result<Recording> {
+    read_recording_from(text.as_bytes(), source, options)
+}
+
+/// Reads a stream to the end into a [`Recording`].
+fn collect<R: Read>(mut stream: CsvStream<R>) -> Result<Recording> {
+    let mut samples: Vec<Vec<f64>> = vec![Vec::new(); stream.channels().len()];
+    while stream.append_samples(1 << 16, &mut samples)? > 0 {}
+    let channels = stream
+        .channels()
+        .iter()
+        .zip(samples)
+        .map(|(info, samples)| Channel {
+            name: info.name.clone(),
+            unit: info.unit.clone(),
+            samples,
+        })
+        .collect();
+    let source = stream.source().to_path_buf();
+    let summary = stream.finish()?;
+    Ok(Recording {
+        source,
+        sample_rate_hz: summary.sample_rate_hz,
+        start_time_s: summary.start_time_s,
+        channels,
+        timing: summary.timing,
+        warnings: summary.warnings,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn units_flag_parses_g_and_m_s2_only() {
+        assert_eq!(Unit::parse_override("g").unwrap(), Unit::g());
+        assert_eq!(Unit::parse_override("G").unwrap(), Unit::g());
+        for text in ["m/s2", "m/s^2", "m/s²"] {
+            assert_eq!(Unit::parse_override(text).unwrap(), Unit::MetersPerSecond2);
+        }
+        let err = Unit::parse_override("N").unwrap_err().to_string();
+        assert!(
+            err.contains("--units") && err.contains("expected g or m/s2"),
+            "{err}"
+        );
+        assert_eq!(Unit::MetersPerSecond2.to_string(), "m/s^2");
+        assert_eq!(Unit::Other("V".into()).to_string(), "V");
+    }
+
+    #[test]
+    fn options_are_validated_with_the_parameter_named() {
+        assert!(IngestOptions::default().validate().is_ok());
+        let bad = |o: IngestOptions| o.validate().unwrap_err().to_string();
+        let e = bad(IngestOptions {
+            sample_rate_hz: Some(-1.0),
+            ..IngestOptions::default()
+        });
+        assert!(e.contains("--sample-rate") && e.contains("-1"), "{e}");
+        let e = bad(IngestOptions {
+            jitter_tolerance: 0.5,
+            ..IngestOptions::default()
+        });
+        assert!(
+            e.contains("jitter_tolerance") && e.contains("(0, 0.5)"),
+            "{e}"
+        );
+        let e = bad(IngestOptions {
+            min_channels: 0,
+            ..IngestOptions::default()
+        });
+        assert!(e.contains("min_channels"), "{e}");
+        let e = bad(IngestOptions {
+            lowest_frequency_hz: Some(f64::NAN),
+            ..IngestOptions::default()
+        });
+        assert!(e.contains("lowest_frequency_hz"), "{e}");
+        let e = bad(IngestOptions {
+            units_override: Some(Unit::Newton),
+            ..IngestOptions::default()
+        });
+        assert!(e.contains("--units"), "{e}");
+        // Invalid options are reported before the file is read.
+        let e = parse_recording(
+            "t,a\n0,1\n",
+            Path::new("x.csv"),
+            &IngestOptions {
+                expected_sample_rate_hz: Some(0.0),
+                ..IngestOptions::default()
+            },
+        )
+        .unwrap_err();
+        assert_eq!(e.exit_code(), 2);
+        assert!(e.to_string().contains("expected_sample_rate_hz"), "{e}");
+    }
+
+    #[test]
+    fn recording_helpers() {
+        let r = parse_recording(
+            "t,s1,s2\n0,1,2\n0.5,2,1\n1,0,0\n",
+            Path::new("x.csv"),
+            &IngestOptions::default(),
+        )
+        .unwrap();
+        assert_eq!(r.len(), 3);
+        assert!(!r.is_empty());
+        assert!((r.duration_s() - 1.5).abs() < 1e-12);
+        assert_eq!(r.channel_index("s2").unwrap(), 1);
+        let e = r.channel_index("s9").unwrap_err().to_string();
+        assert!(e.contains("channels are: s1, s2"), "{e}");
+        let t = TimingReport::uniform(200.0);
+        assert_eq!((t.median_step_s, t.relative_jitter_max()), (0.005, 0.0));
+    }
+
+    #[test]
+    fn missing_file_is_an_io_error_naming_it() {
+        let e = read_recording(Path::new("/nonexistent/run.csv"), &IngestOptions::default())
+            .unwrap_err();
+        assert!(matches!(e, Error::Io { .. }));
+        assert!(e.to_string().contains("/nonexistent/run.csv"), "{e}");
+    }
 }
