@@ -222,14 +222,15 @@ pub fn run(args: &Args, ctx: Context) -> Result<()> {
         },
     )?;
 
-    ensure_parent(out)?;
-    write_atomic(out, csv.as_bytes())?;
+    // The label first: if a later write fails, no unlabelled data file is left behind.
     ensure_parent(&params_out)?;
     write_atomic(&params_out, sidecar.to_json_string()?.as_bytes())?;
     if let Some(path) = &args.sensors_out {
         ensure_parent(path)?;
         write_atomic(path, test.sensor_layout_toml()?.as_bytes())?;
     }
+    ensure_parent(out)?;
+    write_atomic(out, csv.as_bytes())?;
 
     ctx.say(format!(
         "SYNTHETIC impulse test written to {}: {} channels x {} samples at {} Hz ({} s)",

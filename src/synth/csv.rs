@@ -93,7 +93,11 @@ pub fn recording_to_csv(recording: &Recording) -> String {
         let _ = write!(out, "{t}");
         for c in &recording.channels {
             out.push(',');
-            out.push_str(&format_significant(c.samples[i], SIGNIFICANT_DIGITS));
+            // A `Recording`'s channels have equal lengths; a shorter one leaves empty cells
+            // rather than panicking.
+            if let Some(&v) = c.samples.get(i) {
+                out.push_str(&format_significant(v, SIGNIFICANT_DIGITS));
+            }
         }
         out.push('\n');
     }
