@@ -784,12 +784,10 @@ impl ImpulseTest {
             sample_rate_hz: self.sample_rate_hz,
             start_time_s: 0.0,
             channels,
+            // Generated on an exact uniform grid (the CSV writes it as a time column).
             timing: TimingReport {
-                median_step_s: 1.0 / self.sample_rate_hz,
-                jitter_rms_s: 0.0,
-                jitter_max_s: 0.0,
-                resampled: false,
                 from_time_column: true,
+                ..TimingReport::uniform(self.sample_rate_hz)
             },
             warnings: Vec::new(),
         })
