@@ -47,6 +47,31 @@ fn text(duration_s: f64, rate_hz: f64, channels: usize) -> String {
     out
 }
 
+/// CPU time of this thread in s (Linux `schedstat`), so that figures are comparable on a
+/// loaded machine; `None` where unavailable.
+fn cpu_time_s() -> Option<f64> {
+    let text = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let ns: f64 = text.split_whitespace().next()?.parse().ok()?;
+    Some(ns * 1e-9)
+}
+
+/// Runs `f` `repeats` times; the best wall time and the mean CPU time in s (the CPU clock
+/// advances only at scheduler ticks, so it is averaged over all runs).
+fn best_of(repeats: usize, mut f: impl FnMut()) -> (f64, f64) {
+    let mut wall = f64::INFINITY;
+    let c0 = cpu_time_s();
+    for _ in 0..repeats {
+        let t0 = Instant::now();
+        f();
+        wall = wall.min(t0.elapsed().as_secs_f64());
+    }
+    let cpu = match (c0, cpu_time_s()) {
+        (Some(c0), Some(c1)) => (c1 - c0) / repeats as f64,
+        _ => f64::NAN,
+    };
+    (wall, cpu)
+}
+
 /// Peak resident set size of this process in MiB (Linux), if known.
 fn peak_rss_mib() -> Option<f64> {
     let status = std::fs::read_to_string("/proc/self/status").ok()?;
@@ -71,20 +96,18 @@ fn stream_all<R: std::io::Read>(stream: &mut CsvStream<R>) -> usize {
 
 fn main() {
     let options = IngestOptions::default();
-    println!("ingest benchmark (synthetic data, see the file's doc comment)");
+    println!("ingest benchmark (synthetic data, see the file's doc comment); wall / CPU time");
 
     let small = text(60.0, 128.0, 4);
-    let mut best = f64::INFINITY;
-    for _ in 0..20 {
-        let t0 = Instant::now();
+    let (wall, cpu) = best_of(20, || {
         let r = parse_recording(&small, Path::new("enterprise.csv"), &options).expect("valid");
-        best = best.min(t0.elapsed().as_secs_f64());
         assert_eq!(r.len(), 7680);
-    }
+    });
     println!(
-        "enterprise case 60 s x 4 ch @ 128 Hz ({:.2} MB): read whole in {:.2} ms (best of 20)",
+        "enterprise case 60 s x 4 ch @ 128 Hz ({:.2} MB), read whole: {:.2} / {:.2} ms (best of 20 / mean)",
         small.len() as f64 / 1e6,
-        best * 1e3
+        wall * 1e3,
+        cpu * 1e3
     );
 
     let file_s: f64 = std::env::var("INGEST_BENCH_FILE_S")
@@ -101,43 +124,46 @@ fn main() {
         });
         w.flush().expect("write temporary file");
     }
-    let bytes = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
+    let bytes = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0) as f64;
     let before = peak_rss_mib();
-    let t0 = Instant::now();
-    let mut stream = CsvStream::open(&path, &options).expect("valid");
-    let rows = stream_all(&mut stream);
-    let summary = stream.finish().expect("valid");
-    let secs = t0.elapsed().as_secs_f64();
+    let mut rows = 0;
+    let mut rate_hz = f64::NAN;
+    let (wall, cpu) = best_of(3, || {
+        let mut stream = CsvStream::open(&path, &options).expect("valid");
+        rows = stream_all(&mut stream);
+        rate_hz = stream.finish().expect("valid").sample_rate_hz;
+    });
     println!(
-        "stream from file, {file_s} s x 16 ch @ 1024 Hz, {rows} rows ({:.0} MB): {:.2} s, \
-         {:.2} M rows/s, {:.0} MB/s; rate {:.3} Hz",
-        bytes as f64 / 1e6,
-        secs,
-        rows as f64 / secs / 1e6,
-        bytes as f64 / secs / 1e6,
-        summary.sample_rate_hz
+        "stream from file, {file_s} s x 16 ch @ 1024 Hz, {rows} rows ({:.0} MB), rate {rate_hz:.3} Hz: \
+         {wall:.2} / {cpu:.2} s, {:.2} / {:.2} M rows/s, {:.0} / {:.0} MB/s (best of 3 / mean)",
+        bytes / 1e6,
+        rows as f64 / wall / 1e6,
+        rows as f64 / cpu / 1e6,
+        bytes / wall / 1e6,
+        bytes / cpu / 1e6,
     );
     if let (Some(b), Some(a)) = (before, peak_rss_mib()) {
         println!("peak resident memory: {b:.1} MiB before streaming the file, {a:.1} MiB after");
     }
+
     let big = text(60.0, 1024.0, 16);
-    let mut best = f64::INFINITY;
     let mut rows = 0;
-    for _ in 0..5 {
-        let t0 = Instant::now();
+    let (wall, cpu) = best_of(5, || {
         let mut stream =
             CsvStream::from_reader(big.as_bytes(), Path::new("big.csv"), &options).expect("valid");
         rows = stream_all(&mut stream);
-        best = best.min(t0.elapsed().as_secs_f64());
-    }
+    });
+    let mb = big.len() as f64 / 1e6;
     println!(
-        "stream from memory, 16 ch @ 1024 Hz, {rows} rows ({:.1} MB): {:.0} ms, {:.2} M rows/s, \
-         {:.0} MB/s, {:.0} M samples/s (best of 5)",
-        big.len() as f64 / 1e6,
-        best * 1e3,
-        rows as f64 / best / 1e6,
-        big.len() as f64 / best / 1e6,
-        (rows * 16) as f64 / best / 1e6
+        "stream from memory, 16 ch @ 1024 Hz, {rows} rows ({mb:.1} MB): {:.0} / {:.0} ms, \
+         {:.2} / {:.2} M rows/s, {:.0} / {:.0} MB/s, {:.0} / {:.0} M samples/s (best of 5 / mean)",
+        wall * 1e3,
+        cpu * 1e3,
+        rows as f64 / wall / 1e6,
+        rows as f64 / cpu / 1e6,
+        mb / wall,
+        mb / cpu,
+        (rows * 16) as f64 / wall / 1e6,
+        (rows * 16) as f64 / cpu / 1e6,
     );
-    drop(big);
 }

@@ -12,7 +12,7 @@
 //!   1024 Hz) can be processed with bounded memory.
 //!
 //! The pipeline, one file per step:
-//! 1. [`tokenizer`]: bytes to records and fields, counting lines as an editor does;
+//! 1. `tokenizer` (private): bytes to records and fields, counting lines as an editor does;
 //! 2. [`dialect`]: delimiter and decimal-comma sniffing;
 //! 3. [`header`] and [`units`]: time column, channel names and units;
 //! 4. [`cell`]: numbers, and what is wrong with a cell that is none;

@@ -365,7 +365,11 @@ impl<R: Read> CsvStream<R> {
 
     fn ragged_error(&self, fields: usize, line: usize) -> Error {
         let width = self.layout.width;
-        let header = format!("the header (line {}) has {width} columns", self.layout.line);
+        let header = format!(
+            "the header (line {}) has {width} column{}",
+            self.layout.line,
+            if width == 1 { "" } else { "s" }
+        );
         if fields < width {
             Error::input(
                 Location::file(&self.source)
@@ -863,6 +867,17 @@ mod tests {
         let e = err("time,s1,s2\n0,1,2\n0.01,1,2,3\n");
         assert!(
             e.starts_with("run.csv, line 3, column 4: the row has 4 fields"),
+            "{e}"
+        );
+        // A one-column decimal-comma file splits at its commas: the message names the
+        // delimiter it used.
+        let options = IngestOptions {
+            sample_rate_hz: Some(10.0),
+            ..IngestOptions::default()
+        };
+        let e = err_with("s1\n1,5\n2,5\n", &options);
+        assert!(
+            e.contains("line 2, column 2: the row has 2 fields, the header (line 1) has 1 column (comma delimiter)"),
             "{e}"
         );
         // An empty row in the middle of the data.

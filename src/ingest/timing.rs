@@ -165,7 +165,7 @@ impl TimingChecker {
 
     fn irregular_message(&self, step: f64, dev: f64, rounding: f64, prev_line: usize) -> String {
         let h = self.nominal_s;
-        let rounding_note = if rounding > 1e-3 * self.tolerance * h {
+        let rounding_note = if rounding > 0.1 * self.tolerance * h {
             format!(
                 " plus {} s for the rounding of the time stamps",
                 sig(rounding)
@@ -274,7 +274,14 @@ pub fn sig(x: f64) -> String {
     }
     let magnitude = x.abs().log10().floor() as i32;
     if !(-5..=9).contains(&magnitude) {
-        return format!("{x:.5e}");
+        let text = format!("{x:.5e}");
+        return match text.split_once('e') {
+            Some((mantissa, exp)) if mantissa.contains('.') => format!(
+                "{}e{exp}",
+                mantissa.trim_end_matches('0').trim_end_matches('.')
+            ),
+            _ => text,
+        };
     }
     let decimals = (5 - magnitude).max(0) as usize;
     let text = format!("{x:.decimals$}");
@@ -384,6 +391,8 @@ mod tests {
         assert_eq!(sig(425.079_702_444), "425.08");
         assert_eq!(sig(0.002_352_083), "0.00235208");
         assert_eq!(sig(100.0), "100");
-        assert_eq!(sig(1.0e-7), "1.00000e-7");
+        assert_eq!(sig(1.0e-7), "1e-7");
+        assert_eq!(sig(5.5e-9), "5.5e-9");
+        assert_eq!(sig(-1.234_567_89e12), "-1.23457e12");
     }
 }
