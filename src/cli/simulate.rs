@@ -215,7 +215,7 @@ pub fn run(args: &Args, ctx: Context) -> Result<()> {
         "  {}; peak lift {:.2} deg, final lift {:.4} rad{}",
         sequence.spec().description,
         peak.to_degrees(),
-        end.psi,
+        if end.psi.abs() < 1e-9 { 0.0 } else { end.psi },
         if end.psi.abs() > 1e-9 {
             " (does not return to 0)"
         } else {

@@ -15,7 +15,7 @@ use serde::Serialize;
 
 use super::output::{CsvTable, ensure_dir, write_atomic, write_json};
 use super::plot::{Chart, Series, render_grid};
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::sim::equilibrium::{EquilibriumCurve, EquilibriumState};
 use crate::sim::extremes::WindowExtremes;
 use crate::sim::ode::IntegrationStats;
@@ -31,11 +31,14 @@ pub const EQUILIBRIUM_SCHEMA: &str = "enterprise-modal/equilibrium/v1";
 /// Figure width and per-panel height, px.
 const FIG_WIDTH: u32 = 1200;
 const PANEL_HEIGHT: u32 = 300;
-/// Buckets of the min-max decimation: two points per bucket, about one per 1.4 pixel columns
-/// of a panel's plotting area.
-const PLOT_BUCKETS: usize = 400;
+/// Buckets of the min-max decimation: two points per bucket, about one per pixel column of a
+/// panel's plotting area.
+const PLOT_BUCKETS: usize = 550;
 /// Buckets for smooth curves (the sequence, equilibrium values).
-const SMOOTH_BUCKETS: usize = 200;
+const SMOOTH_BUCKETS: usize = 550;
+/// Smallest y span of a g-force panel, g: a component that is zero to round-off (Gy at the
+/// centre of mass) is shown as the flat line it is, not as magnified noise.
+const MIN_G_SPAN: f64 = 0.1;
 
 /// How the ride was integrated, for the report.
 #[derive(Debug, Clone, Serialize)]
@@ -378,6 +381,11 @@ pub fn write_ride_csv(dir: &Path, samples: &RideSamples) -> Result<PathBuf> {
 
 /// Writes `ride.json` and the figures into `dir` (created if needed); returns the paths.
 pub fn write_ride_summary(dir: &Path, r: &RideReport<'_>) -> Result<Vec<PathBuf>> {
+    if r.samples.gondolas.is_empty() || r.samples.time_s.is_empty() {
+        return Err(Error::analysis(
+            "the ride report needs at least one gondola and one sample",
+        ));
+    }
     ensure_dir(dir)?;
     let n = r.samples.gondolas.len();
     let mut written = Vec::new();
@@ -492,6 +500,19 @@ pub fn write_ride_summary(dir: &Path, r: &RideReport<'_>) -> Result<Vec<PathBuf>
     let names = ["Gx (forward)", "Gy (left)", "Gz (up)"];
     let fig15: Vec<Chart> = (0..3)
         .map(|c| {
+            let (lo, hi) = g0.g_force[c]
+                .iter()
+                .chain(eq.iter().filter_map(|s| s.as_ref()).map(|s| &s.g_force[c]))
+                .filter(|v| v.is_finite())
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                    (a.min(v), b.max(v))
+                });
+            let (lo, hi) = if hi - lo < MIN_G_SPAN {
+                let mid = if lo.is_finite() { 0.5 * (lo + hi) } else { 0.0 };
+                (mid - 0.5 * MIN_G_SPAN, mid + 0.5 * MIN_G_SPAN)
+            } else {
+                (lo, hi)
+            };
             Chart::new(
                 format!("passenger g-force {}, gondola 0 ({tag})", names[c]),
                 "time (s)",
@@ -507,6 +528,7 @@ pub fn write_ride_summary(dir: &Path, r: &RideReport<'_>) -> Result<Vec<PathBuf>
                 te,
                 eq.iter().map(|s| s.map_or(f64::NAN, |s| s.g_force[c])),
             ))
+            .with_y_range(lo, hi)
         })
         .collect();
     write_svg(dir, RIDE_FIGURES[2], &fig15, 1, &mut written)?;
