@@ -21,15 +21,33 @@ use enterprise_modal::sim::{
     EquationForm, PointMassGondolas, RideModel, RideParameters, RideSequence,
 };
 
-/// CPU time of this thread in ns (Linux `/proc/thread-self/schedstat`, first field), so that
-/// figures stay meaningful on a loaded machine; `None` elsewhere.
+/// CPU time of this thread in ns (`clock_gettime(CLOCK_THREAD_CPUTIME_ID)`, Linux), so that
+/// figures stay meaningful on a loaded machine; `None` elsewhere. (`/proc/thread-self/schedstat`
+/// is only updated at scheduler ticks, too coarse for millisecond phases.)
+#[cfg(target_os = "linux")]
 fn thread_cpu_ns() -> Option<u64> {
-    std::fs::read_to_string("/proc/thread-self/schedstat")
-        .ok()?
-        .split_whitespace()
-        .next()?
-        .parse()
-        .ok()
+    #[repr(C)]
+    struct Timespec {
+        tv_sec: i64,
+        tv_nsec: i64,
+    }
+    unsafe extern "C" {
+        fn clock_gettime(clock: i32, ts: *mut Timespec) -> i32;
+    }
+    const CLOCK_THREAD_CPUTIME_ID: i32 = 3;
+    let mut ts = Timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: clock_gettime writes one timespec into the valid pointer we pass; libc is linked
+    // by std on Linux, and `Timespec` matches `struct timespec` on 64-bit Linux.
+    let rc = unsafe { clock_gettime(CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    (rc == 0).then(|| ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64)
+}
+
+#[cfg(not(target_os = "linux"))]
+fn thread_cpu_ns() -> Option<u64> {
+    None
 }
 
 /// Median wall time and least CPU time of `reps` runs.
@@ -208,6 +226,93 @@ fn main() {
         "theta_eq (root isolation): {:.2} us wall, {:.2} us cpu per call",
         t.wall.as_secs_f64() * 1e6 / n as f64,
         t.cpu.map_or(f64::NAN, |c| c.as_secs_f64() * 1e6 / n as f64)
+    );
+
+    // The `simulate` pipeline as the CLI runs it (sampling on two threads, ride.csv on a
+    // second thread while the main thread does the rest), into a temporary directory. The
+    // critical path is the sum of each stage's slowest thread: on an idle two-core machine the
+    // wall time is about that plus process start-up and the fsync of ride.csv.
+    let mut paths = Vec::new();
+    for _ in 0..5 {
+        let cpu = || thread_cpu_ns().unwrap_or(0);
+        let wall = Instant::now();
+        let c0 = cpu();
+        let seq = RideSequence::builtin("paper").expect("built-in sequence");
+        let model = PointMassGondolas::new(&params, EquationForm::ClosedForm).expect("model");
+        let sol =
+            simulate(&model, &seq, &Dopri5::new(1e-8, 1e-8).expect("tolerance")).expect("ride");
+        let c_integrate = cpu() - c0;
+        let times = sample_times(180.0, 20.0, 1_000_000).expect("times");
+        let chunk = times.len().div_ceil(2);
+        let (parts, sample_cpu): (Vec<_>, Vec<u64>) = std::thread::scope(|scope| {
+            let handles: Vec<_> = times
+                .chunks(chunk)
+                .map(|part| {
+                    let (model, seq, sol) = (&model, &seq, &sol);
+                    scope.spawn(move || {
+                        let c = cpu();
+                        let s = sol.sample(model, seq, part);
+                        (s, cpu() - c)
+                    })
+                })
+                .collect();
+            handles
+                .into_iter()
+                .map(|h| h.join().expect("thread"))
+                .unzip()
+        });
+        let samples = enterprise_modal::sim::ride::RideSamples::concat(parts);
+        let c_sample = sample_cpu.into_iter().max().unwrap_or(0);
+        let (c_csv, c_rest) = std::thread::scope(|scope| {
+            let csv = scope.spawn(|| {
+                let c = cpu();
+                write_ride_csv(dir.path(), &samples).expect("csv");
+                cpu() - c
+            });
+            let c = cpu();
+            let ride = window_extremes(&model, &seq, &sol, &samples, 0.0, 180.0);
+            let upright = window_extremes(&model, &seq, &sol, &samples, 60.0, 108.0);
+            let eq_times: Vec<f64> = times.iter().copied().step_by(4).collect();
+            let eq = equilibrium_along_ride(&params, &seq, 0, &eq_times);
+            let report = RideReport {
+                sequence: &seq,
+                params: &params,
+                model: model.name(),
+                solver: SolverInfo {
+                    method: "dormand-prince-5(4)".into(),
+                    rtol: Some(1e-8),
+                    atol: Some(1e-8),
+                    fixed_step_s: None,
+                    segments: sol.segments,
+                    stats: sol.stats,
+                },
+                output_rate_hz: 20.0,
+                samples: &samples,
+                ride_extremes: ride,
+                upright_extremes: Some(upright),
+                equilibrium_times: &eq_times,
+                equilibrium: &eq,
+            };
+            write_ride_summary(dir.path(), &report).expect("summary");
+            (csv.join().expect("thread"), cpu() - c)
+        });
+        let ms_of = |ns: u64| ns as f64 / 1e6;
+        paths.push((
+            ms_of(c_integrate) + ms_of(c_sample) + ms_of(c_csv.max(c_rest)),
+            ms_of(c_integrate),
+            ms_of(c_sample),
+            ms_of(c_csv),
+            ms_of(c_rest),
+            ms(wall.elapsed()),
+        ));
+    }
+    paths.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let p = paths[0];
+    println!(
+        "simulate pipeline, least critical path of 5: {:.1} ms cpu = integrate {:.1} + sample {:.1} \
+         (2 threads, slowest) + max(ride.csv {:.1}, extremes + equilibrium + json + svg {:.1}); \
+         wall {:.1} ms on this machine",
+        p.0, p.1, p.2, p.3, p.4, p.5
     );
 
     let lifts: Vec<f64> = [0.0f64, 30.0, 60.0, 76.0, 90.0]

@@ -390,6 +390,23 @@ fn swing_follows_the_equilibrium_during_the_slow_spin_up() {
 }
 
 #[test]
+fn parallel_sampling_equals_serial_sampling() {
+    let p = RideParameters::default();
+    let model = PointMassGondolas::new(&p, EquationForm::ClosedForm).unwrap();
+    let seq = paper();
+    let sol = run(&model, &seq, 1e-6);
+    let times = sample_times(180.0, 3.0, 10_000).unwrap();
+    let serial = sol.sample(&model, &seq, &times);
+    for threads in [1, 2, 3, 7] {
+        assert_eq!(
+            sol.sample_parallel(&model, &seq, &times, threads),
+            serial,
+            "{threads} threads"
+        );
+    }
+}
+
+#[test]
 fn extremes_do_not_depend_on_the_output_rate() {
     let p = RideParameters {
         passenger_from_hinge_m: 0.5,

@@ -152,7 +152,8 @@ pub fn run(args: &Args, ctx: Context) -> Result<()> {
 
     let solution = simulate(&model, &sequence, integrator.as_ref())?;
     let solve_time = start.elapsed();
-    let samples = solution.sample(&model, &sequence, &times);
+    // Sampling is independent per time: use the machine's second core.
+    let samples = solution.sample_parallel(&model, &sequence, &times, 2);
 
     // ride.csv is most of the output: format and write it on a second thread while the
     // extremes, the equilibrium curve, ride.json and the figures are computed here.

@@ -174,6 +174,58 @@ impl RideSolution {
     }
 }
 
+impl RideSamples {
+    /// Joins consecutive pieces (sampled at consecutive time ranges) into one.
+    pub fn concat(parts: Vec<RideSamples>) -> RideSamples {
+        let mut parts = parts.into_iter();
+        let Some(mut all) = parts.next() else {
+            return RideSamples::default();
+        };
+        for p in parts {
+            all.time_s.extend(p.time_s);
+            all.drive.extend(p.drive);
+            for (g, q) in all.gondolas.iter_mut().zip(p.gondolas) {
+                g.theta_rad.extend(q.theta_rad);
+                g.theta_dot_rad_s.extend(q.theta_dot_rad_s);
+                g.theta_ddot_rad_s2.extend(q.theta_ddot_rad_s2);
+                for (a, b) in g.g_force.iter_mut().zip(q.g_force) {
+                    a.extend(b);
+                }
+            }
+        }
+        all
+    }
+}
+
+impl RideSolution {
+    /// [`Self::sample`] split over `threads` scoped threads (each samples a contiguous range
+    /// of times); identical results.
+    pub fn sample_parallel(
+        &self,
+        model: &(dyn RideModel + Sync),
+        sequence: &RideSequence,
+        times: &[f64],
+        threads: usize,
+    ) -> RideSamples {
+        let threads = threads.clamp(1, times.len().max(1));
+        if threads == 1 {
+            return self.sample(model, sequence, times);
+        }
+        let chunk = times.len().div_ceil(threads);
+        let parts = std::thread::scope(|scope| {
+            let handles: Vec<_> = times
+                .chunks(chunk)
+                .map(|part| scope.spawn(move || self.sample(model, sequence, part)))
+                .collect();
+            handles
+                .into_iter()
+                .map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
+                .collect()
+        });
+        RideSamples::concat(parts)
+    }
+}
+
 /// Uniform sample times `0, 1/rate, 2/rate, ...` up to `duration_s` (always including the
 /// end). Errors if the rate is not positive or would give more than `max_samples` samples.
 pub fn sample_times(duration_s: f64, rate_hz: f64, max_samples: usize) -> Result<Vec<f64>> {
