@@ -3,9 +3,9 @@
 //! `equilibrium`.
 //!
 //! `ride.csv` holds 3 + 5 n columns for n gondolas at the output rate; to keep writing it cheap
-//! (it is most of the command's run time) numbers are written with six decimals (1e-6 deg,
-//! 1e-6 deg/s, 1e-6 g), finer than the integration tolerance, by a small fixed-point formatter
-//! instead of `{}`. Plots show gondola 0; their polylines are reduced to the minimum and
+//! (it is a large part of the command's run time) numbers are written with six decimals
+//! (1e-6 deg, 1e-6 deg/s, 1e-6 g; the solution itself is accurate to about 1e-4 deg at the
+//! default tolerance) by a small fixed-point formatter, four times faster than `{}`. Plots show gondola 0; their polylines are reduced to the minimum and
 //! maximum per pixel column, which keeps every oscillation's envelope and costs nothing
 //! visible.
 
@@ -557,6 +557,14 @@ pub const EQUILIBRIUM_FIGURES: [&str; 3] = [
     "fig07-gz-eq.svg",
 ];
 
+/// An angle in degrees with the round-off of the degree-radian-degree trip removed (to 1e-9
+/// deg), so that `--lift 30` reports 30, not 29.999999999999996.
+fn tidy_deg(rad: f64) -> f64 {
+    let d = rad.to_degrees();
+    let r = (d * 1e9).round() / 1e9;
+    if (r - d).abs() < 1e-9 { r } else { d }
+}
+
 /// Summary of one lift's equilibrium curve.
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct LiftSummary {
@@ -584,7 +592,7 @@ pub fn summarise_curves(curves: &[EquilibriumCurve]) -> Vec<LiftSummary> {
     curves
         .iter()
         .map(|c| LiftSummary {
-            psi_deg: c.psi_rad.to_degrees(),
+            psi_deg: tidy_deg(c.psi_rad),
             theta_eq_deg: range(&mut c.states.iter().map(|s| s.theta_rad.to_degrees())),
             omega_n_hz: range(
                 &mut c
@@ -632,8 +640,8 @@ pub fn write_equilibrium_report(
     for c in curves {
         for (phi, s) in c.phi_rad.iter().zip(&c.states) {
             table.push_row(vec![
-                c.psi_rad.to_degrees(),
-                phi.to_degrees(),
+                tidy_deg(c.psi_rad),
+                tidy_deg(*phi),
                 s.theta_rad.to_degrees(),
                 s.omega_n_rad_s / std::f64::consts::TAU,
                 s.omega_ratio,

@@ -232,7 +232,8 @@ impl EquilibriumModel {
         let (st, ct) = theta.sin_cos();
         let w2 = self.spin_rate_rad_s * self.spin_rate_rad_s;
         [
-            -sp * sf,
+            // `+ 0.0` turns -0 (arm horizontal) into 0.
+            -sp * sf + 0.0,
             0.0,
             w2 / self.g_m_s2 * (self.r_m + self.l_m * st) * st + cp * ct - sp * cf * st,
         ]

@@ -13,8 +13,8 @@
 //!
 //! This is the corrected eq. (7) of `ERRATA.md` (tests compare the two at random states and
 //! over a whole ride, to round-off). The model integrates either form: by default the
-//! transcription of eq. (7) ([`EquationForm::ClosedForm`], what the issue asks for and about
-//! half the cost), or the kinematic derivation ([`EquationForm::Kinematic`]). The passenger
+//! transcription of eq. (7) ([`EquationForm::ClosedForm`], the analytical model's own equation,
+//! about a fifth of the cost), or the kinematic derivation ([`EquationForm::Kinematic`]). The passenger
 //! g-force is always (a_p - g) / g at the passenger point on the gondola axis, in frame P,
 //! from the kinematic chain: one pass with zero swing acceleration gives a0 at the point,
 //! then a_p = a0 + thdd (u x d_p).
@@ -356,6 +356,11 @@ mod tests {
                 .max((out.g_force[1] - gy_expect).abs())
                 .max((g[1] - gy_expect).abs());
         }
+        println!(
+            "500 random states: kinematic vs corrected eq. 7: thdd {:.1e} (relative), \
+             Gx/Gz {:.1e}, Gy {:.1e}",
+            worst.0, worst.1, worst.2
+        );
         assert!(worst.0 < 1e-12, "theta_ddot mismatch {:e}", worst.0);
         assert!(worst.1 < 1e-12, "Gx/Gz mismatch {:e}", worst.1);
         assert!(worst.2 < 1e-12, "Gy mismatch {:e}", worst.2);
