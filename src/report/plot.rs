@@ -246,14 +246,15 @@ impl Chart {
             .build_cartesian_2d(x0..x1, y0..y1)
             .map_err(draw_error)?;
         let log_y = self.log_y;
+        let (x_span, y_span) = (x1 - x0, y1 - y0);
         let y_fmt = move |v: &f64| {
             if log_y {
                 format!("{:.0e}", 10f64.powf(*v))
             } else {
-                format_tick(*v)
+                format_tick(*v, y_span)
             }
         };
-        let x_fmt = |v: &f64| format_tick(*v);
+        let x_fmt = move |v: &f64| format_tick(*v, x_span);
         chart
             .configure_mesh()
             .x_desc(&self.x_label)
@@ -377,7 +378,10 @@ fn widen((lo, hi): (f64, f64), margin: f64) -> (f64, f64) {
 }
 
 /// A compact tick label: no trailing zeros, scientific notation for very small or large values.
-fn format_tick(v: f64) -> String {
+/// A tick within rounding noise of zero (relative to the axis span) is labelled `0`, not
+/// `-2.2e-16`.
+fn format_tick(v: f64, span: f64) -> String {
+    let v = if v.abs() <= 1e-9 * span.abs() { 0.0 } else { v };
     let a = v.abs();
     if a != 0.0 && !(1e-3..1e5).contains(&a) {
         format!("{v:.1e}")
@@ -419,9 +423,10 @@ mod tests {
 
     #[test]
     fn tick_labels_are_compact() {
-        assert_eq!(format_tick(1.5), "1.5");
-        assert_eq!(format_tick(2.0), "2");
-        assert_eq!(format_tick(-0.0), "0");
-        assert_eq!(format_tick(1.0e-5), "1.0e-5");
+        assert_eq!(format_tick(1.5, 10.0), "1.5");
+        assert_eq!(format_tick(2.0, 10.0), "2");
+        assert_eq!(format_tick(-0.0, 10.0), "0");
+        assert_eq!(format_tick(1.0e-5, 1e-4), "1.0e-5");
+        assert_eq!(format_tick(-2.2e-16, 4.0), "0");
     }
 }
