@@ -48,7 +48,10 @@ use crate::error::{Error, Result};
 
 use super::dense::dense_eigen_matrices;
 use super::factor::{FactorInfo, SymmetricFactor, union_pattern};
-use super::pencil::{SparseMatrix, backward_error, check_pencil, norm_inf, sym_matmul};
+use super::pencil::{
+    CompactSymmetric, SparseMatrix, SymmetryChecker, backward_error, check_pencil, norm_inf,
+    sym_matmul,
+};
 use super::{ModeSet, SturmCheck, normalise_signs};
 
 /// Default shift (rad^2/s^2): slightly negative so that rigid-body modes (`lambda = 0`) lie
@@ -288,6 +291,35 @@ pub struct SolveStats {
 #[derive(Debug)]
 pub struct ShiftInvertSolver {
     factor: SymmetricFactor,
+    stiffness_check: SymmetryChecker,
+    mass_check: SymmetryChecker,
+    work: Workspace,
+}
+
+/// The Lanczos basis `Q` and `P = M Q`, kept between solves (the update loop solves
+/// hundreds of times; reallocating and zeroing several MB each time is measurable).
+#[derive(Debug)]
+struct Workspace {
+    q: Mat<f64>,
+    p: Mat<f64>,
+}
+
+impl Default for Workspace {
+    fn default() -> Self {
+        Self {
+            q: Mat::zeros(0, 0),
+            p: Mat::zeros(0, 0),
+        }
+    }
+}
+
+impl Workspace {
+    fn ensure(&mut self, n: usize, cols: usize) {
+        if self.q.nrows() != n || self.q.ncols() < cols {
+            self.q = Mat::zeros(n, cols);
+            self.p = Mat::zeros(n, cols);
+        }
+    }
 }
 
 /// Largest block solved at once (scratch memory is sized for it).
@@ -299,6 +331,9 @@ impl ShiftInvertSolver {
     pub fn new(pattern: SymbolicSparseColMatRef<'_, usize>) -> Result<Self> {
         Ok(Self {
             factor: SymmetricFactor::new(pattern, MAX_SOLVE_WIDTH)?,
+            stiffness_check: SymmetryChecker::default(),
+            mass_check: SymmetryChecker::default(),
+            work: Workspace::default(),
         })
     }
 
@@ -325,8 +360,19 @@ impl ShiftInvertSolver {
         mass: SparseMatrix<'_>,
         options: &LanczosOptions,
     ) -> Result<ModeSet> {
-        check_pencil(stiffness, mass)?;
+        self.stiffness_check.check("stiffness", stiffness)?;
+        self.mass_check.check("mass", mass)?;
         let n = self.factor.dim();
+        if mass.nrows() != stiffness.nrows() {
+            return Err(Error::parameter(
+                "mass",
+                format!(
+                    "is {0} x {0}, the stiffness is {1} x {1}",
+                    mass.nrows(),
+                    stiffness.nrows()
+                ),
+            ));
+        }
         if stiffness.nrows() != n {
             return Err(Error::parameter(
                 "stiffness",
@@ -338,6 +384,8 @@ impl ShiftInvertSolver {
         }
         let mut run = Run {
             factor: &mut self.factor,
+            work: &mut self.work,
+            mass_compact: CompactSymmetric::from_symmetric(mass),
             stiffness,
             mass,
             options,
@@ -376,6 +424,8 @@ impl ShiftInvertSolver {
         }
         let mut run = Run {
             factor: &mut self.factor,
+            work: &mut self.work,
+            mass_compact: None,
             stiffness,
             mass,
             options,
@@ -402,6 +452,10 @@ pub fn shift_invert_lanczos(
 /// One solve: the borrowed matrices, the factor and what has been noted so far.
 struct Run<'a> {
     factor: &'a mut SymmetricFactor,
+    work: &'a mut Workspace,
+    /// Compact copy of the mass matrix for the many products with it (None if it does not
+    /// fit 32-bit indices; the full matrix is used then).
+    mass_compact: Option<CompactSymmetric>,
     stiffness: SparseMatrix<'a>,
     mass: SparseMatrix<'a>,
     options: &'a LanczosOptions,
@@ -420,12 +474,22 @@ const SINGULAR_SHIFT_RATIO: f64 = 1e14;
 struct RitzResult {
     /// Purified Ritz vectors of the wanted pairs (n x count).
     vectors: Mat<f64>,
+    /// `M` times the vectors (from `P = M Q`, no extra products).
+    mass_vectors: Mat<f64>,
     /// Converged eigenvalues `sigma + 1/theta` of pairs found but not wanted (for the Sturm
     /// check's `known_beyond`).
     extra_eigenvalues: Vec<f64>,
 }
 
 impl Run<'_> {
+    /// `dst = M x`.
+    fn mass_product(&self, dst: faer::MatMut<'_, f64>, x: MatRef<'_, f64>) {
+        match &self.mass_compact {
+            Some(m) => m.matmul(dst, x, 1.0, false),
+            None => sym_matmul(dst, self.mass, x, 1.0, false),
+        }
+    }
+
     fn execute(&mut self) -> Result<ModeSet> {
         let n = self.factor.dim();
         match self.options.target {
@@ -576,7 +640,7 @@ impl Run<'_> {
     /// The `count` lowest eigenpairs above `shift`, with the factor of `K - shift M` current.
     fn lowest_above(&mut self, shift: f64, count: usize) -> Result<Found> {
         let ritz = self.block_lanczos(shift, count)?;
-        let mut set = self.rayleigh_ritz(ritz.vectors)?;
+        let mut set = self.rayleigh_ritz(ritz.vectors, ritz.mass_vectors)?;
         set.shift = Some(shift);
         Ok(Found {
             set,
@@ -590,7 +654,7 @@ impl Run<'_> {
             Some(mx) => mx.to_owned(),
             None => {
                 let mut w = Mat::<f64>::zeros(x.nrows(), x.ncols());
-                sym_matmul(w.as_mut(), self.mass, x, 1.0, false);
+                self.mass_product(w.as_mut(), x);
                 w
             }
         };
@@ -600,6 +664,18 @@ impl Run<'_> {
     }
 
     fn block_lanczos(&mut self, shift: f64, count: usize) -> Result<RitzResult> {
+        let mut work = std::mem::take(self.work);
+        let result = self.block_lanczos_in(&mut work, shift, count);
+        *self.work = work;
+        result
+    }
+
+    fn block_lanczos_in(
+        &mut self,
+        work: &mut Workspace,
+        shift: f64,
+        count: usize,
+    ) -> Result<RitzResult> {
         let n = self.factor.dim();
         let b = self.options.block_size.min(n);
         let default_basis = (2 * count + 2 * b).max(8 * b);
@@ -616,24 +692,30 @@ impl Run<'_> {
             ));
         }
         let tol = self.options.tolerance;
+        let lock_tol = tol.min(LOCK_TOLERANCE);
         let cap = m_max + b;
-        let mut q = Mat::<f64>::zeros(n, cap);
-        let mut p = Mat::<f64>::zeros(n, cap);
+        // Basis Q (M-orthonormal) and P = M Q. Columns 0..nl are locked Ritz vectors,
+        // nl..m the active basis whose Rayleigh quotient is T[nl..m, nl..m]; the current block
+        // is c..m and the next block (once computed) m..m + width.
+        work.ensure(n, cap);
+        let Workspace { q, p } = work;
+        let (q, p): (&mut Mat<f64>, &mut Mat<f64>) = (q, p);
         let mut t = Mat::<f64>::zeros(cap, cap);
+        let mut locked_theta: Vec<f64> = Vec::new();
+        let mut lock_events = 0;
         let mut rng = SplitMix64::new(self.options.seed);
 
         // Start block: Op applied to random vectors, so it lies in the range of Op (no
         // components in the null space of a singular M).
         let start = Mat::from_fn(n, b, |_, _| rng.uniform());
         let w = self.apply(start.as_ref(), None)?;
-        let (width, _r) =
-            self.orthonormalize_block(w, &mut q, &mut p, 0, &vec![0.0; b], &mut rng)?;
+        let (width, _r) = self.orthonormalize_block(w, q, p, 0, &vec![0.0; b], &mut rng)?;
         if width == 0 {
             return Err(Error::analysis(
                 "the mass matrix annihilates every start vector (M = 0?)",
             ));
         }
-        // Basis columns 0..m; the current block is c..m.
+        let mut nl = 0;
         let mut c = 0;
         let mut m = width;
         // Start of the previous block, for the local orthogonalisation pass.
@@ -656,19 +738,23 @@ impl Run<'_> {
                 Some(p.as_ref().subcols(c, w_block)),
             )?;
             // Local pass against the previous and current blocks (the three-term recurrence;
-            // after a restart `prev` is 0 and the pass covers the kept Ritz vectors, which the
-            // new block couples to), then a full pass against the whole basis.
+            // after a restart `prev` is the first active column and the pass covers the kept
+            // Ritz vectors, which the new block couples to), then a full pass against the
+            // whole basis including the locked vectors.
             let h1 = project_out(
                 &mut w,
                 q.as_ref().subcols(prev, m - prev),
                 p.as_ref().subcols(prev, m - prev),
             );
             let h2 = project_out(&mut w, q.as_ref().subcols(0, m), p.as_ref().subcols(0, m));
-            // Diagonal block of T: rows c..m of the coefficients.
+            let coefficient = |i: usize, j: usize| {
+                let local = if i >= prev { h1[(i - prev, j)] } else { 0.0 };
+                h2[(i, j)] + local
+            };
+            // Diagonal block of T (symmetrised).
             for j in 0..w_block {
                 for i in 0..w_block {
-                    let v = h1[(c - prev + i, j)] + h2[(c + i, j)];
-                    t[(c + i, c + j)] = v;
+                    t[(c + i, c + j)] = coefficient(c + i, j);
                 }
             }
             for j in 0..w_block {
@@ -680,18 +766,10 @@ impl Run<'_> {
             }
             // Squared M-norms of the components removed so far (for the collapse test).
             let removed_sq: Vec<f64> = (0..w_block)
-                .map(|j| {
-                    (0..m)
-                        .map(|i| {
-                            let local = if i >= prev { h1[(i - prev, j)] } else { 0.0 };
-                            (h2[(i, j)] + local).powi(2)
-                        })
-                        .sum()
-                })
+                .map(|j| (0..m).map(|i| coefficient(i, j).powi(2)).sum())
                 .collect();
             // Next block Q[:, m..m + width] and the coupling R (width x w_block).
-            let (width, r) =
-                self.orthonormalize_block(w, &mut q, &mut p, m, &removed_sq, &mut rng)?;
+            let (width, r) = self.orthonormalize_block(w, q, p, m, &removed_sq, &mut rng)?;
             for j in 0..w_block {
                 for i in 0..width {
                     t[(m + i, c + j)] = r[(i, j)];
@@ -700,73 +778,123 @@ impl Run<'_> {
             }
             let exhausted = width == 0;
 
-            // Ritz pairs of T[0..m, 0..m].
-            let tm = t.as_ref().submatrix(0, 0, m, m).to_owned();
+            // Ritz pairs of the active part T[nl..m, nl..m].
+            let a = m - nl;
+            let tm = t.as_ref().submatrix(nl, nl, a, a).to_owned();
             let evd = tm
                 .self_adjoint_eigen(Side::Lower)
                 .map_err(|e| Error::analysis(format!("Ritz eigen solve failed: {e:?}")))?;
             let s = evd.U();
-            let theta: Vec<f64> = (0..m).map(|i| evd.S()[i]).collect();
+            let theta: Vec<f64> = (0..a).map(|i| evd.S()[i]).collect();
             // Residual norms ||R S[c..m, i]||.
-            let resid: Vec<f64> = (0..m)
+            let coupling_of = |i: usize| -> Vec<f64> {
+                (0..width)
+                    .map(|row| {
+                        (0..w_block)
+                            .map(|j| r[(row, j)] * s[(c - nl + j, i)])
+                            .sum::<f64>()
+                    })
+                    .collect()
+            };
+            let resid: Vec<f64> = (0..a)
                 .map(|i| {
                     if exhausted {
-                        return 0.0;
+                        0.0
+                    } else {
+                        coupling_of(i).iter().map(|v| v * v).sum::<f64>().sqrt()
                     }
-                    let mut sum = 0.0;
-                    for a in 0..width {
-                        let mut v = 0.0;
-                        for j in 0..w_block {
-                            v += r[(a, j)] * s[(c + j, i)];
-                        }
-                        sum += v * v;
-                    }
-                    sum.sqrt()
                 })
                 .collect();
-            // Wanted: the largest positive theta (eigenvalues just above the shift), in
-            // descending order of theta.
-            let mut order: Vec<usize> = (0..m).filter(|&i| theta[i] > 0.0).collect();
-            order.sort_by(|&a, &b| theta[b].total_cmp(&theta[a]));
             let converged = |i: usize| resid[i] <= tol * theta[i].abs();
-            let done = order.len() >= count && order[..count].iter().all(|&i| converged(i));
+            // Candidates: locked pairs and active Ritz pairs with positive theta (eigenvalues
+            // above the shift), largest theta first.
+            let mut order: Vec<Candidate> = locked_theta
+                .iter()
+                .enumerate()
+                .map(|(i, &th)| Candidate::Locked(i, th))
+                .chain(
+                    (0..a)
+                        .filter(|&i| theta[i] > 0.0)
+                        .map(|i| Candidate::Active(i, theta[i])),
+                )
+                .collect();
+            order.sort_by(|x, y| y.theta().total_cmp(&x.theta()));
+            let is_converged = |cand: &Candidate| match *cand {
+                Candidate::Locked(..) => true,
+                Candidate::Active(i, _) => converged(i),
+            };
+            let done = order.len() >= count && order[..count].iter().all(is_converged);
             if done {
                 let wanted = &order[..count];
                 let extra: Vec<f64> = order[count..]
                     .iter()
-                    .filter(|&&i| converged(i))
-                    .map(|&i| shift + 1.0 / theta[i])
+                    .filter(|cand| is_converged(cand))
+                    .map(|cand| shift + 1.0 / cand.theta())
                     .collect();
-                // Y = Q S_w, purified: X = Y + Q_next (R S_last) / theta.
-                let sw = Mat::from_fn(m, count, |i, j| s[(i, wanted[j])]);
-                let mut x = Mat::<f64>::zeros(n, count);
-                matmul(
-                    x.as_mut(),
-                    Accum::Replace,
-                    q.as_ref().subcols(0, m),
-                    sw.as_ref(),
-                    1.0,
-                    Par::Seq,
-                );
-                if !exhausted {
-                    let coupling = Mat::from_fn(width, count, |a, j| {
-                        let mut v = 0.0;
-                        for l in 0..w_block {
-                            v += r[(a, l)] * s[(c + l, wanted[j])];
-                        }
-                        v / theta[wanted[j]]
-                    });
+                // Active: Y = Q S_w, purified X = Y + Q_next (R S_last) / theta; locked:
+                // the stored vectors.
+                // Coefficients of all wanted vectors in [Q_act, Q_next]: locked vectors are
+                // copied. M X follows from P = M Q with the same coefficients.
+                let active: Vec<(usize, usize, f64)> = wanted
+                    .iter()
+                    .enumerate()
+                    .filter_map(|(j, cand)| match *cand {
+                        Candidate::Active(i, th) => Some((j, i, th)),
+                        Candidate::Locked(..) => None,
+                    })
+                    .collect();
+                let ka = active.len();
+                let sw = Mat::from_fn(a, ka, |row, col| s[(row, active[col].1)]);
+                let cw = Mat::from_fn(width, ka, |row, col| {
+                    let (_, i, th) = active[col];
+                    coupling_of(i)[row] / th
+                });
+                let combine = |basis: &Mat<f64>| -> Mat<f64> {
+                    let mut y = Mat::<f64>::zeros(n, ka);
                     matmul(
-                        x.as_mut(),
-                        Accum::Add,
-                        q.as_ref().subcols(m, width),
-                        coupling.as_ref(),
+                        y.as_mut(),
+                        Accum::Replace,
+                        basis.as_ref().subcols(nl, a),
+                        sw.as_ref(),
                         1.0,
                         Par::Seq,
                     );
+                    if !exhausted {
+                        matmul(
+                            y.as_mut(),
+                            Accum::Add,
+                            basis.as_ref().subcols(m, width),
+                            cw.as_ref(),
+                            1.0,
+                            Par::Seq,
+                        );
+                    }
+                    y
+                };
+                let (ya, pa) = (combine(q), combine(p));
+                if ka == count {
+                    // Only active pairs (the usual case): already in the wanted order.
+                    return Ok(RitzResult {
+                        vectors: ya,
+                        mass_vectors: pa,
+                        extra_eigenvalues: extra,
+                    });
+                }
+                let mut x = Mat::<f64>::zeros(n, count);
+                let mut mx = Mat::<f64>::zeros(n, count);
+                for (col, &(j, _, _)) in active.iter().enumerate() {
+                    x.col_as_slice_mut(j).copy_from_slice(ya.col_as_slice(col));
+                    mx.col_as_slice_mut(j).copy_from_slice(pa.col_as_slice(col));
+                }
+                for (j, cand) in wanted.iter().enumerate() {
+                    if let Candidate::Locked(i, _) = *cand {
+                        x.col_as_slice_mut(j).copy_from_slice(q.col_as_slice(i));
+                        mx.col_as_slice_mut(j).copy_from_slice(p.col_as_slice(i));
+                    }
                 }
                 return Ok(RitzResult {
                     vectors: x,
+                    mass_vectors: mx,
                     extra_eigenvalues: extra,
                 });
             }
@@ -777,24 +905,125 @@ impl Run<'_> {
                      (the Krylov space is exhausted), {count} were requested"
                 )));
             }
+
+            // Dominant locking: pairs whose theta exceeds the count-th wanted one by a
+            // large factor (rigid-body modes just above a shift close to zero) make the
+            // small eigenproblem of T graded, and its absolute rounding error eps * max theta
+            // would limit the accuracy of the wanted small-theta vectors. Once all such pairs
+            // are converged to `lock_tol`, lock them and restart the active iteration from
+            // the remaining wanted Ritz vectors, so that the new T no longer contains them.
+            let theta_ref = order
+                .get(count.min(order.len()).saturating_sub(1))
+                .map_or(0.0, Candidate::theta);
+            let dominant: Vec<usize> = (0..a)
+                .filter(|&i| theta_ref > 0.0 && theta[i] > DOMINANCE * theta_ref)
+                .collect();
+            let dominant_ready = !dominant.is_empty()
+                && dominant
+                    .iter()
+                    .all(|&i| resid[i] <= lock_tol * theta[i].abs())
+                && lock_events < MAX_LOCK_EVENTS
+                && nl + dominant.len() + b <= m_max;
+            if dominant_ready {
+                lock_events += 1;
+                // Locked vectors: Y_d = Q_act S_d.
+                let sd = Mat::from_fn(a, dominant.len(), |row, j| s[(row, dominant[j])]);
+                let mut yd = Mat::<f64>::zeros(n, dominant.len());
+                let mut pd = Mat::<f64>::zeros(n, dominant.len());
+                let q_act = q.as_ref().subcols(nl, a);
+                let p_act = p.as_ref().subcols(nl, a);
+                matmul(
+                    yd.as_mut(),
+                    Accum::Replace,
+                    q_act,
+                    sd.as_ref(),
+                    1.0,
+                    Par::Seq,
+                );
+                matmul(
+                    pd.as_mut(),
+                    Accum::Replace,
+                    p_act,
+                    sd.as_ref(),
+                    1.0,
+                    Par::Seq,
+                );
+                // New start block: sums of the remaining wanted Ritz vectors (grouped
+                // round-robin into b columns) keep every wanted direction in the new
+                // Krylov space.
+                let rest: Vec<usize> = order
+                    .iter()
+                    .filter_map(|cand| match *cand {
+                        Candidate::Active(i, _) if !dominant.contains(&i) => Some(i),
+                        _ => None,
+                    })
+                    .take(count.max(b))
+                    .collect();
+                let groups = b.min(rest.len()).max(1);
+                let sr = Mat::from_fn(a, groups, |row, g| {
+                    rest.iter()
+                        .enumerate()
+                        .filter(|(k, _)| k % groups == g)
+                        .map(|(_, &i)| s[(row, i)])
+                        .sum::<f64>()
+                });
+                let mut start = Mat::<f64>::zeros(n, groups);
+                matmul(
+                    start.as_mut(),
+                    Accum::Replace,
+                    q_act,
+                    sr.as_ref(),
+                    1.0,
+                    Par::Seq,
+                );
+                let d = dominant.len();
+                q.as_mut().subcols_mut(nl, d).copy_from(&yd);
+                p.as_mut().subcols_mut(nl, d).copy_from(&pd);
+                for &i in &dominant {
+                    locked_theta.push(theta[i]);
+                }
+                nl += d;
+                for _pass in 0..2 {
+                    project_out(
+                        &mut start,
+                        q.as_ref().subcols(0, nl),
+                        p.as_ref().subcols(0, nl),
+                    );
+                }
+                let (width, _) =
+                    self.orthonormalize_block(start, q, p, nl, &vec![0.0; groups], &mut rng)?;
+                if width == 0 {
+                    return Err(Error::analysis(
+                        "restart after locking found no new direction",
+                    ));
+                }
+                t.fill(0.0);
+                prev = nl;
+                c = nl;
+                m = nl + width;
+                continue;
+            }
+
             if m + width > m_max {
-                // Thick restart: keep the best `l` Ritz vectors and the coupling to the new
-                // block.
+                // Thick restart: keep the locked vectors, the best active Ritz vectors and
+                // the coupling of the new block to them.
                 self.stats.restarts += 1;
                 let hi = m_max - 2 * b;
                 let l_keep = ((m + count) / 2).max(count + b).min(hi).max(count.min(hi));
-                // Keep the largest theta overall (the wanted ones come first).
-                let mut order_all: Vec<usize> = (0..m).collect();
-                order_all.sort_by(|&a, &b| theta[b].total_cmp(&theta[a]));
-                let l_keep = l_keep.min(m);
-                let kept = &order_all[..l_keep];
-                let sk = Mat::from_fn(m, l_keep, |i, j| s[(i, kept[j])]);
-                let mut y = Mat::<f64>::zeros(n, l_keep);
-                let mut py = Mat::<f64>::zeros(n, l_keep);
+                let active_keep = l_keep.saturating_sub(nl).min(a).max(1);
+                // The largest theta first (the wanted ones).
+                let mut order_all: Vec<usize> = (0..a).collect();
+                order_all.sort_by(|&x, &y| theta[y].total_cmp(&theta[x]));
+                let kept = &order_all[..active_keep];
+                let sk = Mat::from_fn(a, active_keep, |row, j| s[(row, kept[j])]);
+                let mut y = Mat::<f64>::zeros(n, active_keep);
+                let mut py = Mat::<f64>::zeros(n, active_keep);
+                let q_act = q.as_ref().subcols(nl, a);
+                let p_act = p.as_ref().subcols(nl, a);
                 matmul(
                     y.as_mut(),
                     Accum::Replace,
-                    q.as_ref().subcols(0, m),
+                    q_act,
                     sk.as_ref(),
                     1.0,
                     Par::Seq,
@@ -802,34 +1031,30 @@ impl Run<'_> {
                 matmul(
                     py.as_mut(),
                     Accum::Replace,
-                    p.as_ref().subcols(0, m),
+                    p_act,
                     sk.as_ref(),
                     1.0,
                     Par::Seq,
                 );
                 let next_q = q.as_ref().subcols(m, width).to_owned();
                 let next_p = p.as_ref().subcols(m, width).to_owned();
-                q.as_mut().subcols_mut(0, l_keep).copy_from(&y);
-                p.as_mut().subcols_mut(0, l_keep).copy_from(&py);
-                q.as_mut().subcols_mut(l_keep, width).copy_from(&next_q);
-                p.as_mut().subcols_mut(l_keep, width).copy_from(&next_p);
+                q.as_mut().subcols_mut(nl, active_keep).copy_from(&y);
+                p.as_mut().subcols_mut(nl, active_keep).copy_from(&py);
+                let c_new = nl + active_keep;
+                q.as_mut().subcols_mut(c_new, width).copy_from(&next_q);
+                p.as_mut().subcols_mut(c_new, width).copy_from(&next_p);
                 t.fill(0.0);
-                for (i, &k) in kept.iter().enumerate() {
-                    t[(i, i)] = theta[k];
-                }
-                for a in 0..width {
-                    for (i, &k) in kept.iter().enumerate() {
-                        let mut v = 0.0;
-                        for l in 0..w_block {
-                            v += r[(a, l)] * s[(c + l, k)];
-                        }
-                        t[(l_keep + a, i)] = v;
-                        t[(i, l_keep + a)] = v;
+                for (j, &i) in kept.iter().enumerate() {
+                    t[(nl + j, nl + j)] = theta[i];
+                    let coupling = coupling_of(i);
+                    for (row, &v) in coupling.iter().enumerate() {
+                        t[(c_new + row, nl + j)] = v;
+                        t[(nl + j, c_new + row)] = v;
                     }
                 }
-                prev = 0;
-                c = l_keep;
-                m = l_keep + width;
+                prev = nl;
+                c = c_new;
+                m = c_new + width;
             } else {
                 prev = c;
                 c = m;
@@ -838,17 +1063,22 @@ impl Run<'_> {
         }
     }
 
-    /// M-orthonormalises the columns of `w` against `Q[:, 0..start]` (already done by the
-    /// caller for the regular steps; repeated here for replacement vectors) and each other,
-    /// stores them in `Q[:, start..]` and `P = M Q`, and returns the number kept and the
-    /// coefficient matrix `R` (kept x ncols(w)) with `W = Q_new R` up to dropped directions.
+    /// M-orthonormalises the columns of `w` against each other (the caller has already
+    /// projected out `Q[:, 0..start]`), stores them in `Q[:, start..]` and `P = M Q`, and
+    /// returns the number kept and the coefficient matrix `R` (kept x ncols(w)) with
+    /// `W = Q_new R` up to dropped directions. `removed_sq[j]` is the squared M-norm of what
+    /// the caller removed from column `j` (for the relative collapse test).
+    ///
+    /// `M W` is computed once for the block and updated alongside `W` during the
+    /// Gram-Schmidt sweeps (recomputed for a column that lost most of its norm, where the
+    /// update would carry cancellation error).
     ///
     /// A column whose norm collapses (the Krylov space became invariant in that direction) is
     /// replaced by `Op` applied to a random vector, orthogonalised against everything; if
     /// that also collapses, the space is exhausted and the column is dropped.
     fn orthonormalize_block(
         &mut self,
-        w: Mat<f64>,
+        mut w: Mat<f64>,
         q: &mut Mat<f64>,
         p: &mut Mat<f64>,
         start: usize,
@@ -858,40 +1088,43 @@ impl Run<'_> {
         let n = w.nrows();
         let bw = w.ncols();
         let mut r = Mat::<f64>::zeros(bw, bw);
+        let mut mw = Mat::<f64>::zeros(n, bw);
+        self.mass_product(mw.as_mut(), w.as_ref());
         let mut kept = 0;
-        let mut mw = Mat::<f64>::zeros(n, 1);
         for jcol in 0..bw {
-            // M-norm of the column before any projection (Pythagoras: what the caller
-            // removed plus what is left), for the relative collapse test.
-            let mut col = w.as_ref().subcols(jcol, 1).to_owned();
-            sym_matmul(mw.as_mut(), self.mass, col.as_ref(), 1.0, false);
-            let norm0 =
-                (dot(col.col_as_slice(0), mw.col_as_slice(0)).max(0.0) + removed_sq[jcol]).sqrt();
+            let start_sq = dot(w.col_as_slice(jcol), mw.col_as_slice(jcol)).max(0.0);
+            let norm0 = (start_sq + removed_sq[jcol]).sqrt();
             let mut coeffs = vec![0.0; kept];
             for _pass in 0..2 {
                 for (k, coeff) in coeffs.iter_mut().enumerate() {
-                    let pk = p.col_as_slice(start + k);
-                    let c = dot(pk, col.col_as_slice(0));
+                    let c = dot(p.col_as_slice(start + k), w.col_as_slice(jcol));
                     *coeff += c;
-                    axpy(col.col_as_slice_mut(0), -c, q.col_as_slice(start + k));
+                    axpy(w.col_as_slice_mut(jcol), -c, q.col_as_slice(start + k));
+                    axpy(mw.col_as_slice_mut(jcol), -c, p.col_as_slice(start + k));
                 }
             }
-            sym_matmul(mw.as_mut(), self.mass, col.as_ref(), 1.0, false);
-            let norm = dot(col.col_as_slice(0), mw.col_as_slice(0)).max(0.0).sqrt();
+            let mut norm_sq = dot(w.col_as_slice(jcol), mw.col_as_slice(jcol));
+            if norm_sq.is_nan() || norm_sq <= RECOMPUTE_RATIO * start_sq {
+                // Nearly all of the column was removed: the updated M w would carry the
+                // cancellation error eps * sqrt(start / norm); recompute it.
+                let col = w.as_ref().subcols(jcol, 1);
+                self.mass_product(mw.as_mut().subcols_mut(jcol, 1), col);
+                norm_sq = dot(w.col_as_slice(jcol), mw.col_as_slice(jcol));
+            }
+            let norm = norm_sq.max(0.0).sqrt();
             let collapsed = norm.is_nan() || norm <= COLLAPSE * norm0 || norm == 0.0;
             for (k, &coeff) in coeffs.iter().enumerate() {
                 r[(k, jcol)] = coeff;
             }
             if !collapsed {
-                let inv = 1.0 / norm;
-                let qc = q.col_as_slice_mut(start + kept);
-                for (dst, &v) in qc.iter_mut().zip(col.col_as_slice(0)) {
-                    *dst = v * inv;
-                }
-                let pc = p.col_as_slice_mut(start + kept);
-                for (dst, &v) in pc.iter_mut().zip(mw.col_as_slice(0)) {
-                    *dst = v * inv;
-                }
+                store_normalised(
+                    q,
+                    p,
+                    start + kept,
+                    w.col_as_slice(jcol),
+                    mw.col_as_slice(jcol),
+                    norm,
+                );
                 r[(kept, jcol)] = norm;
                 kept += 1;
                 continue;
@@ -900,8 +1133,9 @@ impl Run<'_> {
             let random = Mat::from_fn(n, 1, |_, _| rng.uniform());
             let mut v = self.apply(random.as_ref(), None)?;
             let total = start + kept;
-            sym_matmul(mw.as_mut(), self.mass, v.as_ref(), 1.0, false);
-            let v0 = dot(v.col_as_slice(0), mw.col_as_slice(0)).max(0.0).sqrt();
+            let mut mv = Mat::<f64>::zeros(n, 1);
+            self.mass_product(mv.as_mut(), v.as_ref());
+            let v0 = dot(v.col_as_slice(0), mv.col_as_slice(0)).max(0.0).sqrt();
             for _pass in 0..2 {
                 project_out(
                     &mut v,
@@ -909,18 +1143,17 @@ impl Run<'_> {
                     p.as_ref().subcols(0, total),
                 );
             }
-            sym_matmul(mw.as_mut(), self.mass, v.as_ref(), 1.0, false);
-            let vn = dot(v.col_as_slice(0), mw.col_as_slice(0)).max(0.0).sqrt();
+            self.mass_product(mv.as_mut(), v.as_ref());
+            let vn = dot(v.col_as_slice(0), mv.col_as_slice(0)).max(0.0).sqrt();
             if vn > COLLAPSE * v0 && vn > 0.0 {
-                let inv = 1.0 / vn;
-                let qc = q.col_as_slice_mut(start + kept);
-                for (dst, &x) in qc.iter_mut().zip(v.col_as_slice(0)) {
-                    *dst = x * inv;
-                }
-                let pc = p.col_as_slice_mut(start + kept);
-                for (dst, &x) in pc.iter_mut().zip(mw.col_as_slice(0)) {
-                    *dst = x * inv;
-                }
+                store_normalised(
+                    q,
+                    p,
+                    start + kept,
+                    v.col_as_slice(0),
+                    mv.col_as_slice(0),
+                    vn,
+                );
                 // The dropped column contributes nothing: R[kept, jcol] stays 0.
                 kept += 1;
             }
@@ -929,15 +1162,13 @@ impl Run<'_> {
         Ok((kept, r))
     }
 
-    /// Rayleigh-Ritz of `(K, M)` on the columns of `x`; returns the mode set with
+    /// Rayleigh-Ritz of `(K, M)` on the columns of `x` (with `mx = M x`); returns the mode set with
     /// Rayleigh-quotient eigenvalues, M-orthonormal vectors and backward errors.
-    fn rayleigh_ritz(&mut self, x: Mat<f64>) -> Result<ModeSet> {
+    fn rayleigh_ritz(&mut self, x: Mat<f64>, mx: Mat<f64>) -> Result<ModeSet> {
         let n = x.nrows();
         let k = x.ncols();
         let mut kx = Mat::<f64>::zeros(n, k);
-        let mut mx = Mat::<f64>::zeros(n, k);
         sym_matmul(kx.as_mut(), self.stiffness, x.as_ref(), 1.0, false);
-        sym_matmul(mx.as_mut(), self.mass, x.as_ref(), 1.0, false);
         let mut kr = Mat::<f64>::zeros(k, k);
         let mut mr = Mat::<f64>::zeros(k, k);
         matmul(
@@ -1023,6 +1254,36 @@ struct Found {
     extra: Vec<f64>,
 }
 
+/// A Ritz pair known to the iteration: locked (index into the locked vectors) or active
+/// (index into the eigenpairs of the active T), with its theta.
+#[derive(Debug, Clone, Copy)]
+enum Candidate {
+    Locked(usize, f64),
+    Active(usize, f64),
+}
+
+impl Candidate {
+    fn theta(&self) -> f64 {
+        match *self {
+            Self::Locked(_, t) | Self::Active(_, t) => t,
+        }
+    }
+}
+
+/// Ratio of theta above the count-th wanted one beyond which converged pairs are locked out
+/// of the active iteration (see "dominant locking" in `block_lanczos`).
+const DOMINANCE: f64 = 100.0;
+
+/// Relative residual a pair must reach before it is locked.
+const LOCK_TOLERANCE: f64 = 1e-13;
+
+/// At most this many locking restarts per solve.
+const MAX_LOCK_EVENTS: usize = 3;
+
+/// Squared-norm ratio below which `M w` is recomputed after the Gram-Schmidt sweeps rather
+/// than updated (the update loses `eps / sqrt(ratio)` relative accuracy: 1e-14 here).
+const RECOMPUTE_RATIO: f64 = 1e-4;
+
 /// Relative norm below which an orthogonalised column counts as collapsed.
 const COLLAPSE: f64 = 1e-10;
 
@@ -1043,6 +1304,24 @@ fn project_out(w: &mut Mat<f64>, q: MatRef<'_, f64>, p: MatRef<'_, f64>) -> Mat<
     );
     matmul(w.as_mut(), Accum::Add, q, h.as_ref(), -1.0, Par::Seq);
     h
+}
+
+/// Stores `x / norm` in `Q[:, col]` and `mx / norm` in `P[:, col]`.
+fn store_normalised(
+    q: &mut Mat<f64>,
+    p: &mut Mat<f64>,
+    col: usize,
+    x: &[f64],
+    mx: &[f64],
+    norm: f64,
+) {
+    let inv = 1.0 / norm;
+    for (dst, &v) in q.col_as_slice_mut(col).iter_mut().zip(x) {
+        *dst = v * inv;
+    }
+    for (dst, &v) in p.col_as_slice_mut(col).iter_mut().zip(mx) {
+        *dst = v * inv;
+    }
 }
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {

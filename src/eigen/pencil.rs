@@ -43,6 +43,29 @@ pub fn check_symmetric(name: &str, a: SparseMatrix<'_>) -> Result<()> {
         return Err(Error::parameter(name, "has a non-finite entry"));
     }
     let max_abs = a.val().iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    let rows = |j: usize| &a.row_idx()[a.col_range(j)];
+    let vals = |j: usize| &a.val()[a.col_range(j)];
+    let compare = |i: usize, j: usize, aij: f64, aji: f64| -> Result<()> {
+        let tol = SYMMETRY_TOLERANCE * aij.abs().max(aji.abs()) + 1e-14 * max_abs;
+        if (aij - aji).abs() > tol {
+            return Err(asymmetry(name, i, j, aij, aji));
+        }
+        Ok(())
+    };
+    // Fast path (the usual layout): sorted row indices, so each partner is a binary search
+    // away and nothing is allocated.
+    if (0..n).all(|j| rows(j).windows(2).all(|w| w[0] < w[1])) {
+        for j in 0..n {
+            for (&i, &aij) in rows(j).iter().zip(vals(j)) {
+                if i == j {
+                    continue;
+                }
+                let aji = rows(i).binary_search(&j).map_or(0.0, |k| vals(i)[k]);
+                compare(i, j, aij, aji)?;
+            }
+        }
+        return Ok(());
+    }
     let csr = a
         .to_row_major()
         .map_err(|e| Error::analysis(format!("cannot transpose {name}: {e:?}")))?;
@@ -63,20 +86,13 @@ pub fn check_symmetric(name: &str, a: SparseMatrix<'_>) -> Result<()> {
         // Row j of A: v = a_ji.
         let range = rows.row_range(j);
         for (&i, &v) in rows.col_idx()[range.clone()].iter().zip(&rows.val()[range]) {
-            let aij = work[i];
-            let tol = SYMMETRY_TOLERANCE * aij.abs().max(v.abs()) + 1e-14 * max_abs;
-            if (aij - v).abs() > tol {
-                return Err(asymmetry(name, i, j, aij, v));
-            }
+            compare(i, j, work[i], v)?;
             work[i] = 0.0;
         }
         for &i in &touched {
             if work[i] != 0.0 {
-                // a_ij stored but a_ji missing (only possible for a non-zero a_ij).
-                let tol = 1e-14 * max_abs;
-                if work[i].abs() > tol {
-                    return Err(asymmetry(name, i, j, work[i], 0.0));
-                }
+                // a_ij stored but a_ji missing.
+                compare(i, j, work[i], 0.0)?;
             }
             work[i] = 0.0;
             seen[i] = false;
@@ -84,6 +100,83 @@ pub fn check_symmetric(name: &str, a: SparseMatrix<'_>) -> Result<()> {
         touched.clear();
     }
     Ok(())
+}
+
+/// A symmetry check that remembers the pattern it last saw: for a matrix with the same
+/// (sorted, compact) pattern it only compares each value with its transposed partner, found
+/// once. The model-update loop checks matrices with an unchanged pattern hundreds of times.
+#[derive(Debug, Clone, Default)]
+pub struct SymmetryChecker {
+    col_ptr: Vec<usize>,
+    row_idx: Vec<usize>,
+    /// Storage positions of (i, j) and (j, i) for every stored pair with i > j.
+    pairs: Vec<(usize, usize)>,
+    /// Positions of off-diagonal entries whose transposed partner is not stored.
+    lonely: Vec<usize>,
+}
+
+impl SymmetryChecker {
+    /// Same contract as [`check_symmetric`].
+    pub fn check(&mut self, name: &str, a: SparseMatrix<'_>) -> Result<()> {
+        check_square(name, a)?;
+        let compact = a.col_nnz().is_none();
+        let same = compact
+            && a.col_ptr() == self.col_ptr.as_slice()
+            && a.row_idx() == self.row_idx.as_slice();
+        if !same {
+            let sorted = compact
+                && (0..a.ncols())
+                    .all(|j| a.row_idx()[a.col_range(j)].windows(2).all(|w| w[0] < w[1]));
+            if !sorted {
+                self.col_ptr.clear();
+                self.row_idx.clear();
+                self.pairs.clear();
+                self.lonely.clear();
+                return check_symmetric(name, a);
+            }
+            let rows = |j: usize| &a.row_idx()[a.col_range(j)];
+            // Each symmetric pair is compared once, from its lower entry; entries without a
+            // stored partner (in either triangle) are listed separately.
+            let mut pairs = Vec::with_capacity(a.row_idx().len() / 2);
+            let mut lonely = Vec::new();
+            for j in 0..a.ncols() {
+                for (k, &i) in rows(j).iter().enumerate() {
+                    let p = a.col_range(j).start + k;
+                    if i == j {
+                        continue;
+                    }
+                    match rows(i).binary_search(&j) {
+                        Ok(kk) if i > j => pairs.push((p, a.col_range(i).start + kk)),
+                        Ok(_) => {}
+                        Err(_) => lonely.push(p),
+                    }
+                }
+            }
+            self.col_ptr = a.col_ptr().to_vec();
+            self.row_idx = a.row_idx().to_vec();
+            self.pairs = pairs;
+            self.lonely = lonely;
+        }
+        let val = a.val();
+        if val.iter().any(|v| !v.is_finite()) {
+            return Err(Error::parameter(name, "has a non-finite entry"));
+        }
+        let max_abs = val.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+        let column_of = |p: usize| self.col_ptr.partition_point(|&start| start <= p) - 1;
+        for &(p, q) in &self.pairs {
+            let (aij, aji) = (val[p], val[q]);
+            let tol = SYMMETRY_TOLERANCE * aij.abs().max(aji.abs()) + 1e-14 * max_abs;
+            if (aij - aji).abs() > tol {
+                return Err(asymmetry(name, self.row_idx[p], column_of(p), aij, aji));
+            }
+        }
+        for &p in &self.lonely {
+            if val[p].abs() > 1e-14 * max_abs {
+                return Err(asymmetry(name, self.row_idx[p], column_of(p), val[p], 0.0));
+            }
+        }
+        Ok(())
+    }
 }
 
 fn asymmetry(name: &str, i: usize, j: usize, aij: f64, aji: f64) -> Error {
@@ -117,6 +210,9 @@ pub fn check_pencil(stiffness: SparseMatrix<'_>, mass: SparseMatrix<'_>) -> Resu
 
 /// `dst = alpha A x` (or `dst += alpha A x` when `accumulate`) for a symmetric `A` stored with
 /// both triangles.
+///
+/// Columns of `x` are processed four at a time, so each entry of `A` is loaded once per
+/// group (the product is memory bound).
 pub fn sym_matmul(
     mut dst: MatMut<'_, f64>,
     a: SparseMatrix<'_>,
@@ -125,30 +221,203 @@ pub fn sym_matmul(
     accumulate: bool,
 ) {
     let n = a.ncols();
-    debug_assert_eq!(dst.nrows(), n);
-    debug_assert_eq!(x.nrows(), n);
+    assert_eq!(dst.nrows(), n, "sym_matmul: destination rows");
+    assert_eq!(x.nrows(), n, "sym_matmul: operand rows");
+    assert_eq!(dst.ncols(), x.ncols(), "sym_matmul: column counts");
     let col_ptr = a.col_ptr();
     let col_nnz = a.col_nnz();
     let row_idx = a.row_idx();
     let val = a.val();
-    for c in 0..x.ncols() {
-        let xc = x.col(c);
-        let mut dc = dst.rb_mut().col_mut(c);
+    let range = |j: usize| {
+        let start = col_ptr[j];
+        let end = match col_nnz {
+            Some(nnz) => start + nnz[j],
+            None => col_ptr[j + 1],
+        };
+        start..end
+    };
+    if x.ncols() == 1 {
+        // A single vector: a plain gather, no interleaving.
+        let owned;
+        let xs: &[f64] = match x.col(0).try_as_col_major() {
+            Some(col) => col.as_slice(),
+            None => {
+                owned = (0..n).map(|i| x[(i, 0)]).collect::<Vec<f64>>();
+                &owned
+            }
+        };
+        let mut d = dst.rb_mut().col_mut(0);
         for j in 0..n {
-            let start = col_ptr[j];
-            let end = match col_nnz {
-                Some(nnz) => start + nnz[j],
-                None => col_ptr[j + 1],
-            };
             let mut s = 0.0;
-            for p in start..end {
-                s += val[p] * xc[row_idx[p]];
+            for p in range(j) {
+                s += val[p] * xs[row_idx[p]];
             }
             if accumulate {
-                dc[j] += alpha * s;
+                d[j] += alpha * s;
             } else {
-                dc[j] = alpha * s;
+                d[j] = alpha * s;
             }
+        }
+        return;
+    }
+    const W: usize = 4;
+    // The operand columns are interleaved (row i of the group at xi[W i..W i + W]) so that
+    // each gathered row is one cache line.
+    let mut xi = vec![0.0_f64; W * n];
+    let mut out = vec![0.0_f64; W * n];
+    let mut c0 = 0;
+    while c0 < x.ncols() {
+        let width = (x.ncols() - c0).min(W);
+        if width < W {
+            xi.fill(0.0);
+        }
+        for c in 0..width {
+            let col = x.col(c0 + c);
+            for i in 0..n {
+                xi[W * i + c] = col[i];
+            }
+        }
+        for j in 0..n {
+            let mut s = [0.0_f64; W];
+            for p in range(j) {
+                let i = W * row_idx[p];
+                let v = val[p];
+                let xr = &xi[i..i + W];
+                for c in 0..W {
+                    s[c] += v * xr[c];
+                }
+            }
+            out[W * j..W * j + W].copy_from_slice(&s);
+        }
+        for c in 0..width {
+            let mut d = dst.rb_mut().col_mut(c0 + c);
+            for j in 0..n {
+                let v = alpha * out[W * j + c];
+                if accumulate {
+                    d[j] += v;
+                } else {
+                    d[j] = v;
+                }
+            }
+        }
+        c0 += width;
+    }
+}
+
+/// A symmetric matrix stored compactly for repeated products: the strict lower triangle
+/// with 32-bit row indices plus the diagonal. Products read about 40 % of the memory of the
+/// full two-triangle storage, which matters because a sparse product is memory bound and
+/// the Lanczos iteration multiplies by `M` once per basis vector.
+#[derive(Debug, Clone)]
+pub struct CompactSymmetric {
+    n: usize,
+    diagonal: Vec<f64>,
+    col_ptr: Vec<u32>,
+    row_idx: Vec<u32>,
+    val: Vec<f64>,
+}
+
+impl CompactSymmetric {
+    /// Builds the compact copy from a symmetric matrix with both triangles stored (only the
+    /// lower triangle and the diagonal are read). `None` if the dimension or the number of
+    /// entries does not fit 32-bit indices.
+    pub fn from_symmetric(a: SparseMatrix<'_>) -> Option<Self> {
+        let n = a.ncols();
+        if n >= u32::MAX as usize || a.row_idx().len() >= u32::MAX as usize {
+            return None;
+        }
+        let mut diagonal = vec![0.0; n];
+        let mut col_ptr = Vec::with_capacity(n + 1);
+        let mut row_idx = Vec::with_capacity(a.row_idx().len() / 2);
+        let mut val = Vec::with_capacity(a.row_idx().len() / 2);
+        col_ptr.push(0);
+        for (j, dj) in diagonal.iter_mut().enumerate() {
+            let range = a.col_range(j);
+            for (&i, &v) in a.row_idx()[range.clone()].iter().zip(&a.val()[range]) {
+                if i == j {
+                    *dj += v;
+                } else if i > j {
+                    row_idx.push(i as u32);
+                    val.push(v);
+                }
+            }
+            col_ptr.push(row_idx.len() as u32);
+        }
+        Some(Self {
+            n,
+            diagonal,
+            col_ptr,
+            row_idx,
+            val,
+        })
+    }
+
+    /// `dst = alpha A x` (or `dst += alpha A x` when `accumulate`).
+    pub fn matmul(
+        &self,
+        mut dst: MatMut<'_, f64>,
+        x: MatRef<'_, f64>,
+        alpha: f64,
+        accumulate: bool,
+    ) {
+        let n = self.n;
+        assert_eq!(dst.nrows(), n, "CompactSymmetric::matmul: destination rows");
+        assert_eq!(x.nrows(), n, "CompactSymmetric::matmul: operand rows");
+        assert_eq!(
+            dst.ncols(),
+            x.ncols(),
+            "CompactSymmetric::matmul: column counts"
+        );
+        // Four columns at a time, interleaved so that a gathered or scattered row is one
+        // 32-byte chunk (vectorised as a whole).
+        let mut xi = vec![[0.0_f64; 4]; n];
+        let mut yi = vec![[0.0_f64; 4]; n];
+        let mut c0 = 0;
+        while c0 < x.ncols() {
+            let width = (x.ncols() - c0).min(4);
+            for c in 0..width {
+                let col = x.col(c0 + c);
+                for (i, row) in xi.iter_mut().enumerate() {
+                    row[c] = col[i];
+                }
+            }
+            for row in xi.iter_mut() {
+                row[width..].fill(0.0);
+            }
+            for j in 0..n {
+                let xj = xi[j];
+                let d = self.diagonal[j];
+                let mut acc = [d * xj[0], d * xj[1], d * xj[2], d * xj[3]];
+                let (start, end) = (self.col_ptr[j] as usize, self.col_ptr[j + 1] as usize);
+                for (&i, &v) in self.row_idx[start..end].iter().zip(&self.val[start..end]) {
+                    let i = i as usize;
+                    let xr = xi[i];
+                    let yr = &mut yi[i];
+                    for c in 0..4 {
+                        acc[c] += v * xr[c];
+                        yr[c] += v * xj[c];
+                    }
+                }
+                let yj = &mut yi[j];
+                for c in 0..4 {
+                    yj[c] += acc[c];
+                }
+            }
+            for c in 0..width {
+                let mut d = dst.rb_mut().col_mut(c0 + c);
+                for (j, row) in yi.iter().enumerate() {
+                    let v = alpha * row[c];
+                    if accumulate {
+                        d[j] += v;
+                    } else {
+                        d[j] = v;
+                    }
+                }
+            }
+            for row in yi.iter_mut() {
+                *row = [0.0; 4];
+            }
+            c0 += width;
         }
     }
 }
@@ -227,6 +496,39 @@ mod tests {
     }
 
     #[test]
+    fn unsorted_storage_is_checked_too() {
+        use faer::sparse::SymbolicSparseColMat;
+        // Column 0 lists rows (1, 0), column 1 lists rows (1, 0): unsorted.
+        let sym =
+            SymbolicSparseColMat::new_unsorted_checked(2, 2, vec![0, 2, 4], None, vec![1, 0, 1, 0]);
+        let good = SparseColMat::new(sym.clone(), vec![-1.0, 2.0, 3.0, -1.0]);
+        check_symmetric("a", good.as_ref()).unwrap();
+        let bad = SparseColMat::new(sym, vec![-1.0, 2.0, 3.0, -1.5]);
+        let e = check_symmetric("a", bad.as_ref()).unwrap_err();
+        assert!(e.to_string().contains("not symmetric"), "{e}");
+    }
+
+    #[test]
+    fn cached_checker_agrees_with_the_plain_check() {
+        let mut checker = SymmetryChecker::default();
+        let a = matrix(3, &[(0, 0, 2.0), (1, 0, -1.0), (0, 1, -1.0), (2, 2, 1.0)]);
+        checker.check("a", a.as_ref()).unwrap();
+        checker.check("a", a.as_ref()).unwrap();
+        // Same pattern, asymmetric values: caught through the cached partners.
+        let vals: Vec<f64> = a
+            .val()
+            .iter()
+            .enumerate()
+            .map(|(k, v)| if k == 1 { 5.0 } else { *v })
+            .collect();
+        let b = SparseColMat::new(a.symbolic().to_owned().unwrap(), vals);
+        assert!(checker.check("b", b.as_ref()).is_err());
+        // A different pattern with a missing partner.
+        let c = matrix(3, &[(0, 0, 2.0), (1, 0, -1.0), (2, 2, 1.0)]);
+        assert!(checker.check("c", c.as_ref()).is_err());
+    }
+
+    #[test]
     fn unequal_values_are_rejected() {
         let a = matrix(2, &[(0, 0, 2.0), (1, 0, -1.0), (0, 1, -1.1), (1, 1, 1.0)]);
         assert!(check_symmetric("a", a.as_ref()).is_err());
@@ -266,6 +568,35 @@ mod tests {
         let y = sym_matvec(a.as_ref(), &[1.0, 2.0, 3.0]);
         assert_eq!(y, vec![6.0, -5.0, 5.0]);
         assert_eq!(norm_inf(a.as_ref()), 5.0);
+    }
+
+    #[test]
+    fn compact_product_matches_the_full_one() {
+        let a = matrix(
+            4,
+            &[
+                (0, 0, 4.0),
+                (1, 0, 1.0),
+                (0, 1, 1.0),
+                (3, 0, 0.5),
+                (0, 3, 0.5),
+                (2, 1, -2.0),
+                (1, 2, -2.0),
+                (2, 2, 3.0),
+                (3, 3, 1.5),
+            ],
+        );
+        let x = Mat::from_fn(4, 6, |i, j| (i * 3 + j) as f64 - 4.0);
+        let mut full = Mat::<f64>::zeros(4, 6);
+        sym_matmul(full.as_mut(), a.as_ref(), x.as_ref(), 2.0, false);
+        let compact = CompactSymmetric::from_symmetric(a.as_ref()).unwrap();
+        let mut y = Mat::<f64>::from_fn(4, 6, |_, _| 1.0);
+        compact.matmul(y.as_mut(), x.as_ref(), 2.0, true);
+        for j in 0..6 {
+            for i in 0..4 {
+                assert_eq!(y[(i, j)], full[(i, j)] + 1.0);
+            }
+        }
     }
 
     #[test]
