@@ -1,0 +1,1125 @@
+//! Sparse assembly of the global stiffness and mass matrices.
+//!
+//! Plan once, fill many (the faer idea, see the crate notes): [`System::build`] numbers the
+//! equations, eliminates fixed, unused and rigidly coupled DOFs, fixes the sparsity pattern
+//! (both triangles, full diagonal, shared by K and M so `K - sigma M` needs no union), and
+//! stores one value array per *parameter group*. Because every model parameter enters
+//! linearly (see [`crate::fe::parameters`]),
+//!
+//! ```text
+//! K(p) = K_0 + sum_i p_i K_i,      M(p) = M_0 + sum_i p_i M_i,
+//! ```
+//!
+//! so re-assembling after a parameter change is a weighted sum of value arrays on a fixed
+//! pattern, and `dK/dp_i = K_i` is exact and free. The matrices are
+//! `faer::sparse::SparseColMat<usize, f64>`, symmetric with both triangles stored.
+
+use std::collections::HashMap;
+
+use faer::sparse::{SparseColMat, SymbolicSparseColMat};
+use nalgebra::{DMatrix, Vector3};
+
+use crate::error::{Error, Result};
+use crate::fe::dof::{Component, DofMap, DofStatus};
+use crate::fe::element::{BarElement, BarMass, BeamElement};
+use crate::fe::model::{ElementType, Model, ModelError, NodeId, parse_dofs};
+use crate::fe::parameters::{ScaleTarget, Value};
+
+/// Options of [`System::build`].
+#[derive(Debug, Clone, Default)]
+pub struct AssemblyOptions {
+    /// Groups to leave out: every element, point mass, spring, support and remote point whose
+    /// `group` is listed (`gondolas` removes the gondola masses, a support group gives the
+    /// free structure).
+    pub exclude_groups: Vec<String>,
+}
+
+impl AssemblyOptions {
+    /// Options excluding the given groups.
+    pub fn excluding<S: AsRef<str>>(groups: &[S]) -> Self {
+        Self {
+            exclude_groups: groups.iter().map(|g| g.as_ref().to_string()).collect(),
+        }
+    }
+}
+
+/// A rigid-body motion, for participation factors, effective masses and gravity loads.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum RigidBodyMotion {
+    /// Unit translation along the (normalised) direction.
+    Translation([f64; 3]),
+    /// Unit rotation (1 rad) about the (normalised) axis through `point_m`.
+    Rotation {
+        /// Axis direction.
+        axis: [f64; 3],
+        /// A point on the axis, m.
+        point_m: [f64; 3],
+    },
+}
+
+/// A parameter as the assembled system sees it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SystemParameter {
+    /// Name.
+    pub name: String,
+    /// Current value.
+    pub value: f64,
+    /// True if the value was `inf` at build time: the DOFs it supports are eliminated and the
+    /// value cannot change without rebuilding the system.
+    pub rigid: bool,
+    /// True if some stiffness depends on it.
+    pub in_stiffness: bool,
+    /// True if some mass depends on it.
+    pub in_mass: bool,
+}
+
+/// Counts describing an assembled system.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+pub struct SystemStats {
+    /// Nodes in the model.
+    pub nodes: usize,
+    /// Nominal DOF count, 6 per node (what ANSYS reports for a beam model).
+    pub nominal_dofs: usize,
+    /// Beam elements assembled.
+    pub beams: usize,
+    /// Bar elements assembled.
+    pub bars: usize,
+    /// Point masses assembled.
+    pub point_masses: usize,
+    /// Springs assembled.
+    pub springs: usize,
+    /// Remote points (rigid couplings) applied.
+    pub remote_points: usize,
+    /// Independent equations after elimination.
+    pub equations: usize,
+    /// DOFs fixed by supports or rigid springs.
+    pub fixed_dofs: usize,
+    /// DOFs nothing gives stiffness to (rotations of bar-only nodes, unconnected nodes).
+    pub unused_dofs: usize,
+    /// DOFs eliminated by rigid couplings.
+    pub slave_dofs: usize,
+    /// Stored entries of each matrix (both triangles).
+    pub nonzeros: usize,
+}
+
+#[derive(Debug, Clone)]
+struct Group {
+    parameter: Option<usize>,
+    stiffness: Vec<f64>,
+    mass: Vec<f64>,
+}
+
+/// The assembled model: equation numbering, sparsity pattern and parameter groups.
+#[derive(Debug, Clone)]
+pub struct System {
+    dofs: DofMap,
+    node_ids: Vec<NodeId>,
+    coordinates_m: Vec<[f64; 3]>,
+    symbolic: SymbolicSparseColMat<usize>,
+    groups: Vec<Group>,
+    parameters: Vec<SystemParameter>,
+    stats: SystemStats,
+    structural_mass_kg: f64,
+    warnings: Vec<String>,
+}
+
+/// One contribution to a global matrix before mapping through the DOF rows.
+struct Contribution {
+    /// Physical DOFs `6 * node + component`.
+    dofs: Vec<usize>,
+    /// Dense symmetric block on those DOFs (row-major).
+    values: Vec<f64>,
+    /// Parameter whose value multiplies the block (`None`: constant).
+    parameter: Option<usize>,
+    /// Stiffness (false) or mass (true).
+    is_mass: bool,
+}
+
+fn item_error(list: &'static str, index: usize, field: &str, e: Error) -> Error {
+    let message = match e {
+        Error::InvalidParameter { name, message } => format!("{name}: {message}"),
+        other => other.to_string(),
+    };
+    ModelError::new(list, index, field, message).into_error()
+}
+
+impl System {
+    /// Numbers the equations and assembles the parameter groups of `model`.
+    pub fn build(model: &Model, options: &AssemblyOptions) -> Result<Self> {
+        model.check()?;
+        let known = model.groups();
+        for g in &options.exclude_groups {
+            if !known.contains(g) {
+                return Err(Error::parameter(
+                    "exclude_groups",
+                    format!(
+                        "the model has no group `{g}`; its groups are: {}",
+                        known.iter().cloned().collect::<Vec<_>>().join(", ")
+                    ),
+                ));
+            }
+        }
+        let excluded = |g: &Option<String>| {
+            g.as_ref()
+                .is_some_and(|g| options.exclude_groups.iter().any(|x| x == g))
+        };
+        let index = model.node_index_map();
+        let n_nodes = model.nodes.len();
+        let coords: Vec<[f64; 3]> = model.nodes.iter().map(|n| n.xyz_m).collect();
+        let param_values: Vec<f64> = model.parameters.iter().map(|p| p.value).collect();
+        // Resolved value of a `Value`: (parameter, factor, numeric value now).
+        let resolve = |v: &Value| -> (Option<usize>, f64, f64) {
+            match v.parameter() {
+                None => (None, v.factor(), v.factor()),
+                Some(name) => {
+                    // Validated above: the parameter exists.
+                    let i = model.parameter_index(name).unwrap_or(usize::MAX);
+                    let value = param_values.get(i).copied().unwrap_or(f64::NAN);
+                    (Some(i), v.factor(), v.factor() * value)
+                }
+            }
+        };
+        let scale_of = |group: &Option<String>, target: ScaleTarget| -> Option<usize> {
+            let g = group.as_ref()?;
+            model
+                .parameters
+                .iter()
+                .position(|p| p.scales == Some(target) && p.groups.iter().any(|x| x == g))
+        };
+
+        // 1. Which DOFs something gives stiffness to, which are fixed, which are slaves.
+        let mut active = vec![[false; 6]; n_nodes];
+        let mut fixed = vec![[false; 6]; n_nodes];
+        let mut stats = SystemStats {
+            nodes: n_nodes,
+            nominal_dofs: 6 * n_nodes,
+            ..SystemStats::default()
+        };
+        for e in model.elements.iter().filter(|e| !excluded(&e.group)) {
+            let comps = match e.kind {
+                ElementType::Beam => 6,
+                ElementType::Bar => 3,
+            };
+            for id in e.nodes {
+                for a in active[index[&id]].iter_mut().take(comps) {
+                    *a = true;
+                }
+            }
+        }
+        let mut rigid_params = vec![false; model.parameters.len()];
+        for (si, s) in model.springs.iter().enumerate() {
+            if excluded(&s.group) {
+                continue;
+            }
+            for (c, v) in s.components().iter().enumerate() {
+                let Some(v) = v else { continue };
+                let (p, _, value) = resolve(v);
+                if value.is_infinite() {
+                    if s.nodes.len() != 1 {
+                        return Err(ModelError::new(
+                            "springs",
+                            si,
+                            Component::ALL[c].name(),
+                            "an infinite (rigid) stiffness is only allowed for springs to ground",
+                        )
+                        .into_error());
+                    }
+                    fixed[index[&s.nodes[0]]][c] = true;
+                    if let Some(p) = p {
+                        rigid_params[p] = true;
+                    }
+                } else if value != 0.0 || p.is_some() {
+                    for id in &s.nodes {
+                        active[index[id]][c] = true;
+                    }
+                }
+            }
+        }
+        for (si, s) in model.supports.iter().enumerate() {
+            if excluded(&s.group) {
+                continue;
+            }
+            let comps = parse_dofs(&s.dofs)
+                .map_err(|m| ModelError::new("supports", si, "dofs", m).into_error())?;
+            for c in comps {
+                fixed[index[&s.node]][c.index()] = true;
+            }
+        }
+        // Rigid-parameter uses other than springs to ground were rejected by validation
+        // (point masses) or just above (node-to-node springs).
+        let mut slave_of: Vec<Option<usize>> = vec![None; n_nodes];
+        for (ri, r) in model.remote_points.iter().enumerate() {
+            if excluded(&r.group) {
+                continue;
+            }
+            stats.remote_points += 1;
+            active[index[&r.node]] = [true; 6];
+            for s in &r.slaves {
+                let si = index[s];
+                if let Some(other) = slave_of[si] {
+                    return Err(ModelError::new(
+                        "remote_points",
+                        ri,
+                        "slaves",
+                        format!(
+                            "node {s} is already coupled to remote point `{}`",
+                            model.remote_points[other].name
+                        ),
+                    )
+                    .into_error());
+                }
+                if fixed[si].iter().any(|f| *f) {
+                    return Err(ModelError::new(
+                        "remote_points",
+                        ri,
+                        "slaves",
+                        format!(
+                            "node {s} has a support or rigid spring; put it on the remote point's node instead"
+                        ),
+                    )
+                    .into_error());
+                }
+                slave_of[si] = Some(ri);
+            }
+        }
+
+        // 2. Equation numbers, in node order.
+        let mut status = vec![[DofStatus::Unused; 6]; n_nodes];
+        let mut next = 0;
+        for n in 0..n_nodes {
+            for c in 0..6 {
+                status[n][c] = if slave_of[n].is_some() {
+                    DofStatus::Slave
+                } else if fixed[n][c] {
+                    DofStatus::Fixed
+                } else if active[n][c] {
+                    next += 1;
+                    DofStatus::Free(next - 1)
+                } else {
+                    DofStatus::Unused
+                };
+            }
+        }
+
+        // 3. Rows: free DOFs map to themselves, slaves to the rigid combination of their
+        // master's rows (resolved through chains of remote points).
+        let mut rows: Vec<Vec<(usize, f64)>> = vec![Vec::new(); 6 * n_nodes];
+        let mut done = vec![true; n_nodes];
+        for n in 0..n_nodes {
+            if slave_of[n].is_some() {
+                done[n] = false;
+            }
+            for c in 0..6 {
+                if let DofStatus::Free(eq) = status[n][c] {
+                    rows[6 * n + c] = vec![(eq, 1.0)];
+                }
+            }
+        }
+        let mut pending: Vec<usize> = (0..model.remote_points.len())
+            .filter(|&r| !excluded(&model.remote_points[r].group))
+            .collect();
+        while !pending.is_empty() {
+            let before = pending.len();
+            pending.retain(|&ri| {
+                let r = &model.remote_points[ri];
+                let m = index[&r.node];
+                if !done[m] {
+                    return true;
+                }
+                let master: Vec<Vec<(usize, f64)>> =
+                    (0..6).map(|c| rows[6 * m + c].clone()).collect();
+                for s in &r.slaves {
+                    let si = index[s];
+                    let d = [
+                        coords[si][0] - coords[m][0],
+                        coords[si][1] - coords[m][1],
+                        coords[si][2] - coords[m][2],
+                    ];
+                    // u_s = u_m + theta_m x d; theta_s = theta_m.
+                    let combos: [Vec<(usize, f64)>; 3] = [
+                        vec![(0, 1.0), (4, d[2]), (5, -d[1])],
+                        vec![(1, 1.0), (5, d[0]), (3, -d[2])],
+                        vec![(2, 1.0), (3, d[1]), (4, -d[0])],
+                    ];
+                    for (c, combo) in combos.iter().enumerate() {
+                        rows[6 * si + c] = combine(&master, combo);
+                    }
+                    for c in 3..6 {
+                        rows[6 * si + c] = master[c].clone();
+                    }
+                    done[si] = true;
+                }
+                false
+            });
+            if pending.len() == before {
+                let names: Vec<&str> = pending
+                    .iter()
+                    .map(|&r| model.remote_points[r].name.as_str())
+                    .collect();
+                return Err(Error::parameter(
+                    "remote_points",
+                    format!(
+                        "the rigid couplings {} form a cycle (a remote point depends on itself)",
+                        names.join(", ")
+                    ),
+                ));
+            }
+        }
+        let dofs = DofMap::new(status, rows);
+
+        // 4. Element, spring and mass contributions.
+        let mut contributions = Vec::new();
+        let mut warnings = Vec::new();
+        let mut structural_mass_kg = 0.0;
+        for (ei, e) in model.elements.iter().enumerate() {
+            if excluded(&e.group) {
+                continue;
+            }
+            let (a, b) = (index[&e.nodes[0]], index[&e.nodes[1]]);
+            // Validated: the section and material exist.
+            let section = model
+                .sections
+                .iter()
+                .find(|s| s.name == e.section)
+                .ok_or_else(|| Error::parameter("section", "unknown"))?;
+            let material = model
+                .materials
+                .iter()
+                .find(|s| s.name == e.material)
+                .ok_or_else(|| Error::parameter("material", "unknown"))?;
+            let props = section
+                .properties()
+                .map_err(|err| item_error("elements", ei, "section", err))?;
+            let start = Vector3::from(coords[a]);
+            let end = Vector3::from(coords[b]);
+            structural_mass_kg += material.density_kg_m3 * props.area_m2 * (end - start).norm();
+            let (node_dofs, k, m): (Vec<usize>, Vec<f64>, Vec<f64>) = match e.kind {
+                ElementType::Beam => {
+                    stats.beams += 1;
+                    let beam = BeamElement {
+                        start_m: start,
+                        end_m: end,
+                        orientation: Vector3::from(e.orientation.unwrap_or([0.0, 0.0, 1.0])),
+                        section: props,
+                        material: material.clone(),
+                        theory: e.theory.unwrap_or(model.beam_theory),
+                    };
+                    let (k, m) = beam
+                        .global_matrices()
+                        .map_err(|err| item_error("elements", ei, "orientation", err))?;
+                    let d = (0..6).map(|c| 6 * a + c).chain((0..6).map(|c| 6 * b + c));
+                    (
+                        d.collect(),
+                        k.transpose().iter().copied().collect(),
+                        m.transpose().iter().copied().collect(),
+                    )
+                }
+                ElementType::Bar => {
+                    stats.bars += 1;
+                    let bar = BarElement {
+                        start_m: start,
+                        end_m: end,
+                        area_m2: props.area_m2,
+                        material: material.clone(),
+                        mass: e.mass.unwrap_or(BarMass::Consistent),
+                    };
+                    let (k, m) = bar
+                        .global_matrices()
+                        .map_err(|err| item_error("elements", ei, "nodes", err))?;
+                    let d = (0..3).map(|c| 6 * a + c).chain((0..3).map(|c| 6 * b + c));
+                    (
+                        d.collect(),
+                        k.transpose().iter().copied().collect(),
+                        m.transpose().iter().copied().collect(),
+                    )
+                }
+            };
+            contributions.push(Contribution {
+                dofs: node_dofs.clone(),
+                values: k,
+                parameter: scale_of(&e.group, ScaleTarget::Stiffness),
+                is_mass: false,
+            });
+            contributions.push(Contribution {
+                dofs: node_dofs,
+                values: m,
+                parameter: scale_of(&e.group, ScaleTarget::Mass),
+                is_mass: true,
+            });
+        }
+        for s in model.springs.iter().filter(|s| !excluded(&s.group)) {
+            stats.springs += 1;
+            for (c, v) in s.components().iter().enumerate() {
+                let Some(v) = v else { continue };
+                let (p, factor, value) = resolve(v);
+                if value.is_infinite() || (value == 0.0 && p.is_none()) {
+                    continue;
+                }
+                let (dofs_s, values) = if s.nodes.len() == 1 {
+                    (vec![6 * index[&s.nodes[0]] + c], vec![factor])
+                } else {
+                    (
+                        vec![6 * index[&s.nodes[0]] + c, 6 * index[&s.nodes[1]] + c],
+                        vec![factor, -factor, -factor, factor],
+                    )
+                };
+                contributions.push(Contribution {
+                    dofs: dofs_s,
+                    values,
+                    parameter: p,
+                    is_mass: false,
+                });
+            }
+        }
+        for m in model.point_masses.iter().filter(|m| !excluded(&m.group)) {
+            stats.point_masses += 1;
+            let n = index[&m.node];
+            let (p, factor, value) = resolve(&m.mass_kg);
+            if value > 0.0 || p.is_some() {
+                for c in 0..3 {
+                    if dofs.row(n, Component::ALL[c]).is_empty()
+                        && dofs.status(n, Component::ALL[c]) == DofStatus::Unused
+                    {
+                        warnings.push(format!(
+                            "point mass on node {}: no element or spring connects its {} DOF, that part of the mass is ignored",
+                            m.node,
+                            Component::ALL[c].name()
+                        ));
+                    }
+                    contributions.push(Contribution {
+                        dofs: vec![6 * n + c],
+                        values: vec![factor],
+                        parameter: p,
+                        is_mass: true,
+                    });
+                }
+            }
+            if let Some(j) = m.inertia_kg_m2 {
+                for c in 0..3 {
+                    if j[c] == 0.0 {
+                        continue;
+                    }
+                    if dofs.status(n, Component::ALL[3 + c]) == DofStatus::Unused {
+                        warnings.push(format!(
+                            "point mass on node {}: its rotation {} is unused (no beam or rotational spring), the rotary inertia is ignored",
+                            m.node,
+                            Component::ALL[3 + c].name()
+                        ));
+                    }
+                    contributions.push(Contribution {
+                        dofs: vec![6 * n + 3 + c],
+                        values: vec![j[c]],
+                        parameter: None,
+                        is_mass: true,
+                    });
+                }
+            }
+        }
+
+        // 5. Map through the rows into (row, col, value) per group.
+        let neq = dofs.equation_count();
+        let mut group_of: HashMap<Option<usize>, usize> = HashMap::new();
+        group_of.insert(None, 0);
+        let mut group_params = vec![None];
+        let mut triplets: Vec<(u32, u32, u32, f64)> = Vec::new();
+        let mut columns: Vec<Vec<u32>> = (0..neq).map(|i| vec![i as u32]).collect();
+        for c in &contributions {
+            let g = *group_of.entry(c.parameter).or_insert_with(|| {
+                group_params.push(c.parameter);
+                group_params.len() - 1
+            });
+            let slot = (2 * g + usize::from(c.is_mass)) as u32;
+            let n = c.dofs.len();
+            for i in 0..n {
+                let ri = dofs_row(&dofs, c.dofs[i]);
+                if ri.is_empty() {
+                    continue;
+                }
+                for j in 0..n {
+                    let v = c.values[i * n + j];
+                    if v == 0.0 {
+                        continue;
+                    }
+                    let rj = dofs_row(&dofs, c.dofs[j]);
+                    for &(a, wa) in ri {
+                        for &(b, wb) in rj {
+                            triplets.push((a as u32, b as u32, slot, wa * wb * v));
+                            columns[b].push(a as u32);
+                            columns[a].push(b as u32);
+                        }
+                    }
+                }
+            }
+        }
+
+        // 6. Pattern (both triangles, sorted rows, full diagonal) and group values.
+        let mut col_ptr = Vec::with_capacity(neq + 1);
+        let mut row_idx = Vec::new();
+        col_ptr.push(0usize);
+        for col in &mut columns {
+            col.sort_unstable();
+            col.dedup();
+            row_idx.extend(col.iter().map(|&r| r as usize));
+            col_ptr.push(row_idx.len());
+        }
+        drop(columns);
+        let nnz = row_idx.len();
+        let mut groups: Vec<Group> = group_params
+            .iter()
+            .map(|&parameter| Group {
+                parameter,
+                stiffness: vec![0.0; nnz],
+                mass: vec![0.0; nnz],
+            })
+            .collect();
+        for &(a, b, slot, v) in &triplets {
+            let (start, end) = (col_ptr[b as usize], col_ptr[b as usize + 1]);
+            let pos = start
+                + row_idx[start..end]
+                    .binary_search(&(a as usize))
+                    .map_err(|_| Error::analysis("internal: assembly entry outside the pattern"))?;
+            let g = &mut groups[(slot / 2) as usize];
+            if slot % 2 == 0 {
+                g.stiffness[pos] += v;
+            } else {
+                g.mass[pos] += v;
+            }
+        }
+        let symbolic = SymbolicSparseColMat::new_checked(neq, neq, col_ptr, None, row_idx);
+        let (_, n_fixed, n_unused, n_slave) = dofs.counts();
+        stats.equations = neq;
+        stats.fixed_dofs = n_fixed;
+        stats.unused_dofs = n_unused;
+        stats.slave_dofs = n_slave;
+        stats.nonzeros = nnz;
+        let parameters = model
+            .parameters
+            .iter()
+            .enumerate()
+            .map(|(i, p)| SystemParameter {
+                name: p.name.clone(),
+                value: p.value,
+                rigid: rigid_params[i],
+                in_stiffness: groups
+                    .iter()
+                    .any(|g| g.parameter == Some(i) && g.stiffness.iter().any(|v| *v != 0.0)),
+                in_mass: groups
+                    .iter()
+                    .any(|g| g.parameter == Some(i) && g.mass.iter().any(|v| *v != 0.0)),
+            })
+            .collect();
+        Ok(Self {
+            dofs,
+            node_ids: model.nodes.iter().map(|n| n.id).collect(),
+            coordinates_m: coords,
+            symbolic,
+            groups,
+            parameters,
+            stats,
+            structural_mass_kg,
+            warnings,
+        })
+    }
+
+    /// Number of equations.
+    pub fn equation_count(&self) -> usize {
+        self.dofs.equation_count()
+    }
+
+    /// The DOF map.
+    pub fn dofs(&self) -> &DofMap {
+        &self.dofs
+    }
+
+    /// Counts.
+    pub fn stats(&self) -> SystemStats {
+        self.stats
+    }
+
+    /// Warnings from the assembly (ignored masses and similar).
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
+    }
+
+    /// Mass of the assembled beams and bars, kg.
+    pub fn structural_mass_kg(&self) -> f64 {
+        self.structural_mass_kg
+    }
+
+    /// Node ids in node-index order.
+    pub fn node_ids(&self) -> &[NodeId] {
+        &self.node_ids
+    }
+
+    /// Node coordinates in node-index order, m.
+    pub fn coordinates_m(&self) -> &[[f64; 3]] {
+        &self.coordinates_m
+    }
+
+    /// Index of the node with id `id`.
+    pub fn node_index(&self, id: NodeId) -> Option<usize> {
+        self.node_ids.iter().position(|&n| n == id)
+    }
+
+    /// The shared sparsity pattern of K and M.
+    pub fn pattern(&self) -> &SymbolicSparseColMat<usize> {
+        &self.symbolic
+    }
+
+    /// The parameters and their current values.
+    pub fn parameters(&self) -> &[SystemParameter] {
+        &self.parameters
+    }
+
+    /// Current value of parameter `name`.
+    pub fn parameter_value(&self, name: &str) -> Option<f64> {
+        self.parameters
+            .iter()
+            .find(|p| p.name == name)
+            .map(|p| p.value)
+    }
+
+    fn parameter_position(&self, name: &str) -> Result<usize> {
+        self.parameters
+            .iter()
+            .position(|p| p.name == name)
+            .ok_or_else(|| {
+                Error::parameter(
+                    name,
+                    format!(
+                        "no such model parameter; the model has: {}",
+                        self.parameters
+                            .iter()
+                            .map(|p| p.name.as_str())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                )
+            })
+    }
+
+    /// Changes a parameter value; the next [`System::stiffness`] / [`System::mass`] use it.
+    /// Rigid (`inf`) parameters cannot change: rebuild the system from a model with a finite
+    /// value instead (the DOF numbering differs).
+    pub fn set_parameter(&mut self, name: &str, value: f64) -> Result<()> {
+        let i = self.parameter_position(name)?;
+        if self.parameters[i].rigid {
+            return Err(Error::parameter(
+                name,
+                "was inf (rigid) when the system was built, so its DOFs are eliminated; rebuild the system with a finite value",
+            ));
+        }
+        if !(value.is_finite() && value >= 0.0) {
+            return Err(Error::parameter(
+                name,
+                format!("must be finite and >= 0, got {value}"),
+            ));
+        }
+        self.parameters[i].value = value;
+        Ok(())
+    }
+
+    fn weight(&self, g: &Group) -> f64 {
+        g.parameter.map_or(1.0, |p| self.parameters[p].value)
+    }
+
+    /// Writes the current stiffness values (in pattern order) into `out`.
+    pub fn fill_stiffness(&self, out: &mut [f64]) {
+        self.fill(out, false);
+    }
+
+    /// Writes the current mass values (in pattern order) into `out`.
+    pub fn fill_mass(&self, out: &mut [f64]) {
+        self.fill(out, true);
+    }
+
+    fn fill(&self, out: &mut [f64], mass: bool) {
+        out.iter_mut().for_each(|v| *v = 0.0);
+        for g in &self.groups {
+            let w = self.weight(g);
+            let src = if mass { &g.mass } else { &g.stiffness };
+            if w == 0.0 {
+                continue;
+            }
+            for (o, v) in out.iter_mut().zip(src) {
+                *o += w * v;
+            }
+        }
+    }
+
+    /// The stiffness matrix K for the current parameter values.
+    pub fn stiffness(&self) -> SparseColMat<usize, f64> {
+        let mut v = vec![0.0; self.stats.nonzeros];
+        self.fill_stiffness(&mut v);
+        SparseColMat::new(self.symbolic.clone(), v)
+    }
+
+    /// The mass matrix M for the current parameter values.
+    pub fn mass(&self) -> SparseColMat<usize, f64> {
+        let mut v = vec![0.0; self.stats.nonzeros];
+        self.fill_mass(&mut v);
+        SparseColMat::new(self.symbolic.clone(), v)
+    }
+
+    /// dK/dp for parameter `name` (exact: K is linear in every parameter).
+    pub fn stiffness_derivative(&self, name: &str) -> Result<SparseColMat<usize, f64>> {
+        self.derivative(name, false)
+    }
+
+    /// dM/dp for parameter `name`.
+    pub fn mass_derivative(&self, name: &str) -> Result<SparseColMat<usize, f64>> {
+        self.derivative(name, true)
+    }
+
+    fn derivative(&self, name: &str, mass: bool) -> Result<SparseColMat<usize, f64>> {
+        let i = self.parameter_position(name)?;
+        if self.parameters[i].rigid {
+            return Err(Error::parameter(
+                name,
+                "is inf (rigid): its derivative is not defined",
+            ));
+        }
+        let mut v = vec![0.0; self.stats.nonzeros];
+        for g in self.groups.iter().filter(|g| g.parameter == Some(i)) {
+            let src = if mass { &g.mass } else { &g.stiffness };
+            for (o, s) in v.iter_mut().zip(src) {
+                *o += s;
+            }
+        }
+        Ok(SparseColMat::new(self.symbolic.clone(), v))
+    }
+
+    /// The equation vector of a rigid-body motion. For a supported structure the components
+    /// at fixed DOFs are simply absent, which is what participation factors need.
+    pub fn rigid_body_vector(&self, motion: RigidBodyMotion) -> Vec<f64> {
+        let mut r = vec![0.0; self.equation_count()];
+        for (eq, v) in r.iter_mut().enumerate() {
+            let (n, c) = self.dofs.dof_of_equation(eq);
+            let x = Vector3::from(self.coordinates_m[n]);
+            *v = match motion {
+                RigidBodyMotion::Translation(d) => {
+                    let d = Vector3::from(d).normalize();
+                    if c.is_rotation() { 0.0 } else { d[c.index()] }
+                }
+                RigidBodyMotion::Rotation { axis, point_m } => {
+                    let a = Vector3::from(axis).normalize();
+                    if c.is_rotation() {
+                        a[c.index() - 3]
+                    } else {
+                        a.cross(&(x - Vector3::from(point_m)))[c.index()]
+                    }
+                }
+            };
+        }
+        r
+    }
+
+    /// The gravity load vector `f = M a` for the acceleration `g_m_s2` (N, N m).
+    pub fn gravity_load(&self, g_m_s2: [f64; 3]) -> Vec<f64> {
+        let norm = Vector3::from(g_m_s2).norm();
+        if norm == 0.0 {
+            return vec![0.0; self.equation_count()];
+        }
+        let r: Vec<f64> = self
+            .rigid_body_vector(RigidBodyMotion::Translation(g_m_s2))
+            .into_iter()
+            .map(|v| v * norm)
+            .collect();
+        sym_matvec(&self.mass(), &r)
+    }
+
+    /// Physical displacements (6 per node, node-index order) from an equation vector.
+    pub fn expand(&self, q: &[f64]) -> Vec<[f64; 6]> {
+        (0..self.dofs.node_count())
+            .map(|n| self.dofs.node_values(n, q))
+            .collect()
+    }
+}
+
+fn dofs_row(dofs: &DofMap, physical: usize) -> &[(usize, f64)] {
+    dofs.row(physical / 6, Component::ALL[physical % 6])
+}
+
+/// Combines master rows: `sum_k w_k rows[c_k]`, merging equal equations.
+fn combine(rows: &[Vec<(usize, f64)>], combo: &[(usize, f64)]) -> Vec<(usize, f64)> {
+    let mut out: Vec<(usize, f64)> = Vec::new();
+    for &(c, w) in combo {
+        if w == 0.0 {
+            continue;
+        }
+        for &(eq, v) in &rows[c] {
+            match out.iter_mut().find(|(e, _)| *e == eq) {
+                Some(entry) => entry.1 += w * v,
+                None => out.push((eq, w * v)),
+            }
+        }
+    }
+    out.retain(|(_, v)| *v != 0.0);
+    out
+}
+
+/// `y = A x` for a sparse matrix stored with both triangles.
+pub fn sym_matvec(a: &SparseColMat<usize, f64>, x: &[f64]) -> Vec<f64> {
+    let mut y = vec![0.0; a.nrows()];
+    let (sym, val) = a.parts();
+    let col_ptr = sym.col_ptr();
+    let row_idx = sym.row_idx();
+    for (j, &xj) in x.iter().enumerate().take(a.ncols()) {
+        if xj == 0.0 {
+            continue;
+        }
+        for p in col_ptr[j]..col_ptr[j + 1] {
+            y[row_idx[p]] += val[p] * xj;
+        }
+    }
+    y
+}
+
+/// Converts a sparse matrix to a dense nalgebra matrix (for small models and tests).
+pub fn to_dense(a: &SparseColMat<usize, f64>) -> DMatrix<f64> {
+    let mut d = DMatrix::zeros(a.nrows(), a.ncols());
+    let (sym, val) = a.parts();
+    for j in 0..a.ncols() {
+        for p in sym.col_ptr()[j]..sym.col_ptr()[j + 1] {
+            d[(sym.row_idx()[p], j)] += val[p];
+        }
+    }
+    d
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fe::material::Material;
+    use crate::fe::model::{Element, Node, PointMass, RemotePoint, Spring, Support};
+    use crate::fe::parameters::Parameter;
+    use crate::fe::section::{Section, SectionShape};
+
+    fn base() -> Model {
+        let mut m = Model::new("test");
+        m.materials.push(Material::steel("steel"));
+        m.sections.push(Section {
+            name: "rod".into(),
+            shape: SectionShape::SolidRound { diameter_m: 0.02 },
+        });
+        for (id, x) in [(1, 0.0), (2, 1.0), (3, 2.0)] {
+            m.nodes.push(Node {
+                id,
+                xyz_m: [x, 0.0, 0.0],
+                name: None,
+            });
+        }
+        m
+    }
+
+    fn beam(a: NodeId, b: NodeId) -> Element {
+        Element {
+            kind: ElementType::Beam,
+            nodes: [a, b],
+            section: "rod".into(),
+            material: "steel".into(),
+            orientation: Some([0.0, 0.0, 1.0]),
+            theory: None,
+            mass: None,
+            group: None,
+        }
+    }
+
+    #[test]
+    fn bar_only_nodes_have_no_rotational_equations() {
+        let mut m = base();
+        m.elements.push(beam(1, 2));
+        m.elements.push(Element {
+            kind: ElementType::Bar,
+            orientation: None,
+            ..beam(2, 3)
+        });
+        let s = System::build(&m, &AssemblyOptions::default()).unwrap();
+        // Nodes 1 and 2: 6 each; node 3: 3 translations.
+        assert_eq!(s.equation_count(), 15);
+        assert_eq!(s.stats().unused_dofs, 3);
+        assert_eq!(s.dofs().status(2, Component::Rx), DofStatus::Unused);
+        let k = to_dense(&s.stiffness());
+        assert_eq!(k, k.transpose());
+    }
+
+    #[test]
+    fn rigid_spring_fixes_and_parameter_scales_linearly() {
+        let mut m = base();
+        m.elements.push(beam(1, 2));
+        m.parameters
+            .push(Parameter::value("k", 1e6, "N/m", "test spring"));
+        m.springs.push(Spring {
+            nodes: vec![1],
+            ux: Some(f64::INFINITY.into()),
+            uy: Some(f64::INFINITY.into()),
+            uz: Some(f64::INFINITY.into()),
+            rx: Some(f64::INFINITY.into()),
+            ry: Some(f64::INFINITY.into()),
+            rz: Some(Value::Parameter("k".into())),
+            ..Spring::default()
+        });
+        let mut s = System::build(&m, &AssemblyOptions::default()).unwrap();
+        assert_eq!(s.equation_count(), 7);
+        let k1 = to_dense(&s.stiffness());
+        s.set_parameter("k", 3e6).unwrap();
+        let k3 = to_dense(&s.stiffness());
+        let dk = to_dense(&s.stiffness_derivative("k").unwrap());
+        let diff = &k3 - &k1 - &dk * 2e6;
+        assert!(diff.abs().max() < 1e-6, "{}", diff.abs().max());
+        assert_eq!(dk.iter().filter(|v| **v != 0.0).count(), 1);
+        assert!(s.set_parameter("k", -1.0).is_err());
+        assert!(s.set_parameter("nope", 1.0).is_err());
+    }
+
+    #[test]
+    fn rigid_parameter_cannot_change() {
+        let mut m = base();
+        m.elements.push(beam(1, 2));
+        m.parameters
+            .push(Parameter::value("k", f64::INFINITY, "N/m", "rigid"));
+        m.springs.push(Spring {
+            nodes: vec![1],
+            ux: Some(Value::Parameter("k".into())),
+            ..Spring::default()
+        });
+        let mut s = System::build(&m, &AssemblyOptions::default()).unwrap();
+        assert_eq!(s.dofs().status(0, Component::Ux), DofStatus::Fixed);
+        let e = s.set_parameter("k", 1.0).unwrap_err().to_string();
+        assert!(e.contains("rebuild"), "{e}");
+    }
+
+    #[test]
+    fn remote_point_slaves_move_rigidly() {
+        let mut m = base();
+        m.nodes.push(Node {
+            id: 10,
+            xyz_m: [1.0, 1.0, 0.0],
+            name: None,
+        });
+        m.elements.push(beam(1, 2));
+        m.elements.push(beam(2, 3));
+        m.remote_points.push(RemotePoint {
+            name: "rp".into(),
+            node: 10,
+            slaves: vec![1, 3],
+            group: None,
+        });
+        let s = System::build(&m, &AssemblyOptions::default()).unwrap();
+        // Node 2 (6) + master (6); nodes 1 and 3 are slaves.
+        assert_eq!(s.equation_count(), 12);
+        // A rotation of the master about z moves slave 1 (at d = (-1, -1, 0)) by
+        // theta x d = (d_y... ) = (1, -1, 0) * theta.
+        let mut q = vec![0.0; 12];
+        let rz = s.dofs().equation(3, Component::Rz).unwrap();
+        q[rz] = 1.0;
+        let u = s.expand(&q);
+        assert!((u[0][0] - 1.0).abs() < 1e-12 && (u[0][1] + 1.0).abs() < 1e-12);
+        assert_eq!(u[0][5], 1.0);
+        // Rigid body modes of the coupled structure are still strain free.
+        let k = s.stiffness();
+        for motion in [
+            RigidBodyMotion::Translation([0.0, 1.0, 0.0]),
+            RigidBodyMotion::Rotation {
+                axis: [0.3, 0.2, 1.0],
+                point_m: [0.5, 2.0, -1.0],
+            },
+        ] {
+            let r = s.rigid_body_vector(motion);
+            let f = sym_matvec(&k, &r);
+            let scale = to_dense(&k).abs().max();
+            assert!(f.iter().all(|v| v.abs() < 1e-9 * scale));
+        }
+    }
+
+    #[test]
+    fn chained_and_cyclic_remote_points() {
+        let mut m = base();
+        m.nodes.push(Node {
+            id: 10,
+            xyz_m: [0.0, 1.0, 0.0],
+            name: None,
+        });
+        m.elements.push(beam(2, 3));
+        m.remote_points.push(RemotePoint {
+            name: "a".into(),
+            node: 1,
+            slaves: vec![2],
+            group: None,
+        });
+        m.remote_points.push(RemotePoint {
+            name: "b".into(),
+            node: 10,
+            slaves: vec![1],
+            group: None,
+        });
+        let s = System::build(&m, &AssemblyOptions::default()).unwrap();
+        assert_eq!(s.equation_count(), 12);
+        m.remote_points[1].slaves = vec![1];
+        m.remote_points.push(RemotePoint {
+            name: "c".into(),
+            node: 2,
+            slaves: vec![10],
+            group: None,
+        });
+        let e = System::build(&m, &AssemblyOptions::default())
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("cycle"), "{e}");
+    }
+
+    #[test]
+    fn supports_on_slaves_and_unknown_groups_are_errors() {
+        let mut m = base();
+        m.elements.push(beam(1, 2));
+        m.remote_points.push(RemotePoint {
+            name: "a".into(),
+            node: 3,
+            slaves: vec![2],
+            group: None,
+        });
+        m.supports.push(Support {
+            node: 2,
+            dofs: vec!["all".into()],
+            group: None,
+        });
+        let e = System::build(&m, &AssemblyOptions::default())
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("remote_points[0].slaves"), "{e}");
+        m.supports.clear();
+        let e = System::build(&m, &AssemblyOptions::excluding(&["nope"]))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("no group `nope`"), "{e}");
+    }
+
+    #[test]
+    fn gravity_load_is_total_weight_and_groups_can_be_excluded() {
+        let mut m = base();
+        m.elements.push(beam(1, 2));
+        m.elements.push(beam(2, 3));
+        m.point_masses.push(PointMass {
+            node: 3,
+            mass_kg: 10.0.into(),
+            inertia_kg_m2: None,
+            group: Some("extra".into()),
+        });
+        let s = System::build(&m, &AssemblyOptions::default()).unwrap();
+        let f = s.gravity_load([0.0, 0.0, -9.81]);
+        let fz: f64 = (0..s.equation_count())
+            .filter(|&e| s.dofs().dof_of_equation(e).1 == Component::Uz)
+            .map(|e| f[e])
+            .sum();
+        let beam_mass = s.structural_mass_kg();
+        assert!((fz + 9.81 * (beam_mass + 10.0)).abs() < 1e-9);
+        let s2 = System::build(&m, &AssemblyOptions::excluding(&["extra"])).unwrap();
+        let f2 = s2.gravity_load([0.0, 0.0, -9.81]);
+        let fz2: f64 = (0..s2.equation_count())
+            .filter(|&e| s2.dofs().dof_of_equation(e).1 == Component::Uz)
+            .map(|e| f2[e])
+            .sum();
+        assert!((fz2 + 9.81 * beam_mass).abs() < 1e-9);
+        assert_eq!(s2.stats().point_masses, 0);
+    }
+}
