@@ -15,6 +15,7 @@
 //!    shapes at named nodes.
 
 pub mod assembly;
+pub mod builder;
 pub mod dof;
 pub mod element;
 pub mod material;
@@ -23,6 +24,7 @@ pub mod parameters;
 pub mod section;
 
 pub use assembly::{AssemblyOptions, RigidBodyMotion, System, SystemStats};
+pub use builder::{MemberSpec, ModelBuilder};
 pub use dof::{Component, DofMap, DofStatus};
 pub use material::Material;
 pub use model::{
