@@ -18,8 +18,11 @@ pub mod assembly;
 pub mod builder;
 pub mod dof;
 pub mod element;
+pub mod enterprise;
 pub mod material;
+pub mod modal;
 pub mod model;
+pub mod model_file;
 pub mod parameters;
 pub mod section;
 

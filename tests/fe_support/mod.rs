@@ -138,3 +138,15 @@ pub fn subspace_modes(system: &System, count: usize, tol: f64) -> Modes {
 pub fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs()
 }
+
+/// Static solve `K u = f` with a sparse Cholesky (supported structures).
+pub fn static_solve(system: &System, f: &[f64]) -> Vec<f64> {
+    let k = system.stiffness();
+    let llt = k
+        .as_ref()
+        .sp_cholesky(Side::Lower)
+        .expect("stiffness positive definite");
+    let rhs = faer::Mat::<f64>::from_fn(f.len(), 1, |i, _| f[i]);
+    let u = llt.solve(&rhs);
+    (0..f.len()).map(|i| u[(i, 0)]).collect()
+}

@@ -1,0 +1,663 @@
+//! The model file: a TOML text format for [`Model`]s (schema `enterprise-modal/model/v1`).
+//!
+//! Layout (every key is documented in `models/README.md`):
+//!
+//! ```toml
+//! format = "enterprise-modal/model/v1"
+//! name = "cantilever"
+//! gravity_m_s2 = [0.0, 0.0, -9.81]
+//! beam_theory = "euler_bernoulli"          # or "timoshenko"
+//!
+//! [[parameters]]                           # optional, any number
+//! name = "tip_spring_n_per_m"
+//! value = 1.0e6                            # inf = rigid (springs to ground only)
+//!
+//! [[materials]]
+//! name = "steel"
+//! youngs_modulus_pa = 2.1e11
+//! poisson_ratio = 0.3
+//! density_kg_m3 = 7850.0
+//!
+//! [[sections]]
+//! name = "tube"
+//! shape = "rectangular_hollow"             # flat_bar, solid_round, hollow_round, general
+//! width_m = 0.03
+//! height_m = 0.05
+//! thickness_m = 0.0029
+//!
+//! [mesh]
+//! nodes = [ { id = 1, xyz_m = [0.0, 0.0, 0.0] }, { id = 2, xyz_m = [1.0, 0.0, 0.0] } ]
+//! elements = [ { type = "beam", nodes = [1, 2], section = "tube", material = "steel",
+//!                orientation = [0.0, 0.0, 1.0] } ]
+//! supports = [ { node = 1, dofs = ["all"] } ]
+//! springs = [ { nodes = [2], uz = "tip_spring_n_per_m" } ]
+//! ```
+//!
+//! Reading reports the first problem as `file, line N, column <field path>: message`, where the
+//! field path is the key in the file (`mesh.elements[3].section`). Writing produces the same
+//! layout with one node or element per line, numbers in shortest round-trip form, so
+//! `parse(write(model)) == model` exactly.
+
+use std::fmt::Write as _;
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+use toml::Spanned;
+
+use crate::error::{Error, Location, Result};
+use crate::fe::element::BeamTheory;
+use crate::fe::material::Material;
+use crate::fe::model::{
+    CyclicSymmetry, Element, ElementType, MODEL_FORMAT, Model, ModelError, Node, NodeSet,
+    PointMass, RemotePoint, Spring, Support,
+};
+use crate::fe::parameters::{Parameter, Value};
+use crate::fe::section::{Section, SectionShape};
+
+fn default_gravity() -> [f64; 3] {
+    [0.0, 0.0, -9.81]
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileModel {
+    format: Spanned<String>,
+    name: String,
+    #[serde(default)]
+    description: String,
+    #[serde(default = "default_gravity")]
+    gravity_m_s2: [f64; 3],
+    #[serde(default)]
+    beam_theory: BeamTheory,
+    #[serde(default)]
+    parameters: Vec<Spanned<Parameter>>,
+    #[serde(default)]
+    materials: Vec<Spanned<Material>>,
+    #[serde(default)]
+    sections: Vec<Spanned<Section>>,
+    #[serde(default)]
+    remote_points: Vec<Spanned<RemotePoint>>,
+    #[serde(default)]
+    node_sets: Vec<Spanned<NodeSet>>,
+    #[serde(default)]
+    cyclic_symmetry: Option<Spanned<CyclicSymmetry>>,
+    mesh: FileMesh,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileMesh {
+    nodes: Vec<Spanned<Node>>,
+    #[serde(default)]
+    elements: Vec<Spanned<Element>>,
+    #[serde(default)]
+    point_masses: Vec<Spanned<PointMass>>,
+    #[serde(default)]
+    springs: Vec<Spanned<Spring>>,
+    #[serde(default)]
+    supports: Vec<Spanned<Support>>,
+}
+
+/// Where each model item was found in its file, to turn item errors into file locations.
+#[derive(Debug, Clone, Default)]
+pub struct ModelSource {
+    path: PathBuf,
+    line_starts: Vec<usize>,
+    spans: Vec<(&'static str, Vec<Range<usize>>)>,
+}
+
+impl ModelSource {
+    fn line_of(&self, offset: usize) -> usize {
+        match self.line_starts.binary_search(&offset) {
+            Ok(i) => i + 1,
+            Err(i) => i,
+        }
+    }
+
+    /// The key of list `list` in the file (`nodes` -> `mesh.nodes`).
+    fn file_key(list: &str) -> String {
+        match list {
+            "nodes" | "elements" | "point_masses" | "springs" | "supports" => {
+                format!("mesh.{list}")
+            }
+            other => other.to_string(),
+        }
+    }
+
+    /// The file location of a validation error.
+    pub fn locate_item(&self, e: &ModelError) -> Error {
+        let line = self
+            .spans
+            .iter()
+            .find(|(l, _)| *l == e.item.list)
+            .and_then(|(_, s)| s.get(e.item.index))
+            .map(|s| self.line_of(s.start));
+        let mut column = format!("{}[{}]", Self::file_key(e.item.list), e.item.index);
+        if e.item.list == "cyclic_symmetry" || e.item.list == "model" {
+            column = Self::file_key(e.item.list);
+        }
+        if !e.item.field.is_empty() {
+            column = if e.item.list == "model" {
+                e.item.field.clone()
+            } else {
+                format!("{column}.{}", e.item.field)
+            };
+        }
+        let mut loc = Location::file(&self.path);
+        if let Some(l) = line {
+            loc = loc.line(l);
+        }
+        Error::input(loc.column(column), e.message.clone())
+    }
+
+    /// Turns an error that names a model item as a parameter (`elements[5].orientation`, as
+    /// [`crate::fe::System::build`] reports them) into a file location; other errors pass
+    /// through unchanged.
+    pub fn locate(&self, e: Error) -> Error {
+        if let Error::InvalidParameter { name, message } = &e
+            && let Some((list, rest)) = name.split_once('[')
+            && let Some((index, field)) = rest.split_once(']')
+            && let Ok(index) = index.parse::<usize>()
+            && let Some((list, _)) = self.spans.iter().find(|(l, _)| *l == list)
+        {
+            let item = ModelError::new(list, index, field.trim_start_matches('.'), message.clone());
+            return self.locate_item(&item);
+        }
+        e
+    }
+}
+
+fn unspan<T>(v: Vec<Spanned<T>>) -> (Vec<T>, Vec<Range<usize>>) {
+    let spans = v.iter().map(|s| s.span()).collect();
+    (v.into_iter().map(Spanned::into_inner).collect(), spans)
+}
+
+/// Parses model-file text; `path` is only used in error messages.
+pub fn parse_model(text: &str, path: &Path) -> Result<(Model, ModelSource)> {
+    let line_starts: Vec<usize> = std::iter::once(0)
+        .chain(text.match_indices('\n').map(|(i, _)| i + 1))
+        .collect();
+    let mut source = ModelSource {
+        path: path.to_path_buf(),
+        line_starts,
+        spans: Vec::new(),
+    };
+    let file: FileModel = toml::from_str(text).map_err(|e| {
+        let mut loc = Location::file(path);
+        if let Some(span) = e.span() {
+            let line = source.line_of(span.start);
+            let col = span.start - source.line_starts[line - 1] + 1;
+            loc = loc.line(line).column(col);
+        }
+        Error::input(loc, e.message().trim().to_string())
+    })?;
+    if file.format.get_ref() != MODEL_FORMAT {
+        let line = source.line_of(file.format.span().start);
+        return Err(Error::input(
+            Location::file(path).line(line).column("format"),
+            format!(
+                "unsupported format `{}`: expected \"{MODEL_FORMAT}\"",
+                file.format.get_ref()
+            ),
+        ));
+    }
+    let (parameters, s_par) = unspan(file.parameters);
+    let (materials, s_mat) = unspan(file.materials);
+    let (sections, s_sec) = unspan(file.sections);
+    let (remote_points, s_rp) = unspan(file.remote_points);
+    let (node_sets, s_ns) = unspan(file.node_sets);
+    let (nodes, s_nodes) = unspan(file.mesh.nodes);
+    let (elements, s_el) = unspan(file.mesh.elements);
+    let (point_masses, s_pm) = unspan(file.mesh.point_masses);
+    let (springs, s_sp) = unspan(file.mesh.springs);
+    let (supports, s_su) = unspan(file.mesh.supports);
+    let (cyclic_symmetry, s_cs) = match file.cyclic_symmetry {
+        Some(c) => {
+            let span = c.span();
+            (Some(c.into_inner()), vec![span])
+        }
+        None => (None, Vec::new()),
+    };
+    source.spans = vec![
+        ("parameters", s_par),
+        ("materials", s_mat),
+        ("sections", s_sec),
+        ("remote_points", s_rp),
+        ("node_sets", s_ns),
+        ("cyclic_symmetry", s_cs),
+        ("nodes", s_nodes),
+        ("elements", s_el),
+        ("point_masses", s_pm),
+        ("springs", s_sp),
+        ("supports", s_su),
+    ];
+    let model = Model {
+        name: file.name,
+        description: file.description,
+        gravity_m_s2: file.gravity_m_s2,
+        beam_theory: file.beam_theory,
+        parameters,
+        materials,
+        sections,
+        remote_points,
+        node_sets,
+        cyclic_symmetry,
+        nodes,
+        elements,
+        point_masses,
+        springs,
+        supports,
+    };
+    model.validate().map_err(|e| source.locate_item(&e))?;
+    Ok((model, source))
+}
+
+/// Reads and validates a model file.
+pub fn read_model(path: &Path) -> Result<(Model, ModelSource)> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    parse_model(&text, path)
+}
+
+/// A TOML float in shortest round-trip form (`7.3`, `1e-7`, `inf`).
+fn num(x: f64) -> String {
+    if x.is_infinite() {
+        if x > 0.0 { "inf".into() } else { "-inf".into() }
+    } else if x.is_nan() {
+        "nan".into()
+    } else {
+        format!("{x:?}")
+    }
+}
+
+/// A TOML basic string.
+fn string(s: &str) -> String {
+    let mut out = String::with_capacity(s.len() + 2);
+    out.push('"');
+    for ch in s.chars() {
+        match ch {
+            '"' => out.push_str("\\\""),
+            '\\' => out.push_str("\\\\"),
+            '\n' => out.push_str("\\n"),
+            '\t' => out.push_str("\\t"),
+            '\r' => out.push_str("\\r"),
+            c if (c as u32) < 0x20 || c as u32 == 0x7f => {
+                let _ = write!(out, "\\u{:04X}", c as u32);
+            }
+            c => out.push(c),
+        }
+    }
+    out.push('"');
+    out
+}
+
+fn arr3(v: &[f64; 3]) -> String {
+    format!("[{}, {}, {}]", num(v[0]), num(v[1]), num(v[2]))
+}
+
+fn ids(v: &[u64]) -> String {
+    let parts: Vec<String> = v.iter().map(|x| x.to_string()).collect();
+    format!("[{}]", parts.join(", "))
+}
+
+fn value(v: &Value) -> String {
+    match v {
+        Value::Number(x) => num(*x),
+        Value::Parameter(p) => string(p),
+        Value::Scaled { parameter, factor } => {
+            format!(
+                "{{ parameter = {}, factor = {} }}",
+                string(parameter),
+                num(*factor)
+            )
+        }
+    }
+}
+
+fn theory(t: BeamTheory) -> &'static str {
+    match t {
+        BeamTheory::EulerBernoulli => "\"euler_bernoulli\"",
+        BeamTheory::Timoshenko => "\"timoshenko\"",
+    }
+}
+
+/// Writes `model` as model-file text (the format [`parse_model`] reads).
+pub fn model_to_toml(model: &Model) -> String {
+    let mut o = String::new();
+    let _ = writeln!(
+        o,
+        "# enterprise-modal model file; the format is documented in models/README.md."
+    );
+    let _ = writeln!(o, "format = {}", string(MODEL_FORMAT));
+    let _ = writeln!(o, "name = {}", string(&model.name));
+    let _ = writeln!(o, "description = {}", string(&model.description));
+    let _ = writeln!(o, "gravity_m_s2 = {}", arr3(&model.gravity_m_s2));
+    let _ = writeln!(o, "beam_theory = {}", theory(model.beam_theory));
+    for p in &model.parameters {
+        let _ = writeln!(o, "\n[[parameters]]");
+        let _ = writeln!(o, "name = {}", string(&p.name));
+        let _ = writeln!(o, "value = {}", num(p.value));
+        if let Some(u) = &p.unit {
+            let _ = writeln!(o, "unit = {}", string(u));
+        }
+        if let Some(d) = &p.description {
+            let _ = writeln!(o, "description = {}", string(d));
+        }
+        if let Some(x) = p.min {
+            let _ = writeln!(o, "min = {}", num(x));
+        }
+        if let Some(x) = p.max {
+            let _ = writeln!(o, "max = {}", num(x));
+        }
+        if let Some(s) = p.scales {
+            let name = match s {
+                crate::fe::parameters::ScaleTarget::Stiffness => "stiffness",
+                crate::fe::parameters::ScaleTarget::Mass => "mass",
+            };
+            let _ = writeln!(o, "scales = {}", string(name));
+        }
+        if !p.groups.is_empty() {
+            let g: Vec<String> = p.groups.iter().map(|g| string(g)).collect();
+            let _ = writeln!(o, "groups = [{}]", g.join(", "));
+        }
+    }
+    for m in &model.materials {
+        let _ = writeln!(o, "\n[[materials]]");
+        let _ = writeln!(o, "name = {}", string(&m.name));
+        let _ = writeln!(o, "youngs_modulus_pa = {}", num(m.youngs_modulus_pa));
+        let _ = writeln!(o, "poisson_ratio = {}", num(m.poisson_ratio));
+        let _ = writeln!(o, "density_kg_m3 = {}", num(m.density_kg_m3));
+    }
+    for s in &model.sections {
+        let _ = writeln!(o, "\n[[sections]]");
+        let _ = writeln!(o, "name = {}", string(&s.name));
+        let fields: Vec<(&str, Option<f64>)> = match &s.shape {
+            SectionShape::RectangularHollow {
+                width_m,
+                height_m,
+                thickness_m,
+            } => {
+                let _ = writeln!(o, "shape = \"rectangular_hollow\"");
+                vec![
+                    ("width_m", Some(*width_m)),
+                    ("height_m", Some(*height_m)),
+                    ("thickness_m", Some(*thickness_m)),
+                ]
+            }
+            SectionShape::FlatBar {
+                width_m,
+                thickness_m,
+            } => {
+                let _ = writeln!(o, "shape = \"flat_bar\"");
+                vec![
+                    ("width_m", Some(*width_m)),
+                    ("thickness_m", Some(*thickness_m)),
+                ]
+            }
+            SectionShape::SolidRound { diameter_m } => {
+                let _ = writeln!(o, "shape = \"solid_round\"");
+                vec![("diameter_m", Some(*diameter_m))]
+            }
+            SectionShape::HollowRound {
+                diameter_m,
+                thickness_m,
+            } => {
+                let _ = writeln!(o, "shape = \"hollow_round\"");
+                vec![
+                    ("diameter_m", Some(*diameter_m)),
+                    ("thickness_m", Some(*thickness_m)),
+                ]
+            }
+            SectionShape::General {
+                area_m2,
+                iy_m4,
+                iz_m4,
+                torsion_constant_m4,
+                polar_moment_m4,
+                shear_area_y_m2,
+                shear_area_z_m2,
+            } => {
+                let _ = writeln!(o, "shape = \"general\"");
+                vec![
+                    ("area_m2", Some(*area_m2)),
+                    ("iy_m4", Some(*iy_m4)),
+                    ("iz_m4", Some(*iz_m4)),
+                    ("torsion_constant_m4", Some(*torsion_constant_m4)),
+                    ("polar_moment_m4", *polar_moment_m4),
+                    ("shear_area_y_m2", *shear_area_y_m2),
+                    ("shear_area_z_m2", *shear_area_z_m2),
+                ]
+            }
+        };
+        for (k, v) in fields {
+            if let Some(v) = v {
+                let _ = writeln!(o, "{k} = {}", num(v));
+            }
+        }
+    }
+    for r in &model.remote_points {
+        let _ = writeln!(o, "\n[[remote_points]]");
+        let _ = writeln!(o, "name = {}", string(&r.name));
+        let _ = writeln!(o, "node = {}", r.node);
+        let _ = writeln!(o, "slaves = {}", ids(&r.slaves));
+        if let Some(g) = &r.group {
+            let _ = writeln!(o, "group = {}", string(g));
+        }
+    }
+    for s in &model.node_sets {
+        let _ = writeln!(o, "\n[[node_sets]]");
+        let _ = writeln!(o, "name = {}", string(&s.name));
+        let _ = writeln!(o, "nodes = {}", ids(&s.nodes));
+    }
+    if let Some(c) = &model.cyclic_symmetry {
+        let _ = writeln!(o, "\n[cyclic_symmetry]");
+        let _ = writeln!(o, "sectors = {}", c.sectors);
+        let _ = writeln!(o, "axis_point_m = {}", arr3(&c.axis_point_m));
+        let _ = writeln!(o, "axis_direction = {}", arr3(&c.axis_direction));
+        let _ = writeln!(o, "node_set = {}", string(&c.node_set));
+    }
+    let _ = writeln!(o, "\n[mesh]");
+    let _ = writeln!(o, "nodes = [");
+    for n in &model.nodes {
+        let _ = write!(o, "  {{ id = {}, xyz_m = {}", n.id, arr3(&n.xyz_m));
+        if let Some(name) = &n.name {
+            let _ = write!(o, ", name = {}", string(name));
+        }
+        let _ = writeln!(o, " }},");
+    }
+    let _ = writeln!(o, "]");
+    let _ = writeln!(o, "elements = [");
+    for e in &model.elements {
+        let kind = match e.kind {
+            ElementType::Beam => "beam",
+            ElementType::Bar => "bar",
+        };
+        let _ = write!(
+            o,
+            "  {{ type = \"{kind}\", nodes = {}, section = {}, material = {}",
+            ids(&e.nodes),
+            string(&e.section),
+            string(&e.material)
+        );
+        if let Some(v) = &e.orientation {
+            let _ = write!(o, ", orientation = {}", arr3(v));
+        }
+        if let Some(t) = e.theory {
+            let _ = write!(o, ", theory = {}", theory(t));
+        }
+        if let Some(m) = e.mass {
+            let name = match m {
+                crate::fe::element::BarMass::Consistent => "consistent",
+                crate::fe::element::BarMass::Lumped => "lumped",
+            };
+            let _ = write!(o, ", mass = \"{name}\"");
+        }
+        if let Some(g) = &e.group {
+            let _ = write!(o, ", group = {}", string(g));
+        }
+        let _ = writeln!(o, " }},");
+    }
+    let _ = writeln!(o, "]");
+    let _ = writeln!(o, "point_masses = [");
+    for m in &model.point_masses {
+        let _ = write!(o, "  {{ node = {}, mass_kg = {}", m.node, value(&m.mass_kg));
+        if let Some(j) = &m.inertia_kg_m2 {
+            let _ = write!(o, ", inertia_kg_m2 = {}", arr3(j));
+        }
+        if let Some(g) = &m.group {
+            let _ = write!(o, ", group = {}", string(g));
+        }
+        let _ = writeln!(o, " }},");
+    }
+    let _ = writeln!(o, "]");
+    let _ = writeln!(o, "springs = [");
+    for s in &model.springs {
+        let _ = write!(o, "  {{ nodes = {}", ids(&s.nodes));
+        for (c, v) in ["ux", "uy", "uz", "rx", "ry", "rz"]
+            .iter()
+            .zip(s.components())
+        {
+            if let Some(v) = v {
+                let _ = write!(o, ", {c} = {}", value(v));
+            }
+        }
+        if let Some(g) = &s.group {
+            let _ = write!(o, ", group = {}", string(g));
+        }
+        let _ = writeln!(o, " }},");
+    }
+    let _ = writeln!(o, "]");
+    let _ = writeln!(o, "supports = [");
+    for s in &model.supports {
+        let d: Vec<String> = s.dofs.iter().map(|d| string(d)).collect();
+        let _ = write!(o, "  {{ node = {}, dofs = [{}]", s.node, d.join(", "));
+        if let Some(g) = &s.group {
+            let _ = write!(o, ", group = {}", string(g));
+        }
+        let _ = writeln!(o, " }},");
+    }
+    let _ = writeln!(o, "]");
+    o
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const SMALL: &str = r#"
+format = "enterprise-modal/model/v1"
+name = "cantilever"
+
+[[parameters]]
+name = "k_tip_n_per_m"
+value = 1e6
+
+[[materials]]
+name = "steel"
+youngs_modulus_pa = 2.1e11
+poisson_ratio = 0.3
+density_kg_m3 = 7850
+
+[[sections]]
+name = "tube"
+shape = "rectangular_hollow"
+width_m = 0.03
+height_m = 0.05
+thickness_m = 0.0029
+
+[mesh]
+nodes = [
+  { id = 1, xyz_m = [0.0, 0.0, 0.0] },
+  { id = 2, xyz_m = [1, 0, 0], name = "tip" },
+]
+elements = [
+  { type = "beam", nodes = [1, 2], section = "tube", material = "steel", orientation = [0.0, 0.0, 1.0] },
+]
+supports = [ { node = 1, dofs = ["all"] } ]
+springs = [ { nodes = [2], uz = "k_tip_n_per_m", ux = inf } ]
+"#;
+
+    fn parse(text: &str) -> Result<Model> {
+        parse_model(text, Path::new("m.toml")).map(|(m, _)| m)
+    }
+
+    #[test]
+    fn small_file_parses_and_round_trips() {
+        let m = parse(SMALL).unwrap();
+        assert_eq!(m.nodes.len(), 2);
+        assert_eq!(m.nodes[1].xyz_m, [1.0, 0.0, 0.0]);
+        assert_eq!(m.springs[0].ux, Some(Value::Number(f64::INFINITY)));
+        let text = model_to_toml(&m);
+        let back = parse(&text).unwrap();
+        assert_eq!(back, m);
+    }
+
+    #[test]
+    fn errors_name_line_and_field() {
+        let bad = SMALL.replace("section = \"tube\"", "section = \"pipe\"");
+        let e = parse(&bad).unwrap_err().to_string();
+        assert!(e.contains("line 29"), "{e}");
+        assert!(e.contains("mesh.elements[0].section"), "{e}");
+        assert!(e.contains("unknown section `pipe`"), "{e}");
+
+        let bad = SMALL.replace("thickness_m = 0.0029", "thickness_m = 0.03");
+        let e = parse(&bad).unwrap_err().to_string();
+        assert!(
+            e.contains("sections[0]") && e.contains("thickness_m"),
+            "{e}"
+        );
+
+        let bad = SMALL.replace("xyz_m = [1, 0, 0]", "xyz_m = [1, 0]");
+        let e = parse(&bad).unwrap_err().to_string();
+        assert!(e.contains("line 26"), "{e}");
+
+        let bad = SMALL.replace("uz = \"k_tip_n_per_m\"", "uz = \"k_tip\"");
+        let e = parse(&bad).unwrap_err().to_string();
+        assert!(
+            e.contains("mesh.springs[0].uz") && e.contains("unknown parameter `k_tip`"),
+            "{e}"
+        );
+
+        let bad = SMALL.replace("density_kg_m3", "density");
+        let e = parse(&bad).unwrap_err().to_string();
+        assert!(e.contains("line 13") && e.contains("density"), "{e}");
+
+        let bad = SMALL.replace("model/v1", "model/v9");
+        let e = parse(&bad).unwrap_err().to_string();
+        assert!(
+            e.contains("line 2") && e.contains("unsupported format"),
+            "{e}"
+        );
+
+        let bad = SMALL.replace("dofs = [\"all\"]", "dofs = [\"uw\"]");
+        let e = parse(&bad).unwrap_err().to_string();
+        assert!(
+            e.contains("mesh.supports[0].dofs") && e.contains("unknown DOF `uw`"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn assembly_errors_are_located() {
+        let bad = SMALL.replace(
+            "orientation = [0.0, 0.0, 1.0]",
+            "orientation = [2.0, 0.0, 0.0]",
+        );
+        let (m, source) = parse_model(&bad, Path::new("m.toml")).unwrap();
+        let e = crate::fe::System::build(&m, &crate::fe::AssemblyOptions::default()).unwrap_err();
+        let e = source.locate(e).to_string();
+        assert!(
+            e.contains("m.toml, line 29") && e.contains("orientation"),
+            "{e}"
+        );
+        assert!(e.contains("parallel"), "{e}");
+    }
+
+    #[test]
+    fn strings_are_escaped() {
+        let mut m = parse(SMALL).unwrap();
+        m.description = "quote \" backslash \\ newline \n tab \t".into();
+        let back = parse(&model_to_toml(&m)).unwrap();
+        assert_eq!(back.description, m.description);
+    }
+}
