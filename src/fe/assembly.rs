@@ -137,6 +137,7 @@ struct Contribution {
 
 fn item_error(list: &'static str, index: usize, field: &str, e: Error) -> Error {
     let message = match e {
+        Error::InvalidParameter { name, message } if name == field => message,
         Error::InvalidParameter { name, message } => format!("{name}: {message}"),
         other => other.to_string(),
     };

@@ -6,6 +6,7 @@ use crate::error::{Error, Result};
 
 /// An isotropic linear elastic material.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Material {
     /// Name other items use to refer to it.
     pub name: String,

@@ -596,7 +596,7 @@ springs = [ { nodes = [2], uz = "k_tip_n_per_m", ux = inf } ]
     fn errors_name_line_and_field() {
         let bad = SMALL.replace("section = \"tube\"", "section = \"pipe\"");
         let e = parse(&bad).unwrap_err().to_string();
-        assert!(e.contains("line 29"), "{e}");
+        assert!(e.contains("line 28"), "{e}");
         assert!(e.contains("mesh.elements[0].section"), "{e}");
         assert!(e.contains("unknown section `pipe`"), "{e}");
 
@@ -609,7 +609,7 @@ springs = [ { nodes = [2], uz = "k_tip_n_per_m", ux = inf } ]
 
         let bad = SMALL.replace("xyz_m = [1, 0, 0]", "xyz_m = [1, 0]");
         let e = parse(&bad).unwrap_err().to_string();
-        assert!(e.contains("line 26"), "{e}");
+        assert!(e.contains("line 25"), "{e}");
 
         let bad = SMALL.replace("uz = \"k_tip_n_per_m\"", "uz = \"k_tip\"");
         let e = parse(&bad).unwrap_err().to_string();
@@ -647,7 +647,7 @@ springs = [ { nodes = [2], uz = "k_tip_n_per_m", ux = inf } ]
         let e = crate::fe::System::build(&m, &crate::fe::AssemblyOptions::default()).unwrap_err();
         let e = source.locate(e).to_string();
         assert!(
-            e.contains("m.toml, line 29") && e.contains("orientation"),
+            e.contains("m.toml, line 28, column mesh.elements[0].orientation: the reference"),
             "{e}"
         );
         assert!(e.contains("parallel"), "{e}");
