@@ -4,6 +4,7 @@
 
 mod demo;
 mod equilibrium;
+mod generate;
 mod identify;
 mod modes;
 mod reduce;
@@ -35,6 +36,8 @@ pub enum Command {
     Identify(identify::Args),
     /// Generate a synthetic Enterprise-like impulse test (labelled synthetic).
     Synth(synth::Args),
+    /// Generate the Enterprise wheel-frame model file.
+    Generate(generate::Args),
     /// Natural modes (and static deflection) of a finite-element model.
     Modes(modes::Args),
     /// Run a model update job: tune model parameters until FE modes match measured ones.
@@ -71,6 +74,7 @@ pub fn run(cli: Cli) -> Result<()> {
     match &cli.command {
         Command::Identify(args) => identify::run(args, ctx),
         Command::Synth(args) => synth::run(args, ctx),
+        Command::Generate(args) => generate::run(args, ctx),
         Command::Modes(args) => modes::run(args, ctx),
         Command::Update(args) => update::run(args, ctx),
         Command::Reduce(args) => reduce::run(args, ctx),

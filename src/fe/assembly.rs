@@ -496,8 +496,8 @@ impl System {
                 }
             }
             if let Some(j) = m.inertia_kg_m2 {
-                for c in 0..3 {
-                    if j[c] == 0.0 {
+                for (c, &inertia) in j.iter().enumerate() {
+                    if inertia == 0.0 {
                         continue;
                     }
                     if dofs.status(n, Component::ALL[3 + c]) == DofStatus::Unused {
@@ -509,7 +509,7 @@ impl System {
                     }
                     contributions.push(Contribution {
                         dofs: vec![6 * n + 3 + c],
-                        values: vec![j[c]],
+                        values: vec![inertia],
                         parameter: None,
                         is_mass: true,
                     });
@@ -517,40 +517,65 @@ impl System {
             }
         }
 
-        // 5. Map through the rows into (row, col, value) per group.
+        // 5. Map each contribution through the DOF rows, `R = T^T V T`, onto the sorted set
+        // of equations it touches, and record the pattern (the full block, so the pattern
+        // does not depend on values that happen to be zero).
         let neq = dofs.equation_count();
         let mut group_of: HashMap<Option<usize>, usize> = HashMap::new();
         group_of.insert(None, 0);
         let mut group_params = vec![None];
-        let mut triplets: Vec<(u32, u32, u32, f64)> = Vec::new();
         let mut columns: Vec<Vec<u32>> = (0..neq).map(|i| vec![i as u32]).collect();
+        let mut local = vec![u32::MAX; neq];
+        let mut blocks: Vec<(Vec<u32>, Vec<f64>, u32)> = Vec::with_capacity(contributions.len());
+        let mut previous_dofs: &[usize] = &[];
         for c in &contributions {
             let g = *group_of.entry(c.parameter).or_insert_with(|| {
                 group_params.push(c.parameter);
                 group_params.len() - 1
             });
             let slot = (2 * g + usize::from(c.is_mass)) as u32;
+            let mut eqs: Vec<u32> = c
+                .dofs
+                .iter()
+                .flat_map(|&d| dofs_row(&dofs, d).iter().map(|&(e, _)| e as u32))
+                .collect();
+            eqs.sort_unstable();
+            eqs.dedup();
+            if eqs.is_empty() {
+                continue;
+            }
+            for (k, &e) in eqs.iter().enumerate() {
+                local[e as usize] = k as u32;
+            }
+            let m = eqs.len();
             let n = c.dofs.len();
+            let mut reduced = vec![0.0; m * m];
             for i in 0..n {
                 let ri = dofs_row(&dofs, c.dofs[i]);
-                if ri.is_empty() {
-                    continue;
-                }
                 for j in 0..n {
                     let v = c.values[i * n + j];
                     if v == 0.0 {
                         continue;
                     }
-                    let rj = dofs_row(&dofs, c.dofs[j]);
                     for &(a, wa) in ri {
-                        for &(b, wb) in rj {
-                            triplets.push((a as u32, b as u32, slot, wa * wb * v));
-                            columns[b].push(a as u32);
-                            columns[a].push(b as u32);
+                        let la = local[a] as usize;
+                        for &(b, wb) in dofs_row(&dofs, c.dofs[j]) {
+                            reduced[la * m + local[b] as usize] += wa * wb * v;
                         }
                     }
                 }
             }
+            // Beam and bar K and M blocks share their DOFs: record the pattern once.
+            if c.dofs.as_slice() != previous_dofs {
+                for &b in &eqs {
+                    columns[b as usize].extend_from_slice(&eqs);
+                }
+            }
+            previous_dofs = &c.dofs;
+            for &e in &eqs {
+                local[e as usize] = u32::MAX;
+            }
+            blocks.push((eqs, reduced, slot));
         }
 
         // 6. Pattern (both triangles, sorted rows, full diagonal) and group values.
@@ -573,17 +598,29 @@ impl System {
                 mass: vec![0.0; nnz],
             })
             .collect();
-        for &(a, b, slot, v) in &triplets {
-            let (start, end) = (col_ptr[b as usize], col_ptr[b as usize + 1]);
-            let pos = start
-                + row_idx[start..end]
-                    .binary_search(&(a as usize))
-                    .map_err(|_| Error::analysis("internal: assembly entry outside the pattern"))?;
-            let g = &mut groups[(slot / 2) as usize];
-            if slot % 2 == 0 {
-                g.stiffness[pos] += v;
+        for (eqs, reduced, slot) in &blocks {
+            let m = eqs.len();
+            let g = &mut groups[(*slot / 2) as usize];
+            let target = if slot % 2 == 0 {
+                &mut g.stiffness
             } else {
-                g.mass[pos] += v;
+                &mut g.mass
+            };
+            for (jb, &b) in eqs.iter().enumerate() {
+                // Merge-walk the sorted block rows against the sorted column.
+                let (start, end) = (col_ptr[b as usize], col_ptr[b as usize + 1]);
+                let mut p = start;
+                for (ia, &a) in eqs.iter().enumerate() {
+                    while p < end && row_idx[p] < a as usize {
+                        p += 1;
+                    }
+                    if p == end || row_idx[p] != a as usize {
+                        return Err(Error::analysis(
+                            "internal: assembly entry outside the pattern",
+                        ));
+                    }
+                    target[p] += reduced[ia * m + jb];
+                }
             }
         }
         let symbolic = SymbolicSparseColMat::new_checked(neq, neq, col_ptr, None, row_idx);
