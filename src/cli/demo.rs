@@ -1,15 +1,154 @@
-//! `enterprise-modal demo`.
+//! `enterprise-modal demo`: the whole pipeline on the shipped example data.
+//!
+//! The demo is a script of ordinary subcommands: each step is parsed from the same argument
+//! text a user would type (shown on stdout) and run through the same code, so the demo can
+//! never drift from what the commands really do.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use clap::Parser;
 
 use enterprise_modal::{Error, Result};
 
-use super::Context;
+use super::{Cli, Context};
 
 /// Arguments of `demo`.
 #[derive(Debug, clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// Directory for all reports (one sub-directory per step).
+    #[arg(long, default_value = "reports/demo")]
+    pub out: PathBuf,
+
+    /// Repository root holding `measurements/` and `models/` (default: the current directory
+    /// if it has them, else the source tree this binary was built from).
+    #[arg(long)]
+    pub root: Option<PathBuf>,
+}
 
 /// Runs `demo`.
-pub fn run(_args: &Args, ctx: Context) -> Result<()> {
-    ctx.say("demo: nothing to run yet");
-    Err(Error::analysis("`demo` is not implemented yet"))
+pub fn run(args: &Args, ctx: Context) -> Result<()> {
+    let root = find_root(args.root.as_deref())?;
+    let data = |p: &str| root.join(p).display().to_string();
+    let out = |p: &str| args.out.join(p).display().to_string();
+    let steps: Vec<(&str, Vec<String>)> = vec![
+        (
+            "identify the modes of the shipped (synthetic) jump test",
+            vec![
+                "identify".into(),
+                data("measurements/enterprise-synthetic-jump.csv"),
+                "--sensors".into(),
+                data("measurements/enterprise-sensors.toml"),
+                "--out".into(),
+                out("identify"),
+            ],
+        ),
+        (
+            "natural modes of the hub-fixed wheel-frame model",
+            vec![
+                "modes".into(),
+                data("models/enterprise-wheel.toml"),
+                "--count".into(),
+                "20".into(),
+                "--out".into(),
+                out("fe-modes"),
+            ],
+        ),
+        (
+            "update the main-beam stiffnesses against the measured modes",
+            vec![
+                "update".into(),
+                data("models/update-main-beam.toml"),
+                "--out".into(),
+                out("update"),
+            ],
+        ),
+        (
+            "reduce the updated model onto its 22 boundary nodes (Craig-Bampton)",
+            vec![
+                "reduce".into(),
+                out("update/updated-model.toml"),
+                "--out".into(),
+                out("reduced"),
+            ],
+        ),
+        (
+            "simulate the ride (consistent sequence)",
+            vec![
+                "simulate".into(),
+                "--sequence".into(),
+                "consistent".into(),
+                "--out".into(),
+                out("ride"),
+            ],
+        ),
+        (
+            "instantaneous equilibrium over the spin angle",
+            vec![
+                "equilibrium".into(),
+                "--lift".into(),
+                "0,30,60,76,90".into(),
+                "--out".into(),
+                out("equilibrium"),
+            ],
+        ),
+    ];
+
+    let total = Instant::now();
+    for (i, (what, argv)) in steps.iter().enumerate() {
+        ctx.say(format!(
+            "\n== step {}/{}: {what}\n$ enterprise-modal {}",
+            i + 1,
+            steps.len(),
+            argv.join(" ")
+        ));
+        let start = Instant::now();
+        let mut full = vec!["enterprise-modal".to_string()];
+        if ctx.quiet {
+            full.push("--quiet".into());
+        }
+        full.extend(argv.iter().cloned());
+        let cli = Cli::try_parse_from(&full).map_err(|e| {
+            Error::analysis(format!("demo step {} has invalid arguments: {e}", i + 1))
+        })?;
+        super::run(cli)?;
+        ctx.say(format!("   ({:.2} s)", start.elapsed().as_secs_f64()));
+    }
+    ctx.say(format!(
+        "\ndemo finished in {:.1} s; reports in {}",
+        total.elapsed().as_secs_f64(),
+        args.out.display()
+    ));
+    Ok(())
+}
+
+/// The directory that holds the shipped `measurements/` and `models/`.
+fn find_root(given: Option<&Path>) -> Result<PathBuf> {
+    let has_data = |p: &Path| p.join("measurements").is_dir() && p.join("models").is_dir();
+    if let Some(root) = given {
+        return if has_data(root) {
+            Ok(root.to_path_buf())
+        } else {
+            Err(Error::parameter(
+                "--root",
+                format!(
+                    "`{}` has no measurements/ and models/ directories",
+                    root.display()
+                ),
+            ))
+        };
+    }
+    let cwd = PathBuf::from(".");
+    if has_data(&cwd) {
+        return Ok(cwd);
+    }
+    let source = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    if has_data(&source) {
+        return Ok(source);
+    }
+    Err(Error::parameter(
+        "--root",
+        "cannot find the shipped measurements/ and models/; run from the repository root or \
+         pass --root DIR",
+    ))
 }
