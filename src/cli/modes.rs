@@ -47,6 +47,13 @@ pub struct Args {
     /// Do not draw the SVG views.
     #[arg(long)]
     pub no_plots: bool,
+    /// Lanczos block size (1..=16; default 4). Larger blocks help with many repeated modes.
+    #[arg(long, value_name = "N")]
+    pub block_size: Option<usize>,
+    /// Lanczos basis size before a restart (default: the solver's, retried once larger if it
+    /// does not converge).
+    #[arg(long, value_name = "N")]
+    pub basis_size: Option<usize>,
     /// Output directory.
     #[arg(long, value_name = "DIR", default_value = "reports/fe-modes")]
     pub out: PathBuf,
@@ -106,6 +113,8 @@ pub fn run(args: &Args, ctx: Context) -> Result<()> {
             .map(|s| parse_set(s))
             .collect::<Result<_>>()?,
         static_gravity: args.static_gravity,
+        block_size: args.block_size,
+        basis_size: args.basis_size,
     };
     let analysis = analyse_modes(&model, &request).map_err(|e| source.locate(e))?;
     let t = Instant::now();
@@ -136,6 +145,9 @@ pub fn run(args: &Args, ctx: Context) -> Result<()> {
     ));
     for w in analysis.system.warnings() {
         ctx.say(format!("warning: {w}"));
+    }
+    for n in &analysis.modes.notes {
+        ctx.say(format!("note: {n}"));
     }
     ctx.say(" mode  frequency_hz  kind");
     let f = analysis.modes.frequencies_hz();

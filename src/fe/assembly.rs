@@ -518,8 +518,7 @@ impl System {
         }
 
         // 5. Map each contribution through the DOF rows, `R = T^T V T`, onto the sorted set
-        // of equations it touches, and record the pattern (the full block, so the pattern
-        // does not depend on values that happen to be zero).
+        // of equations it touches, and record its non-zero entries in the pattern.
         let neq = dofs.equation_count();
         let mut group_of: HashMap<Option<usize>, usize> = HashMap::new();
         group_of.insert(None, 0);
@@ -527,7 +526,6 @@ impl System {
         let mut columns: Vec<Vec<u32>> = (0..neq).map(|i| vec![i as u32]).collect();
         let mut local = vec![u32::MAX; neq];
         let mut blocks: Vec<(Vec<u32>, Vec<f64>, u32)> = Vec::with_capacity(contributions.len());
-        let mut previous_dofs: &[usize] = &[];
         for c in &contributions {
             let g = *group_of.entry(c.parameter).or_insert_with(|| {
                 group_params.push(c.parameter);
@@ -565,13 +563,20 @@ impl System {
                     }
                 }
             }
-            // Beam and bar K and M blocks share their DOFs: record the pattern once.
-            if c.dofs.as_slice() != previous_dofs {
-                for &b in &eqs {
-                    columns[b as usize].extend_from_slice(&eqs);
+            // Only entries that are non-zero for unit parameter values enter the pattern:
+            // every entry is linear in its parameter, so a zero stays zero for any value.
+            // Both (a, b) and (b, a) are recorded so that round-off in the sums can never
+            // make the stored pattern unsymmetric.
+            for (jb, &b) in eqs.iter().enumerate() {
+                for (ia, &a) in eqs.iter().enumerate().skip(jb) {
+                    if reduced[ia * m + jb] != 0.0 || reduced[jb * m + ia] != 0.0 {
+                        columns[b as usize].push(a);
+                        if a != b {
+                            columns[a as usize].push(b);
+                        }
+                    }
                 }
             }
-            previous_dofs = &c.dofs;
             for &e in &eqs {
                 local[e as usize] = u32::MAX;
             }
@@ -611,6 +616,10 @@ impl System {
                 let (start, end) = (col_ptr[b as usize], col_ptr[b as usize + 1]);
                 let mut p = start;
                 for (ia, &a) in eqs.iter().enumerate() {
+                    let v = reduced[ia * m + jb];
+                    if v == 0.0 {
+                        continue;
+                    }
                     while p < end && row_idx[p] < a as usize {
                         p += 1;
                     }
@@ -619,7 +628,7 @@ impl System {
                             "internal: assembly entry outside the pattern",
                         ));
                     }
-                    target[p] += reduced[ia * m + jb];
+                    target[p] += v;
                 }
             }
         }

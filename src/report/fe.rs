@@ -62,6 +62,11 @@ pub struct ModesRequest {
     pub parameters: Vec<(String, f64)>,
     /// Also solve the static gravity load case of the model.
     pub static_gravity: bool,
+    /// Lanczos block size (`None`: the solver's default).
+    pub block_size: Option<usize>,
+    /// Lanczos basis size before a restart (`None`: the solver's default, with one automatic
+    /// retry at a larger size if it does not converge).
+    pub basis_size: Option<usize>,
 }
 
 impl Default for ModesRequest {
@@ -72,6 +77,8 @@ impl Default for ModesRequest {
             exclude_groups: Vec::new(),
             parameters: Vec::new(),
             static_gravity: false,
+            block_size: None,
+            basis_size: None,
         }
     }
 }
@@ -112,6 +119,9 @@ pub struct ModesAnalysis {
     pub excluded_groups: Vec<String>,
 }
 
+/// Block-step budget of the first Lanczos attempt (the default wheel needs 15).
+const FIRST_ATTEMPT_BLOCK_STEPS: usize = 100;
+
 fn two_pi() -> f64 {
     2.0 * std::f64::consts::PI
 }
@@ -143,7 +153,43 @@ pub fn analyse_modes(model: &Model, request: &ModesRequest) -> Result<ModesAnaly
         let sigma = f.signum() * (two_pi() * f).powi(2);
         options = options.with_shift(sigma)?;
     }
-    let modes = eigen::shift_invert_lanczos(stiffness.as_ref(), mass.as_ref(), &options)?;
+    if let Some(b) = request.block_size {
+        options = options.with_block_size(b)?;
+    }
+    if let Some(b) = request.basis_size {
+        options = options.with_basis_size(b)?;
+    }
+    let solve =
+        |o: &LanczosOptions| eigen::shift_invert_lanczos(stiffness.as_ref(), mass.as_ref(), o);
+    // The first attempt is capped so that a hopeless run fails fast; the retry below has the
+    // solver's full iteration budget.
+    let first = if request.basis_size.is_none() {
+        options
+            .clone()
+            .with_max_iterations(FIRST_ATTEMPT_BLOCK_STEPS)?
+    } else {
+        options.clone()
+    };
+    let modes = match solve(&first) {
+        // Tight clusters (the cyclic wheel has 20 nearly equal local modes of identical
+        // members) can exhaust the default basis; one retry with a larger basis is cheaper
+        // for the user than a failure.
+        Err(Error::Analysis(message))
+            if message.contains("did not converge") && request.basis_size.is_none() =>
+        {
+            let wanted = match request.target {
+                ModesTarget::Lowest(count) => 6 * count,
+                ModesTarget::Band { .. } => 240,
+            };
+            let basis = wanted.max(120).min(system.equation_count());
+            let mut retried = solve(&options.clone().with_basis_size(basis)?)?;
+            retried.notes.push(format!(
+                "the first Lanczos run did not converge ({message}); retried with basis size {basis}"
+            ));
+            retried
+        }
+        other => other?,
+    };
     let eigen_s = t1.elapsed().as_secs_f64();
 
     let t2 = Instant::now();
@@ -374,6 +420,21 @@ pub struct ModesReport {
     pub static_gravity: Option<StaticReport>,
 }
 
+/// Work counters of the eigen solver.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct SolverWork {
+    /// Numeric factorisations (main shift, moved shifts, Sturm check).
+    pub factorizations: usize,
+    /// Lanczos block steps.
+    pub block_steps: usize,
+    /// Thick restarts.
+    pub restarts: usize,
+    /// Solves with the factor, per right-hand-side vector.
+    pub solves: usize,
+    /// Largest basis size.
+    pub basis_size: usize,
+}
+
 /// Solver section of `modes.json`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SolverReport {
@@ -385,6 +446,9 @@ pub struct SolverReport {
     pub max_residual: f64,
     /// Sturm check.
     pub sturm: Option<SturmReport>,
+    /// Work counters: numeric factorisations, block steps, thick restarts, solves (per
+    /// vector) and the largest basis size.
+    pub work: SolverWork,
     /// Solver notes.
     pub notes: Vec<String>,
     /// Assembly warnings.
@@ -542,6 +606,13 @@ impl ModesAnalysis {
                     known_beyond: s.known_beyond,
                     passed: s.passed(),
                 }),
+                work: SolverWork {
+                    factorizations: self.modes.stats.factorizations,
+                    block_steps: self.modes.stats.block_steps,
+                    restarts: self.modes.stats.restarts,
+                    solves: self.modes.stats.solves,
+                    basis_size: self.modes.stats.basis_size,
+                },
                 notes: self.modes.notes.clone(),
                 warnings: self.system.warnings().to_vec(),
             },
@@ -791,7 +862,7 @@ impl FrameGeometry {
         let pad = 0.1 * size;
         let mut svg = String::new();
         {
-            let root = SVGBackend::with_string(&mut svg, (1300, 640)).into_drawing_area();
+            let root = SVGBackend::with_string(&mut svg, (1300, 670)).into_drawing_area();
             root.fill(&WHITE).map_err(draw_error)?;
             let root = root
                 .titled(
@@ -799,7 +870,15 @@ impl FrameGeometry {
                     ("sans-serif", TITLE_FONT_PX),
                 )
                 .map_err(draw_error)?;
-            let (left, right) = root.split_horizontally(620);
+            let (charts, legend) = root.split_vertically(600);
+            legend
+                .draw(&Text::new(
+                    "grey: undeformed; blue: beams; red: hinged bars; dots: interface points",
+                    (70, 8),
+                    ("sans-serif", TICK_FONT_PX),
+                ))
+                .map_err(draw_error)?;
+            let (left, right) = charts.split_horizontally(620);
             // Plan view, equal scales.
             let cx = 0.5 * (lo[0] + hi[0]);
             let cy = 0.5 * (lo[1] + hi[1]);

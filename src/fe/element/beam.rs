@@ -276,11 +276,28 @@ impl BeamElement {
     /// `ux uy uz rx ry rz`).
     pub fn global_matrices(&self) -> Result<(Matrix12, Matrix12)> {
         let rot = local_axes(&self.start_m, &self.end_m, &self.orientation)?;
-        let t = transformation12(&rot);
-        let k = t.transpose() * self.local_stiffness()? * t;
-        let m = t.transpose() * self.local_mass()? * t;
+        let k = rotate_blocks(&self.local_stiffness()?, &rot);
+        let m = rotate_blocks(&self.local_mass()?, &rot);
         Ok((symmetrize(k), symmetrize(m)))
     }
+}
+
+/// `T^T A T` for the block-diagonal `T` of [`transformation12`], computed 3 x 3 block by
+/// block (four times fewer operations than the full 12 x 12 products).
+pub fn rotate_blocks(a: &Matrix12, rot: &Matrix3<f64>) -> Matrix12 {
+    let mut out = Matrix12::zeros();
+    let rt = rot.transpose();
+    for i in 0..4 {
+        for j in 0..4 {
+            let block: Matrix3<f64> = a.fixed_view::<3, 3>(3 * i, 3 * j).into_owned();
+            if block.iter().all(|v| *v == 0.0) {
+                continue;
+            }
+            out.fixed_view_mut::<3, 3>(3 * i, 3 * j)
+                .copy_from(&(rt * block * rot));
+        }
+    }
+    out
 }
 
 /// Removes round-off asymmetry from `T^T A T`.
@@ -396,6 +413,17 @@ mod tests {
             // Tip slope: theta_y = -dw/dx = -P L^2 / 2EI.
             assert!((u[4] + 4.0 / (2.0 * ei)).abs() < 1e-9 * 4.0 / ei);
         }
+    }
+
+    #[test]
+    fn blockwise_rotation_equals_the_full_transformation() {
+        let e = element(BeamTheory::Timoshenko);
+        let rot = local_axes(&e.start_m, &e.end_m, &e.orientation).unwrap();
+        let t = transformation12(&rot);
+        let k = e.local_stiffness().unwrap();
+        let full = t.transpose() * k * t;
+        let fast = rotate_blocks(&k, &rot);
+        assert!((full - fast).abs().max() < 1e-9 * k.abs().max());
     }
 
     #[test]
