@@ -83,7 +83,7 @@ pub mod groups {
 
 /// Geometry and options of the generated wheel. All lengths in metres.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct EnterpriseConfig {
     /// Number of booms (and gondolas).
     pub booms: usize,
@@ -600,6 +600,15 @@ mod tests {
         })
         .unwrap();
         assert!(none.point_masses.is_empty());
+    }
+
+    #[test]
+    fn partial_config_files_take_defaults() {
+        let c: EnterpriseConfig = toml::from_str("mesh = 2\nhub_depth_m = 0.5\n").unwrap();
+        assert_eq!(c.mesh, 2);
+        assert_eq!(c.hub_depth_m, 0.5);
+        assert_eq!(c.panels, EnterpriseConfig::default().panels);
+        assert!(toml::from_str::<EnterpriseConfig>("meshh = 2").is_err());
     }
 
     #[test]

@@ -41,6 +41,8 @@ pub enum ModeKind {
     InPlane,
     /// The interface ring hardly moves: a local mode of some member.
     Local,
+    /// A zero-frequency rigid-body motion (free or partly free structure).
+    RigidBody,
 }
 
 /// Plane of the dominant motion.
@@ -211,6 +213,7 @@ pub fn classify(
         ModeKind::Bending => format!("bending n={n_best}"),
         ModeKind::InPlane => format!("in-plane n={n_best}"),
         ModeKind::Local => "local".to_string(),
+        ModeKind::RigidBody => "rigid body".to_string(),
     };
     Classification {
         kind,
@@ -221,6 +224,19 @@ pub fn classify(
         axial_harmonics: axial_h,
         in_plane_harmonics: in_plane_h,
         label,
+    }
+}
+
+/// Frequency below which a mode counts as a rigid-body mode, Hz.
+pub const RIGID_BODY_HZ: f64 = 1e-3;
+
+/// Marks a classification as a rigid-body mode if `frequency_hz` is below [`RIGID_BODY_HZ`]
+/// (the shape of a zero-frequency mode is an arbitrary rigid motion, so its harmonic content
+/// says nothing about the structure).
+pub fn mark_rigid_body(c: &mut Classification, frequency_hz: f64) {
+    if frequency_hz.abs() < RIGID_BODY_HZ {
+        c.kind = ModeKind::RigidBody;
+        c.label = "rigid body".to_string();
     }
 }
 
@@ -354,6 +370,17 @@ mod tests {
         // Tiny ring motion: local.
         let u = vec![[0.0, 0.0, 1e-3]; 20];
         assert_eq!(classify(&g, &u, 1.0).kind, ModeKind::Local);
+    }
+
+    #[test]
+    fn zero_frequency_modes_are_rigid_body() {
+        let (g, _) = ring(20);
+        let mut c = classify(&g, &vec![[0.0, 0.0, 1.0]; 20], 1.0);
+        mark_rigid_body(&mut c, 2e-4);
+        assert_eq!(c.kind, ModeKind::RigidBody);
+        let mut c = classify(&g, &vec![[0.0, 0.0, 1.0]; 20], 1.0);
+        mark_rigid_body(&mut c, 0.5);
+        assert_eq!(c.kind, ModeKind::Umbrella);
     }
 
     #[test]

@@ -18,7 +18,7 @@ use crate::eigen::{self, LanczosOptions, ModeSet};
 use crate::error::{Error, Result};
 use crate::fe::modal::{
     Classification, EFFECTIVE_MASS_DIRECTIONS, ModalMasses, RingGeometry, classify,
-    max_translation, modal_masses,
+    mark_rigid_body, max_translation, modal_masses,
 };
 use crate::fe::model_file::model_to_toml;
 use crate::fe::{AssemblyOptions, ElementType, Model, NodeId, System};
@@ -198,6 +198,7 @@ pub fn analyse_modes(model: &Model, request: &ModesRequest) -> Result<ModesAnaly
         .as_ref()
         .map_or([0.0; 3], |c| c.axis_point_m);
     let masses = modal_masses(&system, modes.vectors.as_ref(), reference_point_m);
+    let frequencies = modes.frequencies_hz();
     let classifications = match &model.cyclic_symmetry {
         Some(sym) => {
             let set = model
@@ -217,7 +218,9 @@ pub fn analyse_modes(model: &Model, request: &ModesRequest) -> Result<ModesAnaly
                                 [u[0], u[1], u[2]]
                             })
                             .collect();
-                        classify(&ring, &tr, max_translation(&system, q))
+                        let mut c = classify(&ring, &tr, max_translation(&system, q));
+                        mark_rigid_body(&mut c, frequencies[j]);
+                        c
                     })
                     .collect(),
             )
