@@ -5,3 +5,4 @@ pub mod fe;
 pub mod matrix_market;
 pub mod output;
 pub mod plot;
+pub mod ride;
