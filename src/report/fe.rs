@@ -1036,16 +1036,15 @@ mod tests {
     fn modes_report_of_a_small_wheel() {
         let model = small();
         let request = ModesRequest {
-            // 7 modes: the 6th and 7th are a degenerate pair (cutting it at 6 trips the
-            // solver's Sturm check, see the eigen module's notes).
-            target: ModesTarget::Lowest(7),
+            // 6 modes: the 6th is half of a degenerate pair, which the Sturm check must accept.
+            target: ModesTarget::Lowest(6),
             static_gravity: true,
             ..ModesRequest::default()
         };
         let a = analyse_modes(&model, &request).unwrap();
         let report = a.report(None);
         assert_eq!(report.schema, MODES_SCHEMA);
-        assert_eq!(report.modes.len(), 7);
+        assert_eq!(report.modes.len(), 6);
         assert!(
             report.solver.sturm.as_ref().is_some_and(|s| s.passed),
             "{:?} {:?}",
@@ -1076,11 +1075,11 @@ mod tests {
             },
         )
         .unwrap();
-        assert_eq!(files.len(), 2 + 7 + 1 + 3);
+        assert_eq!(files.len(), 2 + 6 + 1 + 3);
         let svg = std::fs::read_to_string(dir.path().join("mode_01.svg")).unwrap();
         assert!(svg.contains("plan view") && svg.contains("Mode 1"));
         let csv = std::fs::read_to_string(dir.path().join("modes.csv")).unwrap();
-        assert_eq!(csv.lines().count(), 8);
+        assert_eq!(csv.lines().count(), 7);
         let map = std::fs::read_to_string(dir.path().join("dof_map.csv")).unwrap();
         assert_eq!(map.lines().count(), a.system.equation_count() + 1);
     }
