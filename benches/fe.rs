@@ -1,7 +1,7 @@
 //! FE benchmarks (release): the default 16,698-DOF Enterprise wheel.
 //!
 //! `cargo bench --bench fe` prints, for each step, the best and median wall time of several
-//! repetitions on one core (faer is set to sequential): generating the model, writing and
+//! repetitions on one core (faer is set to sequential), and the mean CPU time per run: generating the model, writing and
 //! parsing the model file, numbering + pattern + parameter groups (`System::build`), filling K
 //! and M, refilling K after a parameter change (the update loop), the 20 lowest modes
 //! (shift-invert Lanczos with the Sturm check), post-processing, the static gravity solve and
@@ -18,17 +18,34 @@ use enterprise_modal::report::fe::{
     ModesRequest, ModesTarget, ReportOptions, analyse_modes, write_modes_report,
 };
 
+/// CPU time of this process (user + system), s, from /proc/self/stat on Linux (clock ticks
+/// of 10 ms, the usual USER_HZ = 100); `None` elsewhere. On a shared machine the CPU time is
+/// the fairer figure: wall time includes waiting for other processes.
+fn cpu_time_s() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    let after = stat.rsplit_once(')')?.1;
+    let fields: Vec<&str> = after.split_whitespace().collect();
+    let utime: f64 = fields.get(11)?.parse().ok()?;
+    let stime: f64 = fields.get(12)?.parse().ok()?;
+    Some((utime + stime) / 100.0)
+}
+
 fn time<T>(label: &str, reps: usize, mut f: impl FnMut() -> T) -> T {
     let mut times = Vec::with_capacity(reps);
     let mut out = None;
+    let cpu0 = cpu_time_s();
     for _ in 0..reps {
         let t = Instant::now();
         out = Some(f());
         times.push(t.elapsed().as_secs_f64());
     }
+    let cpu = match (cpu0, cpu_time_s()) {
+        (Some(a), Some(b)) => format!("cpu {:8.1} ms/run", (b - a) / reps as f64 * 1e3),
+        _ => String::new(),
+    };
     times.sort_by(f64::total_cmp);
     println!(
-        "{label:<44} best {:8.1} ms   median {:8.1} ms   ({reps} runs)",
+        "{label:<44} wall best {:8.1} ms  median {:8.1} ms  {cpu}  ({reps} runs)",
         times[0] * 1e3,
         times[reps / 2] * 1e3
     );
