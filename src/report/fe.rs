@@ -18,7 +18,7 @@ use crate::eigen::{self, LanczosOptions, ModeSet};
 use crate::error::{Error, Result};
 use crate::fe::modal::{
     Classification, EFFECTIVE_MASS_DIRECTIONS, ModalMasses, RingGeometry, classify,
-    max_translation, modal_masses,
+    mark_rigid_body, max_translation, modal_masses,
 };
 use crate::fe::model_file::model_to_toml;
 use crate::fe::{AssemblyOptions, ElementType, Model, NodeId, System};
@@ -62,6 +62,11 @@ pub struct ModesRequest {
     pub parameters: Vec<(String, f64)>,
     /// Also solve the static gravity load case of the model.
     pub static_gravity: bool,
+    /// Lanczos block size (`None`: the solver's default).
+    pub block_size: Option<usize>,
+    /// Lanczos basis size before a restart (`None`: the solver's default, with one automatic
+    /// retry at a larger size if it does not converge).
+    pub basis_size: Option<usize>,
 }
 
 impl Default for ModesRequest {
@@ -72,6 +77,8 @@ impl Default for ModesRequest {
             exclude_groups: Vec::new(),
             parameters: Vec::new(),
             static_gravity: false,
+            block_size: None,
+            basis_size: None,
         }
     }
 }
@@ -112,6 +119,9 @@ pub struct ModesAnalysis {
     pub excluded_groups: Vec<String>,
 }
 
+/// Block-step budget of the first Lanczos attempt (the default wheel needs 15).
+const FIRST_ATTEMPT_BLOCK_STEPS: usize = 100;
+
 fn two_pi() -> f64 {
     2.0 * std::f64::consts::PI
 }
@@ -143,7 +153,43 @@ pub fn analyse_modes(model: &Model, request: &ModesRequest) -> Result<ModesAnaly
         let sigma = f.signum() * (two_pi() * f).powi(2);
         options = options.with_shift(sigma)?;
     }
-    let modes = eigen::shift_invert_lanczos(stiffness.as_ref(), mass.as_ref(), &options)?;
+    if let Some(b) = request.block_size {
+        options = options.with_block_size(b)?;
+    }
+    if let Some(b) = request.basis_size {
+        options = options.with_basis_size(b)?;
+    }
+    let solve =
+        |o: &LanczosOptions| eigen::shift_invert_lanczos(stiffness.as_ref(), mass.as_ref(), o);
+    // The first attempt is capped so that a hopeless run fails fast; the retry below has the
+    // solver's full iteration budget.
+    let first = if request.basis_size.is_none() {
+        options
+            .clone()
+            .with_max_iterations(FIRST_ATTEMPT_BLOCK_STEPS)?
+    } else {
+        options.clone()
+    };
+    let modes = match solve(&first) {
+        // Tight clusters (the cyclic wheel has 20 nearly equal local modes of identical
+        // members) can exhaust the default basis; one retry with a larger basis is cheaper
+        // for the user than a failure.
+        Err(Error::Analysis(message))
+            if message.contains("did not converge") && request.basis_size.is_none() =>
+        {
+            let wanted = match request.target {
+                ModesTarget::Lowest(count) => 6 * count,
+                ModesTarget::Band { .. } => 240,
+            };
+            let basis = wanted.max(120).min(system.equation_count());
+            let mut retried = solve(&options.clone().with_basis_size(basis)?)?;
+            retried.notes.push(format!(
+                "the first Lanczos run did not converge ({message}); retried with basis size {basis}"
+            ));
+            retried
+        }
+        other => other?,
+    };
     let eigen_s = t1.elapsed().as_secs_f64();
 
     let t2 = Instant::now();
@@ -152,6 +198,7 @@ pub fn analyse_modes(model: &Model, request: &ModesRequest) -> Result<ModesAnaly
         .as_ref()
         .map_or([0.0; 3], |c| c.axis_point_m);
     let masses = modal_masses(&system, modes.vectors.as_ref(), reference_point_m);
+    let frequencies = modes.frequencies_hz();
     let classifications = match &model.cyclic_symmetry {
         Some(sym) => {
             let set = model
@@ -171,7 +218,9 @@ pub fn analyse_modes(model: &Model, request: &ModesRequest) -> Result<ModesAnaly
                                 [u[0], u[1], u[2]]
                             })
                             .collect();
-                        classify(&ring, &tr, max_translation(&system, q))
+                        let mut c = classify(&ring, &tr, max_translation(&system, q));
+                        mark_rigid_body(&mut c, frequencies[j]);
+                        c
                     })
                     .collect(),
             )
@@ -374,6 +423,21 @@ pub struct ModesReport {
     pub static_gravity: Option<StaticReport>,
 }
 
+/// Work counters of the eigen solver.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct SolverWork {
+    /// Numeric factorisations (main shift, moved shifts, Sturm check).
+    pub factorizations: usize,
+    /// Lanczos block steps.
+    pub block_steps: usize,
+    /// Thick restarts.
+    pub restarts: usize,
+    /// Solves with the factor, per right-hand-side vector.
+    pub solves: usize,
+    /// Largest basis size.
+    pub basis_size: usize,
+}
+
 /// Solver section of `modes.json`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SolverReport {
@@ -385,6 +449,9 @@ pub struct SolverReport {
     pub max_residual: f64,
     /// Sturm check.
     pub sturm: Option<SturmReport>,
+    /// Work counters: numeric factorisations, block steps, thick restarts, solves (per
+    /// vector) and the largest basis size.
+    pub work: SolverWork,
     /// Solver notes.
     pub notes: Vec<String>,
     /// Assembly warnings.
@@ -542,6 +609,13 @@ impl ModesAnalysis {
                     known_beyond: s.known_beyond,
                     passed: s.passed(),
                 }),
+                work: SolverWork {
+                    factorizations: self.modes.stats.factorizations,
+                    block_steps: self.modes.stats.block_steps,
+                    restarts: self.modes.stats.restarts,
+                    solves: self.modes.stats.solves,
+                    basis_size: self.modes.stats.basis_size,
+                },
                 notes: self.modes.notes.clone(),
                 warnings: self.system.warnings().to_vec(),
             },
@@ -791,7 +865,7 @@ impl FrameGeometry {
         let pad = 0.1 * size;
         let mut svg = String::new();
         {
-            let root = SVGBackend::with_string(&mut svg, (1300, 640)).into_drawing_area();
+            let root = SVGBackend::with_string(&mut svg, (1300, 670)).into_drawing_area();
             root.fill(&WHITE).map_err(draw_error)?;
             let root = root
                 .titled(
@@ -799,7 +873,15 @@ impl FrameGeometry {
                     ("sans-serif", TITLE_FONT_PX),
                 )
                 .map_err(draw_error)?;
-            let (left, right) = root.split_horizontally(620);
+            let (charts, legend) = root.split_vertically(600);
+            legend
+                .draw(&Text::new(
+                    "grey: undeformed; blue: beams; red: hinged bars; dots: interface points",
+                    (70, 8),
+                    ("sans-serif", TICK_FONT_PX),
+                ))
+                .map_err(draw_error)?;
+            let (left, right) = charts.split_horizontally(620);
             // Plan view, equal scales.
             let cx = 0.5 * (lo[0] + hi[0]);
             let cy = 0.5 * (lo[1] + hi[1]);
@@ -954,16 +1036,15 @@ mod tests {
     fn modes_report_of_a_small_wheel() {
         let model = small();
         let request = ModesRequest {
-            // 7 modes: the 6th and 7th are a degenerate pair (cutting it at 6 trips the
-            // solver's Sturm check, see the eigen module's notes).
-            target: ModesTarget::Lowest(7),
+            // 6 modes: the 6th is half of a degenerate pair, which the Sturm check must accept.
+            target: ModesTarget::Lowest(6),
             static_gravity: true,
             ..ModesRequest::default()
         };
         let a = analyse_modes(&model, &request).unwrap();
         let report = a.report(None);
         assert_eq!(report.schema, MODES_SCHEMA);
-        assert_eq!(report.modes.len(), 7);
+        assert_eq!(report.modes.len(), 6);
         assert!(
             report.solver.sturm.as_ref().is_some_and(|s| s.passed),
             "{:?} {:?}",
@@ -994,11 +1075,11 @@ mod tests {
             },
         )
         .unwrap();
-        assert_eq!(files.len(), 2 + 7 + 1 + 3);
+        assert_eq!(files.len(), 2 + 6 + 1 + 3);
         let svg = std::fs::read_to_string(dir.path().join("mode_01.svg")).unwrap();
         assert!(svg.contains("plan view") && svg.contains("Mode 1"));
         let csv = std::fs::read_to_string(dir.path().join("modes.csv")).unwrap();
-        assert_eq!(csv.lines().count(), 8);
+        assert_eq!(csv.lines().count(), 7);
         let map = std::fs::read_to_string(dir.path().join("dof_map.csv")).unwrap();
         assert_eq!(map.lines().count(), a.system.equation_count() + 1);
     }
