@@ -62,8 +62,11 @@ pub struct Context {
 impl Context {
     /// Prints a line of the human summary unless `--quiet`.
     pub fn say(&self, line: impl AsRef<str>) {
+        use std::io::Write;
         if !self.quiet {
-            println!("{}", line.as_ref());
+            // A closed stdout (`... | head`) is not an error of the analysis; `println!`
+            // would panic on it.
+            let _ = writeln!(std::io::stdout().lock(), "{}", line.as_ref());
         }
     }
 }

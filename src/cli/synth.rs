@@ -188,7 +188,10 @@ fn ensure_parent(path: &Path) -> Result<()> {
 pub fn run(args: &Args, ctx: Context) -> Result<()> {
     let test = resolve(args)?;
     if args.print_config {
-        print!("{}{}", CONFIG_HEADER, test.to_toml_string()?);
+        use std::io::Write;
+        let text = test.to_toml_string()?;
+        // Ignore a closed pipe (`synth --print-config | head`) rather than panic.
+        let _ = write!(std::io::stdout().lock(), "{CONFIG_HEADER}{text}");
         return Ok(());
     }
     let out = args
