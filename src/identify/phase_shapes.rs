@@ -1,0 +1,261 @@
+//! The paper's phase-based mode shapes: band-pass each channel around a natural frequency
+//! (zero phase, so no channel is shifted relative to another), then read each channel's
+//! amplitude and phase relative to the reference channel.
+//!
+//! With `z_j(t)` the analytic signal (Hilbert transform) of band-passed channel `j`, the
+//! complex shape component relative to the reference `r` is the least-squares ratio
+//!
+//! ```text
+//! phi_j = sum_t z_j(t) conj(z_r(t)) / sum_t |z_r(t)|^2
+//! ```
+//!
+//! which weights the strong part of the record most and is exactly `(A_j / A_r)
+//! exp(i (theta_j - theta_r))` for a single decaying mode. `|phi_j|` is the relative
+//! amplitude, `arg phi_j` the phase; near 0 deg the channels move together (in phase), near
+//! 180 deg against each other (anti-phase). The modal phase collinearity of `phi` says how
+//! real the shape is. The band is `f +- w` with `w = min(0.45 x distance to the nearest other
+//! mode, 0.15 f)` and at least two lines of the spectrum; the filter is an order-4
+//! Butterworth band-pass (8 poles), forward and backward.
+//!
+//! Limitation: for modes only a few half-power bandwidths apart, the neighbour's resonance
+//! tail that falls inside the pass band leaks into the estimate; at 4.0 / 4.35 Hz with 1 %
+//! damping the phase is off by about 3 deg (see the unit test). SSI's shapes do not have this
+//! bias, and the MAC between the two is reported.
+
+use realfft::RealFftPlanner;
+use realfft::num_complex::Complex64;
+use rustfft::FftPlanner;
+use serde::Serialize;
+
+use crate::error::Result;
+use crate::signal::{FilterBand, butterworth};
+
+use super::mac::mpc;
+
+/// Band-pass order used for the mode shapes.
+pub const SHAPE_FILTER_ORDER: usize = 4;
+
+/// In phase / anti-phase classification of a channel relative to the reference.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PhaseRelation {
+    /// Within 45 deg of the reference's phase.
+    InPhase,
+    /// Within 45 deg of opposite phase.
+    AntiPhase,
+    /// Neither (a complex, travelling or poorly estimated component).
+    OutOfPhase,
+}
+
+impl PhaseRelation {
+    /// Classifies a relative phase in degrees.
+    pub fn from_phase_deg(phase_deg: f64) -> Self {
+        let p = wrap_deg(phase_deg).abs();
+        if p <= 45.0 {
+            Self::InPhase
+        } else if p >= 135.0 {
+            Self::AntiPhase
+        } else {
+            Self::OutOfPhase
+        }
+    }
+}
+
+/// Wraps an angle in degrees into `(-180, 180]`.
+pub fn wrap_deg(a: f64) -> f64 {
+    let mut x = a % 360.0;
+    if x <= -180.0 {
+        x += 360.0;
+    } else if x > 180.0 {
+        x -= 360.0;
+    }
+    x
+}
+
+/// A phase-based shape of one mode.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PhaseShape {
+    /// Band-pass edges in Hz.
+    pub band_hz: (f64, f64),
+    /// Complex shape relative to the reference (`phi_ref = 1`).
+    pub shape: Vec<Complex64>,
+    /// Modal phase collinearity of `shape`.
+    pub mpc: f64,
+    /// An excerpt of the band-passed signals for plotting: start time (s from the first
+    /// analysed sample) and samples per channel.
+    pub excerpt_start_s: f64,
+    /// The excerpt, one vector per channel.
+    pub excerpt: Vec<Vec<f64>>,
+}
+
+/// The band used around `frequency_hz` given the other modes' frequencies.
+pub fn shape_band(frequency_hz: f64, others_hz: &[f64], resolution_hz: f64) -> (f64, f64) {
+    let nearest = others_hz
+        .iter()
+        .map(|o| (o - frequency_hz).abs())
+        .filter(|d| *d > 0.0)
+        .fold(f64::INFINITY, f64::min);
+    let w = (0.45 * nearest)
+        .min(0.15 * frequency_hz)
+        .max(2.0 * resolution_hz)
+        .min(0.9 * frequency_hz);
+    (frequency_hz - w, frequency_hz + w)
+}
+
+/// Analytic signal by FFT (zeroing negative frequencies).
+pub fn analytic_signal(x: &[f64]) -> Vec<Complex64> {
+    let n = x.len();
+    if n == 0 {
+        return Vec::new();
+    }
+    let r2c = RealFftPlanner::<f64>::new().plan_fft_forward(n);
+    let mut input = x.to_vec();
+    let mut half = r2c.make_output_vec();
+    if r2c.process(&mut input, &mut half).is_err() {
+        return x.iter().map(|v| Complex64::new(*v, 0.0)).collect();
+    }
+    let mut full = vec![Complex64::new(0.0, 0.0); n];
+    for (k, v) in half.iter().enumerate() {
+        let nyquist = n % 2 == 0 && k == n / 2;
+        full[k] = if k == 0 || nyquist { *v } else { 2.0 * v };
+    }
+    FftPlanner::<f64>::new()
+        .plan_fft_inverse(n)
+        .process(&mut full);
+    let scale = 1.0 / n as f64;
+    full.iter_mut().for_each(|z| *z *= scale);
+    full
+}
+
+/// Phase-based shape of the mode at `frequency_hz` from `channels` sampled at
+/// `sample_rate_hz`, relative to channel `reference`.
+pub fn phase_shape(
+    channels: &[&[f64]],
+    sample_rate_hz: f64,
+    reference: usize,
+    band_hz: (f64, f64),
+    frequency_hz: f64,
+) -> Result<PhaseShape> {
+    let filter = butterworth(
+        SHAPE_FILTER_ORDER,
+        FilterBand::BandPass {
+            low_hz: band_hz.0,
+            high_hz: band_hz.1,
+        },
+        sample_rate_hz,
+    )?;
+    let filtered: Vec<Vec<f64>> = channels.iter().map(|c| filter.filtfilt(c)).collect();
+    let analytic: Vec<Vec<Complex64>> = filtered.iter().map(|c| analytic_signal(c)).collect();
+    let n = channels[reference].len();
+    // Leave out the ends, where the analytic signal of a finite record is least accurate.
+    let trim = (n / 20).min((2.0 * sample_rate_hz / frequency_hz) as usize * 2);
+    let range = trim..n.saturating_sub(trim).max(trim + 1).min(n);
+    let zr = &analytic[reference];
+    let energy: f64 = zr[range.clone()].iter().map(|z| z.norm_sqr()).sum();
+    let shape: Vec<Complex64> = analytic
+        .iter()
+        .map(|zj| {
+            if energy > 0.0 {
+                zj[range.clone()]
+                    .iter()
+                    .zip(&zr[range.clone()])
+                    .map(|(a, b)| a * b.conj())
+                    .sum::<Complex64>()
+                    / energy
+            } else {
+                Complex64::new(0.0, 0.0)
+            }
+        })
+        .collect();
+    // Excerpt: from one period before the strongest envelope of the reference, 8 periods.
+    let peak = range
+        .clone()
+        .max_by(|&a, &b| zr[a].norm_sqr().total_cmp(&zr[b].norm_sqr()))
+        .unwrap_or(0);
+    let period = (sample_rate_hz / frequency_hz).max(1.0);
+    let start = peak.saturating_sub(period as usize);
+    let end = (start + (8.0 * period) as usize).min(n);
+    Ok(PhaseShape {
+        band_hz,
+        mpc: mpc(&shape),
+        shape,
+        excerpt_start_s: start as f64 / sample_rate_hz,
+        excerpt: filtered.iter().map(|c| c[start..end].to_vec()).collect(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::PI;
+
+    #[test]
+    fn separates_close_modes_and_reads_relative_phase() {
+        // 4.0 Hz: channels (1, -0.5, 0.8); 4.35 Hz: (1, 1, -1), decaying, 60 s at 128 Hz.
+        let fs = 128.0;
+        let n = 128 * 60;
+        let modes: [(f64, f64, [f64; 3]); 2] = [
+            (4.0, 0.01, [1.0, -0.5, 0.8]),
+            (4.35, 0.012, [1.0, 1.0, -1.0]),
+        ];
+        let chans: Vec<Vec<f64>> = (0..3)
+            .map(|c| {
+                (0..n)
+                    .map(|k| {
+                        let t = k as f64 / fs;
+                        modes
+                            .iter()
+                            .map(|(f, z, s)| {
+                                s[c] * (-z * 2.0 * PI * f * t).exp() * (2.0 * PI * f * t).sin()
+                            })
+                            .sum()
+                    })
+                    .collect()
+            })
+            .collect();
+        let refs: Vec<&[f64]> = chans.iter().map(|c| c.as_slice()).collect();
+        for (f, _, s) in &modes {
+            let others: Vec<f64> = modes.iter().map(|m| m.0).collect();
+            let band = shape_band(*f, &others, 0.0625);
+            let p = phase_shape(&refs, fs, 0, band, *f).unwrap();
+            for (got, want) in p.shape.iter().zip(s) {
+                assert!(
+                    (got.norm() - want.abs()).abs() < 0.03,
+                    "{f}: {got} vs {want}"
+                );
+                let rel = PhaseRelation::from_phase_deg(got.arg().to_degrees());
+                let expect = if *want > 0.0 {
+                    PhaseRelation::InPhase
+                } else {
+                    PhaseRelation::AntiPhase
+                };
+                assert_eq!(rel, expect, "{f}: {got}");
+                // The neighbour's resonance tail inside the pass band biases the phase by a
+                // few degrees for modes this close (0.35 Hz apart, 0.05 Hz half-bandwidth).
+                assert!(got.arg().sin().abs() < 0.1, "{f}: phase {}", got.arg());
+            }
+            assert!(p.mpc > 0.99, "{}", p.mpc);
+            assert_eq!(p.excerpt.len(), 3);
+        }
+    }
+
+    #[test]
+    fn wraps_and_classifies_phases() {
+        assert_eq!(wrap_deg(190.0), -170.0);
+        assert_eq!(wrap_deg(-180.0), 180.0);
+        assert_eq!(
+            PhaseRelation::from_phase_deg(-170.0),
+            PhaseRelation::AntiPhase
+        );
+        assert_eq!(
+            PhaseRelation::from_phase_deg(90.0),
+            PhaseRelation::OutOfPhase
+        );
+        let z = analytic_signal(
+            &(0..64)
+                .map(|k| (2.0 * PI * 4.0 * k as f64 / 64.0).cos())
+                .collect::<Vec<_>>(),
+        );
+        assert!((z[3].norm() - 1.0).abs() < 1e-12);
+    }
+}

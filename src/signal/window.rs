@@ -1,0 +1,116 @@
+//! Data windows for spectral estimation.
+//!
+//! Windows are generated in the *periodic* (DFT-even) form used for spectral analysis
+//! (Harris 1978, "On the use of windows for harmonic analysis with the discrete Fourier
+//! transform", Proc. IEEE 66(1)): the length-`n` window is the first `n` points of the
+//! symmetric window of length `n + 1`. This is what SciPy's `get_window(..., fftbins=True)`
+//! returns, so Welch estimates here can be compared with `scipy.signal.welch`.
+
+use std::f64::consts::PI;
+use std::str::FromStr;
+
+use serde::Serialize;
+
+/// A data window.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Window {
+    /// Hann (raised cosine): the usual choice for random-vibration spectra.
+    Hann,
+    /// Hamming: lower first side lobe, slower side-lobe decay than Hann.
+    Hamming,
+    /// Rectangular (no window): exact Parseval, worst leakage.
+    Rectangular,
+    /// Flat-top (SciPy / HP coefficients): amplitude-accurate peaks, very wide main lobe.
+    FlatTop,
+}
+
+impl Window {
+    /// The `n` periodic window coefficients.
+    pub fn coefficients(self, n: usize) -> Vec<f64> {
+        let cosine_sum = |a: &[f64]| -> Vec<f64> {
+            (0..n)
+                .map(|k| {
+                    let x = 2.0 * PI * k as f64 / n as f64;
+                    a.iter()
+                        .enumerate()
+                        .map(|(m, &am)| {
+                            let sign = if m % 2 == 0 { 1.0 } else { -1.0 };
+                            sign * am * (m as f64 * x).cos()
+                        })
+                        .sum()
+                })
+                .collect()
+        };
+        match self {
+            Self::Rectangular => vec![1.0; n],
+            Self::Hann => cosine_sum(&[0.5, 0.5]),
+            Self::Hamming => cosine_sum(&[0.54, 0.46]),
+            Self::FlatTop => cosine_sum(&[
+                0.215_578_95,
+                0.416_631_58,
+                0.277_263_158,
+                0.083_578_947,
+                0.006_947_368,
+            ]),
+        }
+    }
+
+    /// The name used on the command line and in reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Hann => "hann",
+            Self::Hamming => "hamming",
+            Self::Rectangular => "rectangular",
+            Self::FlatTop => "flattop",
+        }
+    }
+}
+
+impl FromStr for Window {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s.to_ascii_lowercase().as_str() {
+            "hann" | "hanning" => Ok(Self::Hann),
+            "hamming" => Ok(Self::Hamming),
+            "rectangular" | "rect" | "boxcar" | "none" => Ok(Self::Rectangular),
+            "flattop" | "flat-top" | "flat_top" => Ok(Self::FlatTop),
+            other => Err(format!(
+                "unknown window `{other}`; expected hann, hamming, rectangular or flattop"
+            )),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hann_is_periodic_and_sums_to_half_length() {
+        let w = Window::Hann.coefficients(8);
+        assert!(w[0].abs() < 1e-15);
+        assert!((w[4] - 1.0).abs() < 1e-15);
+        // Periodic Hann: sum = n/2 exactly, sum of squares = 3n/8.
+        assert!((w.iter().sum::<f64>() - 4.0).abs() < 1e-12);
+        assert!((w.iter().map(|v| v * v).sum::<f64>() - 3.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn flat_top_peak_is_one_and_hamming_edges() {
+        let w = Window::FlatTop.coefficients(64);
+        assert!((w[32] - 1.0).abs() < 1e-6, "{}", w[32]);
+        let h = Window::Hamming.coefficients(10);
+        assert!((h[0] - 0.08).abs() < 1e-12);
+        assert_eq!(Window::Rectangular.coefficients(3), vec![1.0; 3]);
+    }
+
+    #[test]
+    fn parses_names_and_rejects_others() {
+        assert_eq!("Hann".parse::<Window>().unwrap(), Window::Hann);
+        assert_eq!("flattop".parse::<Window>().unwrap(), Window::FlatTop);
+        let e = "kaiser".parse::<Window>().unwrap_err();
+        assert!(e.contains("kaiser") && e.contains("hann"), "{e}");
+    }
+}
