@@ -1,15 +1,320 @@
-//! `enterprise-modal identify`.
+//! `enterprise-modal identify`: natural frequencies, damping and mode shapes from a CSV
+//! recording. Parses flags into library options, runs [`identify`], writes the reports and
+//! prints a summary table.
 
+use std::path::PathBuf;
+
+use enterprise_modal::identify::{
+    Excitation, IdentifyOptions, IdentifyResult, ModeGuide, PreprocessOptions, SsiOptions,
+    WelchSettings, identify,
+};
+use enterprise_modal::ingest::sensors::SensorLayout;
+use enterprise_modal::ingest::{IngestOptions, Unit, read_recording};
+use enterprise_modal::report::identify::write_identify_report;
+use enterprise_modal::signal::{Detrend, Window};
 use enterprise_modal::{Error, Result};
 
 use super::Context;
 
+/// Units of acceleration channels given on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum UnitsArg {
+    /// Standard gravity (9.80665 m/s^2).
+    #[value(name = "g")]
+    G,
+    /// Metres per second squared.
+    #[value(name = "m/s2")]
+    Ms2,
+}
+
 /// Arguments of `identify`.
 #[derive(Debug, clap::Args)]
-pub struct Args {}
+#[command(
+    about = "Identify natural frequencies (Hz), damping ratios and mode shapes from an \
+             accelerometer CSV (FDD + enhanced FDD, SSI-cov, phase-based shapes)"
+)]
+pub struct Args {
+    /// The recording: CSV with a header row, an optional time column (s) and one column per
+    /// channel.
+    pub file: PathBuf,
+
+    /// Sensor layout (TOML): each channel's boom angle (deg) and direction; enables
+    /// nodal-diameter classification and the wheel plots.
+    #[arg(long, value_name = "FILE.toml")]
+    pub sensors: Option<PathBuf>,
+
+    /// Reference channel for relative amplitudes and phases (default: the first response).
+    #[arg(long, value_name = "NAME")]
+    pub reference: Option<String>,
+
+    /// Measured force channel (N): adds H1, H2 and coherence (frf.csv, frf.svg).
+    #[arg(long, value_name = "NAME")]
+    pub force: Option<String>,
+
+    /// Sample rate in Hz, for files without a time column.
+    #[arg(long, value_name = "HZ")]
+    pub sample_rate: Option<f64>,
+
+    /// Unit of the acceleration channels, overriding the header.
+    #[arg(long, value_enum, value_name = "g|m/s2")]
+    pub units: Option<UnitsArg>,
+
+    /// Resample irregular time stamps onto a uniform grid instead of rejecting them.
+    #[arg(long)]
+    pub resample: bool,
+
+    /// Number of modes to pick (the most prominent peaks in the band).
+    #[arg(long, value_name = "N", conflicts_with = "freqs",
+          value_parser = clap::value_parser!(u32).range(1..=100))]
+    pub modes: Option<u32>,
+
+    /// Pick the peaks nearest these frequencies in Hz, e.g. `1.6,2.2,4.0,4.35`.
+    #[arg(long, value_name = "HZ,HZ,..", value_delimiter = ',', value_parser = positive_hz)]
+    pub freqs: Option<Vec<f64>>,
+
+    /// Frequency band of interest in Hz, `LO:HI` (e.g. `0.5:10`).
+    #[arg(long, value_name = "LO:HI", value_parser = parse_band)]
+    pub band: Option<(f64, f64)>,
+
+    /// Detrend before analysis: none, mean or linear.
+    #[arg(long, default_value = "mean", value_name = "none|mean|linear")]
+    pub detrend: Detrend,
+
+    /// Zero-phase high-pass (order-4 Butterworth) corner in Hz.
+    #[arg(long, value_name = "HZ", value_parser = positive_hz)]
+    pub highpass_hz: Option<f64>,
+
+    /// Decimate by this factor (anti-alias low-pass at 0.8 x the new Nyquist first).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1000))]
+    pub decimate: Option<u32>,
+
+    /// Welch segment length in s (default: the power of two nearest min(record/4, 16 s)).
+    #[arg(long, value_name = "S", value_parser = positive_hz)]
+    pub segment_s: Option<f64>,
+
+    /// Welch segment overlap as a fraction, 0 to 0.95.
+    #[arg(long, default_value_t = 0.5, value_name = "FRACTION", value_parser = parse_overlap)]
+    pub overlap: f64,
+
+    /// Welch window: hann, hamming, rectangular or flattop.
+    #[arg(long, default_value = "hann", value_name = "NAME")]
+    pub window: Window,
+
+    /// Kind of test: impulse (free decay), ambient (random), or auto (decided from the record).
+    #[arg(long, default_value = "auto", value_name = "auto|impulse|ambient")]
+    pub excitation: Excitation,
+
+    /// Skip SSI-cov (FDD only).
+    #[arg(long)]
+    pub no_ssi: bool,
+
+    /// SSI-cov: highest model order (default from the number of modes).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(2..=400))]
+    pub ssi_max_order: Option<u32>,
+
+    /// SSI-cov: block rows of the Toeplitz matrix (default from the lowest mode).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(2..=1000))]
+    pub ssi_block_rows: Option<u32>,
+
+    /// Output directory (created if absent; default `reports/<file stem>`).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+}
+
+fn positive_hz(s: &str) -> std::result::Result<f64, String> {
+    let v: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{s}` is not a number"))?;
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(format!("must be a positive number, got `{s}`"))
+    }
+}
+
+fn parse_overlap(s: &str) -> std::result::Result<f64, String> {
+    let v: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{s}` is not a number"))?;
+    if (0.0..=0.95).contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!("must be a fraction between 0 and 0.95, got `{s}`"))
+    }
+}
+
+fn parse_band(s: &str) -> std::result::Result<(f64, f64), String> {
+    let (lo, hi) = s
+        .split_once(':')
+        .ok_or_else(|| format!("expected LO:HI in Hz (e.g. 0.5:10), got `{s}`"))?;
+    let num = |x: &str| -> std::result::Result<f64, String> {
+        x.trim()
+            .parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite() && *v >= 0.0)
+            .ok_or_else(|| format!("`{x}` in `{s}` is not a frequency in Hz"))
+    };
+    let (lo, hi) = (num(lo)?, num(hi)?);
+    if hi <= lo {
+        return Err(format!(
+            "the upper edge must exceed the lower edge, got `{s}`"
+        ));
+    }
+    Ok((lo, hi))
+}
+
+impl Args {
+    /// The ingest options these flags ask for (the recording needs two channels at least:
+    /// shapes are relative to a reference, and a force needs a response).
+    pub fn ingest_options(&self) -> IngestOptions {
+        IngestOptions {
+            sample_rate_hz: self.sample_rate,
+            units_override: self.units.map(|u| match u {
+                UnitsArg::G => Unit::Other("g".to_string()),
+                UnitsArg::Ms2 => Unit::MetersPerSecond2,
+            }),
+            resample: self.resample,
+            ..IngestOptions::default()
+        }
+    }
+
+    /// The identification options these flags ask for.
+    pub fn identify_options(&self) -> IdentifyOptions {
+        let guide = match (&self.modes, &self.freqs) {
+            (Some(n), _) => ModeGuide::Count(*n as usize),
+            (None, Some(f)) => ModeGuide::Frequencies(f.clone()),
+            _ => ModeGuide::Automatic,
+        };
+        IdentifyOptions {
+            reference: self.reference.clone(),
+            force: self.force.clone(),
+            excitation: self.excitation,
+            preprocess: PreprocessOptions {
+                detrend: self.detrend,
+                highpass_hz: self.highpass_hz,
+                decimate: self.decimate.map(|d| d as usize),
+            },
+            band_hz: self.band,
+            welch: WelchSettings {
+                segment_s: self.segment_s,
+                overlap: self.overlap,
+                window: self.window,
+            },
+            guide,
+            ssi: (!self.no_ssi).then(|| SsiOptions {
+                max_order: self.ssi_max_order.map(|v| v as usize),
+                block_rows: self.ssi_block_rows.map(|v| v as usize),
+                ..SsiOptions::default()
+            }),
+            ..IdentifyOptions::default()
+        }
+    }
+}
 
 /// Runs `identify`.
-pub fn run(_args: &Args, ctx: Context) -> Result<()> {
-    let _ = ctx.quiet;
-    Err(Error::analysis("`identify` is not implemented yet"))
+pub fn run(args: &Args, ctx: Context) -> Result<()> {
+    let layout = args
+        .sensors
+        .as_deref()
+        .map(SensorLayout::read)
+        .transpose()?;
+    let recording = read_recording(&args.file, &args.ingest_options())?;
+    if recording.channels.len() < 2 {
+        return Err(Error::input(
+            enterprise_modal::error::Location::file(&args.file),
+            format!(
+                "identify needs at least 2 channels (shapes are relative to a reference); \
+                 found {}",
+                recording.channels.len()
+            ),
+        ));
+    }
+    let result = identify(&recording, layout.as_ref(), &args.identify_options())?;
+    let out = args.out.clone().unwrap_or_else(|| {
+        let stem = args
+            .file
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "identify".to_string());
+        PathBuf::from("reports").join(stem)
+    });
+    let written = write_identify_report(&result, layout.as_ref(), &out)?;
+    for w in &result.warnings {
+        eprintln!("warning: {w}");
+    }
+    print_summary(&result, ctx);
+    ctx.say(format!(
+        "wrote {} files to {}: {}",
+        written.len(),
+        out.display(),
+        written
+            .iter()
+            .filter_map(|p| p.file_name().map(|f| f.to_string_lossy().into_owned()))
+            .collect::<Vec<_>>()
+            .join(", ")
+    ));
+    if result.modes.is_empty() {
+        return Err(Error::analysis(format!(
+            "no modes identified in {:.3}-{:.3} Hz; see {} (spectra.svg) and try --modes N, \
+             --freqs or --band",
+            result.band_hz.0,
+            result.band_hz.1,
+            out.display()
+        )));
+    }
+    Ok(())
+}
+
+fn print_summary(r: &IdentifyResult, ctx: Context) {
+    ctx.say(format!(
+        "identify {}: {} channels, {} Hz, {:.1} s, {} test, reference {}{}",
+        r.source.display(),
+        r.channels.len(),
+        r.recording_sample_rate_hz,
+        r.duration_s,
+        match r.excitation {
+            Excitation::Impulse => "impulse",
+            _ => "ambient",
+        },
+        r.reference,
+        r.force
+            .as_ref()
+            .map_or(String::new(), |f| format!(", force {f}"))
+    ));
+    ctx.say(format!(
+        "{:>3} {:>10} {:>9} {:>10} {:>9} {:>5} {:>3}  shape: channel amplitude/phase (deg) vs {}",
+        "#", "f FDD Hz", "zeta FDD", "f SSI Hz", "zeta SSI", "MPC", "n", r.reference
+    ));
+    let fmt_z = |z: Option<f64>| z.map_or("-".to_string(), |z| format!("{z:.4}"));
+    for (k, m) in r.modes.iter().enumerate() {
+        let shape = m
+            .shape
+            .iter()
+            .map(|c| format!("{} {:.2}/{:+.0}", c.channel, c.amplitude, c.phase_deg))
+            .collect::<Vec<_>>()
+            .join("  ");
+        ctx.say(format!(
+            "{:>3} {:>10.4} {:>9} {:>10} {:>9} {:>5.2} {:>3}  {}{}",
+            k + 1,
+            m.frequency_hz,
+            fmt_z(m.damping_ratio),
+            m.ssi
+                .as_ref()
+                .map_or("-".to_string(), |s| format!("{:.4}", s.frequency_hz)),
+            fmt_z(m.ssi.as_ref().map(|s| s.damping_ratio)),
+            m.phase.mpc,
+            m.nodal
+                .as_ref()
+                .and_then(|n| n.nodal_diameter)
+                .map_or("-".to_string(), |n| n.to_string()),
+            shape,
+            if m.flags.is_empty() {
+                String::new()
+            } else {
+                format!("  [{}]", m.flags.join(", "))
+            }
+        ));
+    }
 }

@@ -2,20 +2,21 @@
 //! (zero phase, so no channel is shifted relative to another), then read each channel's
 //! amplitude and phase relative to the reference channel.
 //!
-//! With `z_j(t)` the analytic signal (Hilbert transform) of band-passed channel `j`, the
-//! complex shape component relative to the reference `r` is the least-squares ratio
+//! With `z(t)` the vector of analytic signals (Hilbert transform) of the band-passed
+//! channels, the shape is the principal direction of their covariance
+//! `C = sum_t z(t) z(t)^H` (its first eigenvector `v`), expressed relative to the reference
+//! channel `r`: `phi_j = v_j / v_r`. For a single decaying mode every `z_j` is
+//! `A_j exp(i theta_j) g(t)`, `C` has rank one and `phi_j = (A_j / A_r) exp(i (theta_j -
+//! theta_r))` exactly. Using all channels, rather than the ratio of each channel to the
+//! reference alone, keeps a neighbouring mode's leakage from dominating when the reference
+//! happens to move little in this mode. `|phi_j|` is the relative amplitude, `arg phi_j` the
+//! phase; near 0 deg the channels move together (in phase), near 180 deg against each other
+//! (anti-phase). The modal phase collinearity of `phi` says how real the shape is.
 //!
-//! ```text
-//! phi_j = sum_t z_j(t) conj(z_r(t)) / sum_t |z_r(t)|^2
-//! ```
-//!
-//! which weights the strong part of the record most and is exactly `(A_j / A_r)
-//! exp(i (theta_j - theta_r))` for a single decaying mode. `|phi_j|` is the relative
-//! amplitude, `arg phi_j` the phase; near 0 deg the channels move together (in phase), near
-//! 180 deg against each other (anti-phase). The modal phase collinearity of `phi` says how
-//! real the shape is. The band is `f +- w` with `w = min(0.45 x distance to the nearest other
-//! mode, 0.15 f)` and at least two lines of the spectrum; the filter is an order-4
-//! Butterworth band-pass (8 poles), forward and backward.
+//! The band is `f +- w` with `w = 6 zeta f` (three half-power bandwidths) when the damping is
+//! known, limited to `0.45 x` the distance to the nearest other mode and `0.15 f`, and at least
+//! two spectral lines; the filter is an order-4 Butterworth band-pass (8 poles), forward and
+//! backward.
 //!
 //! Limitation: for modes only a few half-power bandwidths apart, the neighbour's resonance
 //! tail that falls inside the pass band leaks into the estimate; at 4.0 / 4.35 Hz with 1 %
@@ -30,6 +31,7 @@ use serde::Serialize;
 use crate::error::Result;
 use crate::signal::{FilterBand, butterworth};
 
+use super::hermitian::hermitian_eigen;
 use super::mac::mpc;
 
 /// Band-pass order used for the mode shapes.
@@ -88,14 +90,24 @@ pub struct PhaseShape {
     pub excerpt: Vec<Vec<f64>>,
 }
 
-/// The band used around `frequency_hz` given the other modes' frequencies.
-pub fn shape_band(frequency_hz: f64, others_hz: &[f64], resolution_hz: f64) -> (f64, f64) {
+/// The band used around `frequency_hz` given the other modes' frequencies and, if known,
+/// the damping ratio.
+pub fn shape_band(
+    frequency_hz: f64,
+    damping_ratio: Option<f64>,
+    others_hz: &[f64],
+    resolution_hz: f64,
+) -> (f64, f64) {
     let nearest = others_hz
         .iter()
         .map(|o| (o - frequency_hz).abs())
         .filter(|d| *d > 0.0)
         .fold(f64::INFINITY, f64::min);
-    let w = (0.45 * nearest)
+    let by_damping = damping_ratio
+        .filter(|z| *z > 0.0)
+        .map_or(f64::INFINITY, |z| 6.0 * z * frequency_hz);
+    let w = by_damping
+        .min(0.45 * nearest)
         .min(0.15 * frequency_hz)
         .max(2.0 * resolution_hz)
         .min(0.9 * frequency_hz);
@@ -151,22 +163,25 @@ pub fn phase_shape(
     let trim = (n / 20).min((2.0 * sample_rate_hz / frequency_hz) as usize * 2);
     let range = trim..n.saturating_sub(trim).max(trim + 1).min(n);
     let zr = &analytic[reference];
-    let energy: f64 = zr[range.clone()].iter().map(|z| z.norm_sqr()).sum();
-    let shape: Vec<Complex64> = analytic
-        .iter()
-        .map(|zj| {
-            if energy > 0.0 {
-                zj[range.clone()]
-                    .iter()
-                    .zip(&zr[range.clone()])
-                    .map(|(a, b)| a * b.conj())
-                    .sum::<Complex64>()
-                    / energy
-            } else {
-                Complex64::new(0.0, 0.0)
-            }
-        })
-        .collect();
+    let l = analytic.len();
+    let mut cov = vec![Complex64::new(0.0, 0.0); l * l];
+    for i in 0..l {
+        for j in i..l {
+            let c: Complex64 = analytic[i][range.clone()]
+                .iter()
+                .zip(&analytic[j][range.clone()])
+                .map(|(a, b)| a * b.conj())
+                .sum();
+            cov[i * l + j] = c;
+            cov[j * l + i] = c.conj();
+        }
+    }
+    let v = hermitian_eigen(&cov, l).vector(0);
+    let shape: Vec<Complex64> = if v[reference].norm() > 1e-12 {
+        v.iter().map(|z| z / v[reference]).collect()
+    } else {
+        vec![Complex64::new(0.0, 0.0); l]
+    };
     // Excerpt: from one period before the strongest envelope of the reference, 8 periods.
     let peak = range
         .clone()
@@ -216,7 +231,7 @@ mod tests {
         let refs: Vec<&[f64]> = chans.iter().map(|c| c.as_slice()).collect();
         for (f, _, s) in &modes {
             let others: Vec<f64> = modes.iter().map(|m| m.0).collect();
-            let band = shape_band(*f, &others, 0.0625);
+            let band = shape_band(*f, None, &others, 0.0625);
             let p = phase_shape(&refs, fs, 0, band, *f).unwrap();
             for (got, want) in p.shape.iter().zip(s) {
                 assert!(

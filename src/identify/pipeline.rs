@@ -575,6 +575,9 @@ pub fn identify(
         } else {
             hi_line
         };
+        // For a free decay the fine whole-record spectrum also locates the peak better than
+        // the Welch lines: its spacing is fs / (2 n) or less.
+        let mut fine_peak_hz = None;
         let damping = match &decay_spectrum {
             Some((fine, nfft)) => {
                 // Map the peak and its limits onto the fine grid of the whole record.
@@ -587,6 +590,7 @@ pub fn identify(
                 let fine_line = (centre.saturating_sub(reach).max(flo)..=(centre + reach).min(fhi))
                     .max_by(|&a, &b| fs1[a].total_cmp(&fs1[b]))
                     .unwrap_or(centre);
+                fine_peak_hz = Some(refine_peak(&fs1, fine_line, fine_df));
                 efdd_damping(
                     fine,
                     fine_line,
@@ -608,14 +612,21 @@ pub fn identify(
             ),
         };
         let mut flags = Vec::new();
+        // Frequency: for a free decay, the peak of the whole-record spectrum (immune to the
+        // bias a close neighbour's tail puts into a truncated eFDD bell; it is the damped peak,
+        // within O(zeta^2) of the natural frequency); for ambient response the eFDD
+        // zero-crossing frequency, which is not limited by the Welch line spacing.
         let mut frequency = peak.frequency_hz;
-        if damping.method == DampingMethod::Efdd {
+        if let Some(f) = fine_peak_hz {
+            frequency = f;
+        } else if damping.method == DampingMethod::Efdd {
             if (damping.frequency_hz - peak.frequency_hz).abs() <= 2.0 * df {
                 frequency = damping.frequency_hz;
             } else {
                 flags.push("efdd_frequency_off_peak".to_string());
             }
-        } else {
+        }
+        if damping.method == DampingMethod::HalfPower {
             flags.push("half_power_damping".to_string());
         }
         if !peak.passes_rule {
@@ -626,7 +637,7 @@ pub fn identify(
             .filter(|p| p.line != peak.line)
             .map(|p| p.frequency_hz)
             .collect();
-        let shape_band_hz = shape_band(frequency, &others, df);
+        let shape_band_hz = shape_band(frequency, damping.damping_ratio, &others, df);
         let phase = phase_shape(&chans, fs, reference, shape_band_hz, frequency)?;
         let max_amp = phase.shape.iter().map(|z| z.norm()).fold(0.0, f64::max);
         if max_amp > 5.0 {
@@ -749,6 +760,19 @@ pub fn identify(
         excitation,
         options: options.clone(),
     })
+}
+
+/// Parabolic interpolation of `log10 s` around its local maximum at `k`.
+fn refine_peak(s: &[f64], k: usize, df: f64) -> f64 {
+    if k == 0 || k + 1 >= s.len() || s[k - 1] <= 0.0 || s[k + 1] <= 0.0 || s[k] <= 0.0 {
+        return k as f64 * df;
+    }
+    let (a, b, c) = (s[k - 1].log10(), s[k].log10(), s[k + 1].log10());
+    let den = a - 2.0 * b + c;
+    if den >= 0.0 {
+        return k as f64 * df;
+    }
+    (k as f64 + (0.5 * (a - c) / den).clamp(-0.5, 0.5)) * df
 }
 
 /// The spectral matrix restricted to `channels`.

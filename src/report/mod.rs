@@ -1,5 +1,6 @@
 //! Reports: SVG figures (plotters) and machine-readable results (JSON, CSV), always written
 //! atomically.
 
+pub mod identify;
 pub mod output;
 pub mod plot;

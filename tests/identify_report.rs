@@ -1,0 +1,77 @@
+//! The identify reports: modes.json keeps the documented schema, spectra.csv its columns, and
+//! every SVG is written (library level; the CLI tests are in identify_cli.rs).
+
+mod identify_common;
+
+use enterprise_modal::identify::{IdentifyOptions, identify};
+use enterprise_modal::report::identify::write_identify_report;
+use identify_common::enterprise_like::SynthTest;
+
+#[test]
+fn writes_modes_json_with_the_v1_schema_and_all_figures() {
+    let test = SynthTest::default();
+    let mut o = IdentifyOptions::new();
+    o.band_hz = Some((1.0, 10.0));
+    let res = identify(&test.recording(), Some(&test.layout()), &o).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("new").join("run");
+    let written = write_identify_report(&res, Some(&test.layout()), &out).unwrap();
+    for name in [
+        "modes.json",
+        "spectra.csv",
+        "time_signals.svg",
+        "spectra.svg",
+        "stabilisation.svg",
+        "modes_bandpassed.svg",
+        "mode_shapes.svg",
+    ] {
+        assert!(written.iter().any(|p| p.ends_with(name)), "{name} missing");
+    }
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("modes.json")).unwrap()).unwrap();
+    assert_eq!(json["schema"], "enterprise-modal/identify/v1");
+    let input = &json["input"];
+    assert_eq!(input["file"], "synthetic-enterprise.csv");
+    assert_eq!(input["sample_rate_hz"], 128.0);
+    assert_eq!(input["duration_s"], 60.0);
+    assert_eq!(
+        input["channels"],
+        serde_json::json!(["s1", "s2", "s3", "s4"])
+    );
+    assert_eq!(input["reference"], "s1");
+    let modes = json["modes"].as_array().unwrap();
+    assert_eq!(modes.len(), 4);
+    let mut last = 0.0;
+    for m in modes {
+        let f = m["frequency_hz"].as_f64().unwrap();
+        assert!(f > last, "modes sorted by frequency");
+        last = f;
+        assert!(m["damping_ratio"].as_f64().unwrap() > 0.0);
+        assert_eq!(m["method"], "fdd");
+        assert!(m["mpc"].as_f64().unwrap() <= 1.0);
+        assert!(m["nodal_diameter"].as_u64().is_some());
+        let shape = m["shape"].as_array().unwrap();
+        assert_eq!(shape.len(), 4);
+        assert_eq!(shape[0]["channel"], "s1");
+        assert!((shape[0]["amplitude"].as_f64().unwrap() - 1.0).abs() < 1e-12);
+        assert!(shape[0]["phase_deg"].as_f64().unwrap().abs() < 1e-9);
+        assert!(m["ssi"]["frequency_hz"].as_f64().is_some());
+        assert!(m["ssi"]["damping_ratio"].as_f64().is_some());
+    }
+    assert!(json["warnings"].is_array());
+    let csv = std::fs::read_to_string(out.join("spectra.csv")).unwrap();
+    let header = csv.lines().next().unwrap();
+    assert!(
+        header.starts_with("frequency_hz,psd_s1_(m/s2)^2/Hz,"),
+        "{header}"
+    );
+    assert!(header.ends_with("sv4_(m/s2)^2/Hz"), "{header}");
+    assert_eq!(csv.lines().count(), 1 + res.spectra.lines());
+    let shapes = std::fs::read_to_string(out.join("mode_shapes.svg")).unwrap();
+    assert!(
+        shapes.contains("saddle") && shapes.contains("half up"),
+        "wheel plot titles"
+    );
+    let bp = std::fs::read_to_string(out.join("modes_bandpassed.svg")).unwrap();
+    assert!(bp.contains("time (s)"));
+}

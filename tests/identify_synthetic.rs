@@ -1,0 +1,143 @@
+//! The four Enterprise modes from synthetic impulse tests (in memory), with noise: frequency,
+//! damping, phase pattern, nodal diameter, and SSI against FDD.
+
+mod identify_common;
+
+use enterprise_modal::identify::{
+    Excitation, IdentifyOptions, IdentifyResult, ModeGuide, PhaseRelation, identify,
+};
+use identify_common::enterprise_like::{SynthTest, enterprise_modes};
+
+fn run(test: &SynthTest, options: &IdentifyOptions) -> IdentifyResult {
+    identify(&test.recording(), Some(&test.layout()), options).unwrap()
+}
+
+/// Checks the four modes; returns the largest frequency error and the largest damping
+/// errors of the well-separated modes and of the close 4.0 / 4.35 Hz pair.
+fn check_four_modes(test: &SynthTest, res: &IdentifyResult) -> (f64, f64, f64) {
+    let truth = &test.modes;
+    for m in &res.modes {
+        eprintln!(
+            "f {:.4} (peak {:.4}) z {:?} {:?} bell {:?} | ssi {:?}",
+            m.frequency_hz,
+            m.peak.frequency_hz,
+            m.damping_ratio,
+            m.damping.method,
+            m.damping.bell_hz,
+            m.ssi.as_ref().map(|s| (s.frequency_hz, s.damping_ratio))
+        );
+    }
+    assert_eq!(
+        res.modes.len(),
+        truth.len(),
+        "{:#?}",
+        res.modes.iter().map(|m| m.frequency_hz).collect::<Vec<_>>()
+    );
+    let (mut worst_f, mut worst_z, mut worst_close): (f64, f64, f64) = (0.0, 0.0, 0.0);
+    for (m, t) in res.modes.iter().zip(truth) {
+        let ef = (m.frequency_hz / t.frequency_hz - 1.0).abs();
+        assert!(ef < 0.005, "{} Hz vs {} Hz", m.frequency_hz, t.frequency_hz);
+        worst_f = worst_f.max(ef);
+        let z = m.damping_ratio.expect("a damping estimate");
+        let ez = (z / t.damping_ratio - 1.0).abs();
+        // A neighbour within 10 %: the 4.0 / 4.35 Hz pair, same shape at 4 sensors.
+        let close = truth.iter().any(|o| {
+            o.frequency_hz != t.frequency_hz && (o.frequency_hz / t.frequency_hz - 1.0).abs() < 0.1
+        });
+        if close {
+            worst_close = worst_close.max(ez);
+        } else {
+            worst_z = worst_z.max(ez);
+        }
+        // Nodal diameter and the in-phase / anti-phase pattern of the sensors.
+        let nodal = m.nodal.as_ref().expect("classified");
+        assert_eq!(nodal.nodal_diameter, Some(t.nodal_diameter), "{:?}", nodal);
+        let s_ref = t.shape(test.sensor_angles_deg[0]);
+        for (c, &theta) in m.shape.iter().zip(&test.sensor_angles_deg) {
+            let s = t.shape(theta);
+            if s.abs() < 0.2 * s_ref.abs() {
+                continue;
+            }
+            let want = if s * s_ref > 0.0 {
+                PhaseRelation::InPhase
+            } else {
+                PhaseRelation::AntiPhase
+            };
+            assert_eq!(
+                c.relation, want,
+                "{} Hz, {}: {:?}",
+                t.frequency_hz, c.channel, c
+            );
+            assert!(
+                (c.amplitude / (s / s_ref).abs() - 1.0).abs() < 0.1,
+                "{} Hz: {c:?}",
+                t.frequency_hz
+            );
+        }
+        assert!(m.phase.mpc > 0.95, "{}", m.phase.mpc);
+        // SSI finds the same mode.
+        let ssi = m.ssi.as_ref().expect("an SSI match");
+        assert!(ssi.frequency_difference_rel.abs() < 0.005, "{ssi:?}");
+        assert!(
+            (ssi.damping_ratio / t.damping_ratio - 1.0).abs() < 0.15,
+            "{ssi:?}"
+        );
+    }
+    (worst_f, worst_z, worst_close)
+}
+
+#[test]
+fn four_modes_from_a_noisy_impulse_test() {
+    let test = SynthTest::default();
+    let mut o = IdentifyOptions::new();
+    o.band_hz = Some((1.0, 10.0));
+    let res = run(&test, &o);
+    assert_eq!(res.excitation, Excitation::Impulse);
+    let (ef, ez, ec) = check_four_modes(&test, &res);
+    // eFDD damping on a 60 s free decay with 5 % noise: within 10 % for separated modes;
+    // the close pair with identical shapes at the sensors shares its bells' tails.
+    assert!(ez < 0.10, "worst damping error {ez}");
+    assert!(ec < 0.40, "worst damping error of the close pair {ec}");
+    eprintln!(
+        "worst frequency error {:.4} %, damping {:.1} % (close pair {:.1} %)",
+        100.0 * ef,
+        100.0 * ez,
+        100.0 * ec
+    );
+}
+
+#[test]
+fn four_modes_with_heavier_noise_and_the_gondola_pendulum() {
+    let test = SynthTest {
+        noise_fraction: 0.2,
+        pendulum: Some((0.55, 0.05)),
+        seed: 7,
+        ..SynthTest::default()
+    };
+    let mut o = IdentifyOptions::new();
+    o.guide = ModeGuide::Count(4);
+    o.band_hz = Some((1.0, 10.0));
+    o.excitation = Excitation::Impulse;
+    let res = run(&test, &o);
+    let (_, ez, ec) = check_four_modes(&test, &res);
+    assert!(ez < 0.15, "worst damping error {ez}");
+    assert!(ec < 0.50, "worst damping error of the close pair {ec}");
+}
+
+#[test]
+fn guided_by_frequencies_and_unguided_over_the_whole_spectrum() {
+    let test = SynthTest::default();
+    let mut o = IdentifyOptions::new();
+    o.guide = ModeGuide::Frequencies(vec![1.6, 2.2, 4.0, 4.35]);
+    let res = run(&test, &o);
+    check_four_modes(&test, &res);
+    // No band: the default band covers 2 lines .. 0.8 Nyquist and still yields just these.
+    let res = run(&test, &IdentifyOptions::new());
+    let f: Vec<f64> = res.modes.iter().map(|m| m.frequency_hz).collect();
+    for t in enterprise_modes() {
+        assert!(
+            f.iter().any(|x| (x / t.frequency_hz - 1.0).abs() < 0.005),
+            "{f:?}"
+        );
+    }
+}
