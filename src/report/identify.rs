@@ -663,7 +663,7 @@ fn draw_wheel(
     let mut chart = ChartBuilder::on(area)
         .caption(title, ("sans-serif", TITLE_FONT_PX - 4))
         .margin(10)
-        .build_cartesian_2d(-1.6f64..1.6f64, -1.6f64..1.6f64)
+        .build_cartesian_2d(-2.0f64..2.0f64, -1.9f64..1.7f64)
         .map_err(draw_error)?;
     let grey = RGBColor(200, 200, 200);
     // The rim and the 20 booms of the Enterprise wheel.
@@ -749,7 +749,11 @@ fn draw_wheel(
         chart
             .draw_series(std::iter::once(Text::new(
                 label,
-                (1.25 * a.cos() - 0.25, 1.25 * a.sin() + 0.05),
+                // Text hangs right and down from its anchor: shift it so it sits outside.
+                (
+                    1.1 * a.cos() - 0.375 * (1.0 - a.cos()),
+                    1.42 * a.sin() + 0.1 * (1.0 + a.sin()) + 0.08,
+                ),
                 ("sans-serif", TICK_FONT_PX),
             )))
             .map_err(draw_error)?;
@@ -782,7 +786,7 @@ fn draw_wheel(
         chart
             .draw_series(std::iter::once(Text::new(
                 line.clone(),
-                (-1.55, -1.35 - 0.12 * li as f64),
+                (-1.95, -1.55 - 0.14 * li as f64),
                 ("sans-serif", LABEL_FONT_PX - 4),
             )))
             .map_err(draw_error)?;
