@@ -27,13 +27,20 @@ pub enum UnitsArg {
     Ms2,
 }
 
-/// Arguments of `identify`.
+/// Arguments of `identify` (boxed: the options are large next to other subcommands').
 #[derive(Debug, clap::Args)]
 #[command(
     about = "Identify natural frequencies (Hz), damping ratios and mode shapes from an \
              accelerometer CSV (FDD + enhanced FDD, SSI-cov, phase-based shapes)"
 )]
 pub struct Args {
+    #[command(flatten)]
+    options: Box<Options>,
+}
+
+/// The options of `identify`.
+#[derive(Debug, clap::Args)]
+pub struct Options {
     /// The recording: CSV with a header row, an optional time column (s) and one column per
     /// channel.
     pub file: PathBuf,
@@ -165,7 +172,7 @@ fn parse_band(s: &str) -> std::result::Result<(f64, f64), String> {
     Ok((lo, hi))
 }
 
-impl Args {
+impl Options {
     /// The ingest options these flags ask for (the recording needs two channels at least:
     /// shapes are relative to a reference, and a force needs a response).
     pub fn ingest_options(&self) -> IngestOptions {
@@ -215,6 +222,7 @@ impl Args {
 
 /// Runs `identify`.
 pub fn run(args: &Args, ctx: Context) -> Result<()> {
+    let args: &Options = &args.options;
     let layout = args
         .sensors
         .as_deref()

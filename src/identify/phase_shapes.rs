@@ -116,11 +116,29 @@ pub fn shape_band(
 
 /// Analytic signal by FFT (zeroing negative frequencies).
 pub fn analytic_signal(x: &[f64]) -> Vec<Complex64> {
-    let n = x.len();
+    analytic_signals(&[x]).pop().unwrap_or_default()
+}
+
+/// Analytic signals of equally long channels (the FFTs are planned once).
+pub fn analytic_signals(channels: &[&[f64]]) -> Vec<Vec<Complex64>> {
+    let n = channels.first().map_or(0, |c| c.len());
     if n == 0 {
-        return Vec::new();
+        return channels.iter().map(|_| Vec::new()).collect();
     }
     let r2c = RealFftPlanner::<f64>::new().plan_fft_forward(n);
+    let c2c = FftPlanner::<f64>::new().plan_fft_inverse(n);
+    channels
+        .iter()
+        .map(|x| analytic_with(x, r2c.as_ref(), c2c.as_ref()))
+        .collect()
+}
+
+fn analytic_with(
+    x: &[f64],
+    r2c: &dyn realfft::RealToComplex<f64>,
+    c2c: &dyn rustfft::Fft<f64>,
+) -> Vec<Complex64> {
+    let n = x.len();
     let mut input = x.to_vec();
     let mut half = r2c.make_output_vec();
     if r2c.process(&mut input, &mut half).is_err() {
@@ -128,12 +146,10 @@ pub fn analytic_signal(x: &[f64]) -> Vec<Complex64> {
     }
     let mut full = vec![Complex64::new(0.0, 0.0); n];
     for (k, v) in half.iter().enumerate() {
-        let nyquist = n % 2 == 0 && k == n / 2;
+        let nyquist = n.is_multiple_of(2) && k == n / 2;
         full[k] = if k == 0 || nyquist { *v } else { 2.0 * v };
     }
-    FftPlanner::<f64>::new()
-        .plan_fft_inverse(n)
-        .process(&mut full);
+    c2c.process(&mut full);
     let scale = 1.0 / n as f64;
     full.iter_mut().for_each(|z| *z *= scale);
     full
@@ -156,8 +172,9 @@ pub fn phase_shape(
         },
         sample_rate_hz,
     )?;
-    let filtered: Vec<Vec<f64>> = channels.iter().map(|c| filter.filtfilt(c)).collect();
-    let analytic: Vec<Vec<Complex64>> = filtered.iter().map(|c| analytic_signal(c)).collect();
+    let filtered = filter.filtfilt_many(channels);
+    let refs: Vec<&[f64]> = filtered.iter().map(|c| c.as_slice()).collect();
+    let analytic = analytic_signals(&refs);
     let n = channels[reference].len();
     // Leave out the ends, where the analytic signal of a finite record is least accurate.
     let trim = (n / 20).min((2.0 * sample_rate_hz / frequency_hz) as usize * 2);

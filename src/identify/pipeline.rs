@@ -25,7 +25,7 @@ use crate::ingest::sensors::SensorLayout;
 use crate::ingest::{Recording, Unit};
 use crate::signal::{
     CorrelationEstimator, Detrend, FilterBand, FrfEstimate, SpectralMatrix, WelchOptions, Window,
-    butterworth, correlation_functions, decimate, frf_estimates, welch_csd,
+    butterworth, correlation_functions, decimate, decimate_many, frf_estimates, welch_csd,
 };
 
 use super::efdd::{DampingEstimate, DampingMethod, EfddOptions, efdd_damping};
@@ -812,10 +812,7 @@ fn run_ssi(
         .fold(f64::NEG_INFINITY, f64::max);
     let top = if top.is_finite() { 1.25 * top } else { band.1 };
     let q = ((fs / (5.0 * top)).floor() as usize).max(1);
-    let decimated: Vec<Vec<f64>> = chans
-        .iter()
-        .map(|c| decimate(c, q, fs))
-        .collect::<Result<_>>()?;
+    let decimated = decimate_many(chans, q, fs)?;
     let fs_ssi = fs / q as f64;
     let f_low = peaks
         .iter()

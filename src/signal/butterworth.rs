@@ -246,27 +246,96 @@ impl SosFilter {
     /// (narrow band-pass filters ring for seconds), at least `3 (2 sections + 1)` samples as
     /// in SciPy, and at most `len - 1`.
     pub fn filtfilt(&self, x: &[f64]) -> Vec<f64> {
-        let n = x.len();
-        if n < 2 {
-            return x.to_vec();
+        self.filtfilt_many(&[x]).pop().unwrap_or_default()
+    }
+
+    /// [`SosFilter::filtfilt`] of several equally long signals at once. The channels are
+    /// run in lockstep (four at a time), which hides the latency of the recursion: a biquad
+    /// is a chain of dependent multiply-adds, and four independent chains keep the core busy.
+    pub fn filtfilt_many(&self, channels: &[&[f64]]) -> Vec<Vec<f64>> {
+        let mut out = Vec::with_capacity(channels.len());
+        for group in channels.chunks(4) {
+            out.extend(self.filtfilt_group(group));
         }
+        out
+    }
+
+    fn pad_len(&self, n: usize) -> usize {
         let r = self.max_pole_radius();
         let settle = if r > 0.0 && r < 1.0 {
             ((1e3f64).ln() / -r.ln()).ceil() as usize
         } else {
             n
         };
-        let pad = settle.max(3 * (2 * self.sections.len() + 1)).min(n - 1);
-        let mut ext = Vec::with_capacity(n + 2 * pad);
-        let (first, last) = (x[0], x[n - 1]);
-        ext.extend((1..=pad).rev().map(|k| 2.0 * first - x[k]));
-        ext.extend_from_slice(x);
-        ext.extend((1..=pad).map(|k| 2.0 * last - x[n - 1 - k]));
-        self.filter_in_place(&mut ext, true);
-        ext.reverse();
-        self.filter_in_place(&mut ext, true);
-        ext.reverse();
-        ext[pad..pad + n].to_vec()
+        settle
+            .max(3 * (2 * self.sections.len() + 1))
+            .min(n.saturating_sub(1))
+    }
+
+    fn filtfilt_group(&self, group: &[&[f64]]) -> Vec<Vec<f64>> {
+        let n = group[0].len();
+        if n < 2 || group.iter().any(|c| c.len() != n) {
+            return group.iter().map(|c| c.to_vec()).collect();
+        }
+        let pad = self.pad_len(n);
+        let len = n + 2 * pad;
+        let g = group.len();
+        // Interleaved: sample t of channel c at t * 4 + c (unused lanes stay zero).
+        let mut ext = vec![0.0; len * 4];
+        for (c, x) in group.iter().enumerate() {
+            let (first, last) = (x[0], x[n - 1]);
+            for k in 0..pad {
+                ext[k * 4 + c] = 2.0 * first - x[pad - k];
+                ext[(pad + n + k) * 4 + c] = 2.0 * last - x[n - 2 - k];
+            }
+            for (t, v) in x.iter().enumerate() {
+                ext[(pad + t) * 4 + c] = *v;
+            }
+        }
+        self.filter_lanes(&mut ext, false);
+        self.filter_lanes(&mut ext, true);
+        (0..g)
+            .map(|c| (0..n).map(|t| ext[(pad + t) * 4 + c]).collect())
+            .collect()
+    }
+
+    /// Filters four interleaved lanes in place, forward or backward in time, each starting
+    /// from the steady state for its first value.
+    fn filter_lanes(&self, ext: &mut [f64], backward: bool) {
+        let len = ext.len() / 4;
+        if len == 0 {
+            return;
+        }
+        let first = if backward { len - 1 } else { 0 };
+        let mut level = [0.0; 4];
+        level.copy_from_slice(&ext[first * 4..first * 4 + 4]);
+        for s in &self.sections {
+            let [b0, b1, b2] = s.b;
+            let [a1, a2] = s.a;
+            let gdc = s.dc_gain();
+            let mut z1 = [0.0; 4];
+            let mut z2 = [0.0; 4];
+            for c in 0..4 {
+                z1[c] = (gdc - b0) * level[c];
+                z2[c] = (b2 - a2 * gdc) * level[c];
+                level[c] *= gdc;
+            }
+            let mut step = |t: usize| {
+                let v = &mut ext[t * 4..t * 4 + 4];
+                for c in 0..4 {
+                    let xin = v[c];
+                    let y = b0 * xin + z1[c];
+                    z1[c] = b1 * xin - a1 * y + z2[c];
+                    z2[c] = b2 * xin - a2 * y;
+                    v[c] = y;
+                }
+            };
+            if backward {
+                (0..len).rev().for_each(&mut step);
+            } else {
+                (0..len).for_each(&mut step);
+            }
+        }
     }
 }
 
@@ -405,6 +474,43 @@ mod tests {
         let mut naive = x.clone();
         lp.filter_in_place(&mut naive, false);
         assert!((naive[0] - x[0]).abs() > 0.5);
+    }
+
+    #[test]
+    fn lockstep_filtering_equals_one_channel_at_a_time() {
+        let bp = butterworth(
+            3,
+            FilterBand::BandPass {
+                low_hz: 1.0,
+                high_hz: 3.0,
+            },
+            50.0,
+        )
+        .unwrap();
+        let chans: Vec<Vec<f64>> = (0..6)
+            .map(|c| {
+                (0..500)
+                    .map(|k| ((k * (c + 3)) % 17) as f64 - 8.0)
+                    .collect()
+            })
+            .collect();
+        let refs: Vec<&[f64]> = chans.iter().map(|c| c.as_slice()).collect();
+        let many = bp.filtfilt_many(&refs);
+        for (c, x) in chans.iter().enumerate() {
+            // Reference: the plain scalar path (extend, filter, reverse, filter, reverse).
+            let n = x.len();
+            let pad = bp.pad_len(n);
+            let mut ext: Vec<f64> = (1..=pad).rev().map(|k| 2.0 * x[0] - x[k]).collect();
+            ext.extend_from_slice(x);
+            ext.extend((1..=pad).map(|k| 2.0 * x[n - 1] - x[n - 1 - k]));
+            bp.filter_in_place(&mut ext, true);
+            ext.reverse();
+            bp.filter_in_place(&mut ext, true);
+            ext.reverse();
+            for (a, b) in many[c].iter().zip(&ext[pad..pad + n]) {
+                assert!((a - b).abs() < 1e-12, "channel {c}: {a} vs {b}");
+            }
+        }
     }
 
     #[test]

@@ -176,8 +176,8 @@ impl CorrelationAccumulator {
                 self.inverse
                     .process(&mut cross, &mut out)
                     .map_err(|e| Error::analysis(format!("inverse FFT failed: {e}")))?;
-                for k in 0..=self.max_lag {
-                    self.sums[(k * l + i) * l + j] += out[k] * norm;
+                for (k, v) in out.iter().take(self.max_lag + 1).enumerate() {
+                    self.sums[(k * l + i) * l + j] += v * norm;
                 }
             }
         }

@@ -38,6 +38,30 @@ pub fn decimate(x: &[f64], factor: usize, sample_rate_hz: f64) -> Result<Vec<f64
     Ok(y.into_iter().step_by(factor).collect())
 }
 
+/// [`decimate`] of several equally long channels (filtered in lockstep).
+pub fn decimate_many(
+    channels: &[&[f64]],
+    factor: usize,
+    sample_rate_hz: f64,
+) -> Result<Vec<Vec<f64>>> {
+    let Some(first) = channels.first() else {
+        return Ok(Vec::new());
+    };
+    if factor <= 1 || first.len() < 4 * factor {
+        return channels
+            .iter()
+            .map(|c| decimate(c, factor, sample_rate_hz))
+            .collect();
+    }
+    let cutoff = ANTI_ALIAS_FRACTION * sample_rate_hz / (2.0 * factor as f64);
+    let lp = butterworth(8, FilterBand::LowPass { cutoff_hz: cutoff }, sample_rate_hz)?;
+    Ok(lp
+        .filtfilt_many(channels)
+        .into_iter()
+        .map(|y| y.into_iter().step_by(factor).collect())
+        .collect())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -18,7 +18,7 @@ pub use butterworth::{Biquad, FilterBand, SosFilter, butterworth};
 pub use correlation::{
     CorrelationAccumulator, CorrelationEstimator, CorrelationMatrix, correlation_functions,
 };
-pub use decimate::decimate;
+pub use decimate::{decimate, decimate_many};
 pub use detrend::{Detrend, detrend_linear, detrend_mean};
 pub use frf::{FrfEstimate, frf_estimates};
 pub use welch::{SpectralMatrix, WelchAccumulator, WelchOptions, welch_csd};

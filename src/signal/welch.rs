@@ -163,7 +163,21 @@ pub struct WelchAccumulator {
     /// index `k * pairs + p` for pair `p` of `(i, j)`, `i <= j`.
     acc_re: Vec<f64>,
     acc_im: Vec<f64>,
+    /// Spectra of up to [`BATCH`] segments, `(k * channels + ch) * BATCH + b`: the cross
+    /// products of a batch are summed before touching the accumulator, so the accumulator
+    /// (megabytes for 16 channels) streams through the cache once per batch, not per segment.
+    batch_re: Vec<f64>,
+    batch_im: Vec<f64>,
+    in_batch: usize,
     segments: usize,
+}
+
+/// Segments per batch of cross products.
+const BATCH: usize = 8;
+
+#[inline(always)]
+fn pairwise_sum(v: &[f64; BATCH]) -> f64 {
+    ((v[0] + v[1]) + (v[2] + v[3])) + ((v[4] + v[5]) + (v[6] + v[7]))
 }
 
 impl std::fmt::Debug for WelchAccumulator {
@@ -202,6 +216,9 @@ impl WelchAccumulator {
             spectra: vec![vec![Complex64::new(0.0, 0.0); lines]; channels],
             acc_re: vec![0.0; lines * pairs],
             acc_im: vec![0.0; lines * pairs],
+            batch_re: vec![0.0; lines * channels * BATCH],
+            batch_im: vec![0.0; lines * channels * BATCH],
+            in_batch: 0,
             segments: 0,
             channels,
             sample_rate_hz,
@@ -264,27 +281,77 @@ impl WelchAccumulator {
                 .map_err(|e| Error::analysis(format!("FFT failed: {e}")))?;
         }
         let lines = n / 2 + 1;
-        let pairs = self.channels * (self.channels + 1) / 2;
+        let c = self.channels;
+        let b = self.in_batch;
+        for (ch, spectrum) in self.spectra.iter().enumerate() {
+            for (k, x) in spectrum.iter().enumerate().take(lines) {
+                let idx = (k * c + ch) * BATCH + b;
+                self.batch_re[idx] = x.re;
+                self.batch_im[idx] = x.im;
+            }
+        }
+        self.in_batch += 1;
+        self.segments += 1;
+        if self.in_batch == BATCH {
+            self.flush_batch();
+        }
+        Ok(())
+    }
+
+    /// Adds `sum_b X_i conj(X_j)` of the batched segments to the accumulator.
+    fn flush_batch(&mut self) {
+        let used = self.in_batch;
+        if used == 0 {
+            return;
+        }
+        // Unused slots of a partial batch must not contribute.
+        if used < BATCH {
+            for chunk in self.batch_re.chunks_mut(BATCH) {
+                chunk[used..].fill(0.0);
+            }
+            for chunk in self.batch_im.chunks_mut(BATCH) {
+                chunk[used..].fill(0.0);
+            }
+        }
+        let c = self.channels;
+        let lines = self.options.segment_len / 2 + 1;
+        let pairs = c * (c + 1) / 2;
         for k in 0..lines {
             let base = k * pairs;
+            let line_re = &self.batch_re[k * c * BATCH..(k + 1) * c * BATCH];
+            let line_im = &self.batch_im[k * c * BATCH..(k + 1) * c * BATCH];
             let mut p = 0;
-            for i in 0..self.channels {
-                let xi = self.spectra[i][k];
-                for j in i..self.channels {
-                    let xj = self.spectra[j][k];
-                    // X_i conj(X_j)
-                    self.acc_re[base + p] += xi.re * xj.re + xi.im * xj.im;
-                    self.acc_im[base + p] += xi.im * xj.re - xi.re * xj.im;
+            for i in 0..c {
+                let (ri, ii) = (
+                    &line_re[i * BATCH..(i + 1) * BATCH],
+                    &line_im[i * BATCH..(i + 1) * BATCH],
+                );
+                for j in i..c {
+                    let (rj, ij) = (
+                        &line_re[j * BATCH..(j + 1) * BATCH],
+                        &line_im[j * BATCH..(j + 1) * BATCH],
+                    );
+                    // X_i conj(X_j) = (ri rj + ii ij) + i (ii rj - ri ij). Element-wise
+                    // products first (vectorised; a running sum would be one long chain of
+                    // dependent adds), then a pairwise sum.
+                    let mut pr = [0.0; BATCH];
+                    let mut pi = [0.0; BATCH];
+                    for s in 0..BATCH {
+                        pr[s] = ri[s] * rj[s] + ii[s] * ij[s];
+                        pi[s] = ii[s] * rj[s] - ri[s] * ij[s];
+                    }
+                    self.acc_re[base + p] += pairwise_sum(&pr);
+                    self.acc_im[base + p] += pairwise_sum(&pi);
                     p += 1;
                 }
             }
         }
-        self.segments += 1;
-        Ok(())
+        self.in_batch = 0;
     }
 
     /// Scales the accumulated sums into the one-sided density matrix.
-    pub fn finish(self) -> Result<SpectralMatrix> {
+    pub fn finish(mut self) -> Result<SpectralMatrix> {
+        self.flush_batch();
         if self.segments == 0 {
             return Err(Error::parameter(
                 "segment length",
@@ -302,7 +369,7 @@ impl WelchAccumulator {
         let base_scale = 1.0 / (self.sample_rate_hz * w2 * self.segments as f64);
         let mut values = vec![Complex64::new(0.0, 0.0); lines * c * c];
         for k in 0..lines {
-            let one_sided = if k == 0 || (n % 2 == 0 && k == n / 2) {
+            let one_sided = if k == 0 || (n.is_multiple_of(2) && k == n / 2) {
                 1.0
             } else {
                 2.0
