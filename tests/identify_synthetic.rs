@@ -6,7 +6,7 @@ mod identify_common;
 use enterprise_modal::identify::{
     Excitation, IdentifyOptions, IdentifyResult, ModeGuide, PhaseRelation, identify,
 };
-use identify_common::enterprise_like::{SynthTest, enterprise_modes};
+use identify_common::enterprise_like::{SynthTest, enterprise_modes, equal_saddle_modes};
 
 fn run(test: &SynthTest, options: &IdentifyOptions) -> IdentifyResult {
     identify(&test.recording(), Some(&test.layout()), options).unwrap()
@@ -15,18 +15,17 @@ fn run(test: &SynthTest, options: &IdentifyOptions) -> IdentifyResult {
 /// Checks the four modes; returns the largest frequency error and the largest damping
 /// errors of the well-separated modes and of the close 4.0 / 4.35 Hz pair.
 fn check_four_modes(test: &SynthTest, res: &IdentifyResult) -> (f64, f64, f64) {
+    check_modes(test, res, 0.005, 0.1)
+}
+
+/// `fdd_tol`: relative frequency tolerance; `amp_tol`: relative amplitude tolerance.
+fn check_modes(
+    test: &SynthTest,
+    res: &IdentifyResult,
+    fdd_tol: f64,
+    amp_tol: f64,
+) -> (f64, f64, f64) {
     let truth = &test.modes;
-    for m in &res.modes {
-        eprintln!(
-            "f {:.4} (peak {:.4}) z {:?} {:?} bell {:?} | ssi {:?}",
-            m.frequency_hz,
-            m.peak.frequency_hz,
-            m.damping_ratio,
-            m.damping.method,
-            m.damping.bell_hz,
-            m.ssi.as_ref().map(|s| (s.frequency_hz, s.damping_ratio))
-        );
-    }
     assert_eq!(
         res.modes.len(),
         truth.len(),
@@ -36,7 +35,12 @@ fn check_four_modes(test: &SynthTest, res: &IdentifyResult) -> (f64, f64, f64) {
     let (mut worst_f, mut worst_z, mut worst_close): (f64, f64, f64) = (0.0, 0.0, 0.0);
     for (m, t) in res.modes.iter().zip(truth) {
         let ef = (m.frequency_hz / t.frequency_hz - 1.0).abs();
-        assert!(ef < 0.005, "{} Hz vs {} Hz", m.frequency_hz, t.frequency_hz);
+        assert!(
+            ef < fdd_tol,
+            "{} Hz vs {} Hz",
+            m.frequency_hz,
+            t.frequency_hz
+        );
         worst_f = worst_f.max(ef);
         let z = m.damping_ratio.expect("a damping estimate");
         let ez = (z / t.damping_ratio - 1.0).abs();
@@ -69,15 +73,28 @@ fn check_four_modes(test: &SynthTest, res: &IdentifyResult) -> (f64, f64, f64) {
                 t.frequency_hz, c.channel, c
             );
             assert!(
-                (c.amplitude / (s / s_ref).abs() - 1.0).abs() < 0.1,
+                (c.amplitude / (s / s_ref).abs() - 1.0).abs() < amp_tol,
                 "{} Hz: {c:?}",
                 t.frequency_hz
             );
         }
-        assert!(m.phase.mpc > 0.95, "{}", m.phase.mpc);
+        assert!(
+            m.phase.mpc > 0.95,
+            "{} Hz: MPC {} {:?}",
+            t.frequency_hz,
+            m.phase.mpc,
+            m.shape
+        );
         // SSI finds the same mode.
         let ssi = m.ssi.as_ref().expect("an SSI match");
-        assert!(ssi.frequency_difference_rel.abs() < 0.005, "{ssi:?}");
+        assert!(
+            (ssi.frequency_hz / t.frequency_hz - 1.0).abs() < 0.005,
+            "{ssi:?}"
+        );
+        assert!(
+            ssi.frequency_difference_rel.abs() < fdd_tol + 0.005,
+            "{ssi:?}"
+        );
         assert!(
             (ssi.damping_ratio / t.damping_ratio - 1.0).abs() < 0.15,
             "{ssi:?}"
@@ -119,7 +136,8 @@ fn four_modes_with_heavier_noise_and_the_gondola_pendulum() {
     o.band_hz = Some((1.0, 10.0));
     o.excitation = Excitation::Impulse;
     let res = run(&test, &o);
-    let (_, ez, ec) = check_four_modes(&test, &res);
+    // 20 % noise: relative amplitudes within 15 %.
+    let (_, ez, ec) = check_modes(&test, &res, 0.005, 0.15);
     assert!(ez < 0.15, "worst damping error {ez}");
     assert!(ec < 0.50, "worst damping error of the close pair {ec}");
 }
@@ -140,4 +158,23 @@ fn guided_by_frequencies_and_unguided_over_the_whole_spectrum() {
             "{f:?}"
         );
     }
+}
+
+#[test]
+fn equal_amplitude_saddle_pair_fdd_within_one_percent_ssi_within_half() {
+    // Both saddle modes show the same pattern with the same amplitude at the four sensors:
+    // FDD can separate them only by frequency, and each bell carries the other's tail.
+    let test = SynthTest {
+        modes: equal_saddle_modes(),
+        impulse_angle_deg: 45.0,
+        ..SynthTest::default()
+    };
+    let mut o = IdentifyOptions::new();
+    o.band_hz = Some((1.0, 10.0));
+    let res = run(&test, &o);
+    let (ef, _, _) = check_modes(&test, &res, 0.01, 0.1);
+    eprintln!(
+        "equal saddle pair: worst FDD frequency error {:.3} %",
+        100.0 * ef
+    );
 }

@@ -179,10 +179,16 @@ impl Options {
         IngestOptions {
             sample_rate_hz: self.sample_rate,
             units_override: self.units.map(|u| match u {
-                UnitsArg::G => Unit::Other("g".to_string()),
+                UnitsArg::G => Unit::g(),
                 UnitsArg::Ms2 => Unit::MetersPerSecond2,
             }),
             resample: self.resample,
+            min_channels: 2,
+            lowest_frequency_hz: self.band.map(|b| b.0).filter(|f| *f > 0.0).or_else(|| {
+                self.freqs
+                    .as_ref()
+                    .and_then(|f| f.iter().copied().reduce(f64::min))
+            }),
             ..IngestOptions::default()
         }
     }
@@ -228,17 +234,9 @@ pub fn run(args: &Args, ctx: Context) -> Result<()> {
         .as_deref()
         .map(SensorLayout::read)
         .transpose()?;
-    let recording = read_recording(&args.file, &args.ingest_options())?;
-    if recording.channels.len() < 2 {
-        return Err(Error::input(
-            enterprise_modal::error::Location::file(&args.file),
-            format!(
-                "identify needs at least 2 channels (shapes are relative to a reference); \
-                 found {}",
-                recording.channels.len()
-            ),
-        ));
-    }
+    let ingest = args.ingest_options();
+    ingest.validate()?;
+    let recording = read_recording(&args.file, &ingest)?;
     let result = identify(&recording, layout.as_ref(), &args.identify_options())?;
     let out = args.out.clone().unwrap_or_else(|| {
         let stem = args

@@ -18,6 +18,11 @@
 //! two spectral lines; the filter is an order-4 Butterworth band-pass (8 poles), forward and
 //! backward.
 //!
+//! The covariance is summed from three filter time constants after the strongest onset: an
+//! impulse starts every mode at once and the band-pass rings at its centre with the other
+//! modes' shapes for a while (on the synthetic jump test this ringing alone took the MPC of
+//! the weakly excited 1.6 Hz mode down to 0.81; skipping it gives 0.999).
+//!
 //! Limitation: for modes only a few half-power bandwidths apart, the neighbour's resonance
 //! tail that falls inside the pass band leaks into the estimate; at 4.0 / 4.35 Hz with 1 %
 //! damping the phase is off by about 3 deg (see the unit test). SSI's shapes do not have this
@@ -178,7 +183,26 @@ pub fn phase_shape(
     let n = channels[reference].len();
     // Leave out the ends, where the analytic signal of a finite record is least accurate.
     let trim = (n / 20).min((2.0 * sample_rate_hz / frequency_hz) as usize * 2);
-    let range = trim..n.saturating_sub(trim).max(trim + 1).min(n);
+    let end = n.saturating_sub(trim).max(trim + 1).min(n);
+    // Skip the filter's ringing after the strongest onset: an impulse starts every mode at
+    // once, and the band-pass rings at its own centre with the *other* modes' shapes for a
+    // few of its time constants (tau = 1 / (fs |ln r|), r the largest pole radius).
+    let energy: Vec<f64> = (0..n)
+        .map(|t| analytic.iter().map(|z| z[t].norm_sqr()).sum())
+        .collect();
+    let onset = (trim..end)
+        .max_by(|&a, &b| energy[a].total_cmp(&energy[b]))
+        .unwrap_or(trim);
+    let r = filter.max_pole_radius();
+    let tau = if r > 0.0 && r < 1.0 {
+        1.0 / -r.ln()
+    } else {
+        0.0
+    };
+    let start = (onset + (3.0 * tau) as usize)
+        .min(end.saturating_sub(end / 4))
+        .max(trim);
+    let range = start..end;
     let zr = &analytic[reference];
     let l = analytic.len();
     let mut cov = vec![Complex64::new(0.0, 0.0); l * l];

@@ -612,13 +612,37 @@ pub fn identify(
             ),
         };
         let mut flags = Vec::new();
-        // Frequency: for a free decay, the peak of the whole-record spectrum (immune to the
-        // bias a close neighbour's tail puts into a truncated eFDD bell; it is the damped peak,
-        // within O(zeta^2) of the natural frequency); for ambient response the eFDD
-        // zero-crossing frequency, which is not limited by the Welch line spacing.
+        // Frequency. Ambient: the eFDD zero-crossing frequency, not limited by the Welch line
+        // spacing (the lag window scales the correlation function but moves no crossing).
+        // Free decay: the median of three estimates that fail in different ways: the peak
+        // of the whole-record spectrum (shifted by the force spectrum's slope and, with
+        // several hits, by their interference fringes), and the eFDD crossings of the
+        // whole-record and of the Welch bell (pulled by a close neighbour's tail inside a
+        // bell truncated at the valley). On the shipped examples the median is within
+        // 0.3 % of the truth where the worst single estimate is 0.6 % off.
         let mut frequency = peak.frequency_hz;
         if let Some(f) = fine_peak_hz {
-            frequency = f;
+            let welch_bell = efdd_damping(
+                &sv,
+                peak.line,
+                peak.frequency_hz,
+                (lo, hi),
+                segment_len,
+                Some(welch.window),
+                &options.efdd,
+            );
+            let mut estimates = vec![f];
+            for e in [&damping, &welch_bell] {
+                if e.method == DampingMethod::Efdd && (e.frequency_hz - f).abs() <= 2.0 * df {
+                    estimates.push(e.frequency_hz);
+                }
+            }
+            estimates.sort_by(f64::total_cmp);
+            frequency = if estimates.len() == 2 {
+                0.5 * (estimates[0] + estimates[1])
+            } else {
+                estimates[estimates.len() / 2]
+            };
         } else if damping.method == DampingMethod::Efdd {
             if (damping.frequency_hz - peak.frequency_hz).abs() <= 2.0 * df {
                 frequency = damping.frequency_hz;
@@ -818,18 +842,31 @@ fn run_ssi(
         .iter()
         .map(|p| p.frequency_hz)
         .fold(f64::INFINITY, f64::min);
+    // Lowest frequency of interest: the band's lower edge or 0.8 x the lowest pick.
     let f_low = if f_low.is_finite() {
         0.8 * f_low
     } else {
-        band.0.max(fs_ssi / 100.0)
+        f64::INFINITY
+    };
+    let f_low = if band.0 > 0.0 {
+        f_low.min(band.0)
+    } else {
+        f_low
+    };
+    let f_low = if f_low.is_finite() {
+        f_low
+    } else {
+        fs_ssi / 100.0
     };
     let max_order = options
         .max_order
-        .unwrap_or_else(|| (8 * peaks.len().max(1)).clamp(20, 60));
+        .unwrap_or_else(|| (8 * peaks.len().max(1)).clamp(40, 80));
+    // Block rows: lags covering two periods of the lowest frequency, enough rows for the
+    // model order, and a Toeplitz matrix of at most 240 rows (its SVD is the main cost).
     let block_rows = options.block_rows.unwrap_or_else(|| {
-        let by_period = (fs_ssi / f_low).ceil() as usize;
+        let by_period = (2.0 * fs_ssi / f_low).ceil() as usize;
         let by_order = max_order.div_ceil(l) + 1;
-        by_period.max(by_order).clamp(by_order.max(4), 120)
+        by_period.clamp(by_order.max(4), (240 / l).max(by_order).max(4))
     });
     let n = decimated[0].len();
     if n <= 2 * block_rows {

@@ -2,5 +2,7 @@
 //! atomically.
 
 pub mod identify;
+pub mod matrix_market;
 pub mod output;
 pub mod plot;
+pub mod ride;

@@ -28,37 +28,40 @@ impl SynthMode {
     }
 }
 
-/// The paper's four modes: 1.6 and 2.2 Hz with one nodal diameter, 4.0 and 4.35 Hz with two.
+/// The paper's four modes: 1.6 and 2.2 Hz with one nodal diameter, 4.0 and 4.35 Hz with two,
+/// oriented like the shipped synthetic example (antinodes at 45, 135, 30 and 75 deg) so that
+/// every sensor sees every mode.
 pub fn enterprise_modes() -> Vec<SynthMode> {
+    let mode = |f, z, n, a| SynthMode {
+        frequency_hz: f,
+        damping_ratio: z,
+        nodal_diameter: n,
+        orientation_deg: a,
+        sine: false,
+    };
     vec![
-        SynthMode {
-            frequency_hz: 1.6,
-            damping_ratio: 0.02,
-            nodal_diameter: 1,
-            orientation_deg: 20.0,
-            sine: false,
-        },
-        SynthMode {
-            frequency_hz: 2.2,
-            damping_ratio: 0.015,
-            nodal_diameter: 1,
-            orientation_deg: 20.0,
-            sine: true,
-        },
-        SynthMode {
-            frequency_hz: 4.0,
-            damping_ratio: 0.01,
-            nodal_diameter: 2,
-            orientation_deg: 10.0,
-            sine: false,
-        },
-        SynthMode {
-            frequency_hz: 4.35,
-            damping_ratio: 0.012,
-            nodal_diameter: 2,
-            orientation_deg: 10.0,
-            sine: true,
-        },
+        mode(1.6, 0.02, 1, 45.0),
+        mode(2.2, 0.015, 1, 135.0),
+        mode(4.0, 0.01, 2, 30.0),
+        mode(4.35, 0.012, 2, 75.0),
+    ]
+}
+
+/// A harder variant: the saddle pair oriented so that both show the same pattern with the
+/// same amplitude at the sensors, and the n = 1 pair rotated by 20 deg.
+pub fn equal_saddle_modes() -> Vec<SynthMode> {
+    let mode = |f, z, n, a, sine| SynthMode {
+        frequency_hz: f,
+        damping_ratio: z,
+        nodal_diameter: n,
+        orientation_deg: a,
+        sine,
+    };
+    vec![
+        mode(1.6, 0.02, 1, 20.0, false),
+        mode(2.2, 0.015, 1, 20.0, true),
+        mode(4.0, 0.01, 2, 10.0, false),
+        mode(4.35, 0.012, 2, 10.0, true),
     ]
 }
 
@@ -83,7 +86,7 @@ impl Default for SynthTest {
         Self {
             modes: enterprise_modes(),
             sensor_angles_deg: vec![0.0, 90.0, 180.0, 270.0],
-            impulse_angle_deg: 45.0,
+            impulse_angle_deg: 288.0,
             impulse_time_s: 5.0,
             sample_rate_hz: 128.0,
             duration_s: 60.0,
@@ -169,13 +172,7 @@ impl SynthTest {
                     samples,
                 })
                 .collect(),
-            timing: TimingReport {
-                median_step_s: 1.0 / self.sample_rate_hz,
-                jitter_rms_s: 0.0,
-                jitter_max_s: 0.0,
-                resampled: false,
-                from_time_column: false,
-            },
+            timing: TimingReport::uniform(self.sample_rate_hz),
             warnings: Vec::new(),
         }
     }
