@@ -383,6 +383,20 @@ pub fn identify(
         }
     }
 
+    let mut units: Vec<String> = outputs
+        .iter()
+        .map(|&i| recording.channels[i].unit.symbol().to_string())
+        .collect();
+    units.sort();
+    units.dedup();
+    if units.len() > 1 {
+        warnings.push(format!(
+            "response channels have different units ({}): relative amplitudes and phases mix \
+             quantities (an acceleration leads a velocity by 90 deg and is omega times larger)",
+            units.join(", ")
+        ));
+    }
+
     // 1. Preprocessing.
     let fs0 = recording.sample_rate_hz;
     let pre = &options.preprocess;
