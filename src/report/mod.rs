@@ -2,6 +2,7 @@
 //! atomically.
 
 pub mod fe;
+pub mod identify;
 pub mod matrix_market;
 pub mod output;
 pub mod plot;

@@ -1,0 +1,317 @@
+//! The paper's phase-based mode shapes: band-pass each channel around a natural frequency
+//! (zero phase, so no channel is shifted relative to another), then read each channel's
+//! amplitude and phase relative to the reference channel.
+//!
+//! With `z(t)` the vector of analytic signals (Hilbert transform) of the band-passed
+//! channels, the shape is the principal direction of their covariance
+//! `C = sum_t z(t) z(t)^H` (its first eigenvector `v`), expressed relative to the reference
+//! channel `r`: `phi_j = v_j / v_r`. For a single decaying mode every `z_j` is
+//! `A_j exp(i theta_j) g(t)`, `C` has rank one and `phi_j = (A_j / A_r) exp(i (theta_j -
+//! theta_r))` exactly. Using all channels, rather than the ratio of each channel to the
+//! reference alone, keeps a neighbouring mode's leakage from dominating when the reference
+//! happens to move little in this mode. `|phi_j|` is the relative amplitude, `arg phi_j` the
+//! phase; near 0 deg the channels move together (in phase), near 180 deg against each other
+//! (anti-phase). The modal phase collinearity of `phi` says how real the shape is.
+//!
+//! The band is `f +- w` with `w = 6 zeta f` (three half-power bandwidths) when the damping is
+//! known, limited to `0.45 x` the distance to the nearest other mode and `0.15 f`, and at least
+//! two spectral lines; the filter is an order-4 Butterworth band-pass (8 poles), forward and
+//! backward.
+//!
+//! The covariance is summed from three filter time constants after the strongest onset: an
+//! impulse starts every mode at once and the band-pass rings at its centre with the other
+//! modes' shapes for a while (on the synthetic jump test this ringing alone took the MPC of
+//! the weakly excited 1.6 Hz mode down to 0.81; skipping it gives 0.999).
+//!
+//! Limitation: for modes only a few half-power bandwidths apart, the neighbour's resonance
+//! tail that falls inside the pass band leaks into the estimate; at 4.0 / 4.35 Hz with 1 %
+//! damping the phase is off by about 3 deg (see the unit test). SSI's shapes do not have this
+//! bias, and the MAC between the two is reported.
+
+use realfft::RealFftPlanner;
+use realfft::num_complex::Complex64;
+use rustfft::FftPlanner;
+use serde::Serialize;
+
+use crate::error::Result;
+use crate::signal::{FilterBand, butterworth};
+
+use super::hermitian::hermitian_eigen;
+use super::mac::mpc;
+
+/// Band-pass order used for the mode shapes.
+pub const SHAPE_FILTER_ORDER: usize = 4;
+
+/// In phase / anti-phase classification of a channel relative to the reference.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PhaseRelation {
+    /// Within 45 deg of the reference's phase.
+    InPhase,
+    /// Within 45 deg of opposite phase.
+    AntiPhase,
+    /// Neither (a complex, travelling or poorly estimated component).
+    OutOfPhase,
+}
+
+impl PhaseRelation {
+    /// Classifies a relative phase in degrees.
+    pub fn from_phase_deg(phase_deg: f64) -> Self {
+        let p = wrap_deg(phase_deg).abs();
+        if p <= 45.0 {
+            Self::InPhase
+        } else if p >= 135.0 {
+            Self::AntiPhase
+        } else {
+            Self::OutOfPhase
+        }
+    }
+}
+
+/// Wraps an angle in degrees into `(-180, 180]`.
+pub fn wrap_deg(a: f64) -> f64 {
+    let mut x = a % 360.0;
+    if x <= -180.0 {
+        x += 360.0;
+    } else if x > 180.0 {
+        x -= 360.0;
+    }
+    x
+}
+
+/// A phase-based shape of one mode.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PhaseShape {
+    /// Band-pass edges in Hz.
+    pub band_hz: (f64, f64),
+    /// Complex shape relative to the reference (`phi_ref = 1`).
+    pub shape: Vec<Complex64>,
+    /// Modal phase collinearity of `shape`.
+    pub mpc: f64,
+    /// An excerpt of the band-passed signals for plotting: start time (s from the first
+    /// analysed sample) and samples per channel.
+    pub excerpt_start_s: f64,
+    /// The excerpt, one vector per channel.
+    pub excerpt: Vec<Vec<f64>>,
+}
+
+/// The band used around `frequency_hz` given the other modes' frequencies and, if known,
+/// the damping ratio.
+pub fn shape_band(
+    frequency_hz: f64,
+    damping_ratio: Option<f64>,
+    others_hz: &[f64],
+    resolution_hz: f64,
+) -> (f64, f64) {
+    let nearest = others_hz
+        .iter()
+        .map(|o| (o - frequency_hz).abs())
+        .filter(|d| *d > 0.0)
+        .fold(f64::INFINITY, f64::min);
+    let by_damping = damping_ratio
+        .filter(|z| *z > 0.0)
+        .map_or(f64::INFINITY, |z| 6.0 * z * frequency_hz);
+    let w = by_damping
+        .min(0.45 * nearest)
+        .min(0.15 * frequency_hz)
+        .max(2.0 * resolution_hz)
+        .min(0.9 * frequency_hz);
+    (frequency_hz - w, frequency_hz + w)
+}
+
+/// Analytic signal by FFT (zeroing negative frequencies).
+pub fn analytic_signal(x: &[f64]) -> Vec<Complex64> {
+    analytic_signals(&[x]).pop().unwrap_or_default()
+}
+
+/// Analytic signals of equally long channels (the FFTs are planned once).
+pub fn analytic_signals(channels: &[&[f64]]) -> Vec<Vec<Complex64>> {
+    let n = channels.first().map_or(0, |c| c.len());
+    if n == 0 {
+        return channels.iter().map(|_| Vec::new()).collect();
+    }
+    let r2c = RealFftPlanner::<f64>::new().plan_fft_forward(n);
+    let c2c = FftPlanner::<f64>::new().plan_fft_inverse(n);
+    channels
+        .iter()
+        .map(|x| analytic_with(x, r2c.as_ref(), c2c.as_ref()))
+        .collect()
+}
+
+fn analytic_with(
+    x: &[f64],
+    r2c: &dyn realfft::RealToComplex<f64>,
+    c2c: &dyn rustfft::Fft<f64>,
+) -> Vec<Complex64> {
+    let n = x.len();
+    let mut input = x.to_vec();
+    let mut half = r2c.make_output_vec();
+    if r2c.process(&mut input, &mut half).is_err() {
+        return x.iter().map(|v| Complex64::new(*v, 0.0)).collect();
+    }
+    let mut full = vec![Complex64::new(0.0, 0.0); n];
+    for (k, v) in half.iter().enumerate() {
+        let nyquist = n.is_multiple_of(2) && k == n / 2;
+        full[k] = if k == 0 || nyquist { *v } else { 2.0 * v };
+    }
+    c2c.process(&mut full);
+    let scale = 1.0 / n as f64;
+    full.iter_mut().for_each(|z| *z *= scale);
+    full
+}
+
+/// Phase-based shape of the mode at `frequency_hz` from `channels` sampled at
+/// `sample_rate_hz`, relative to channel `reference`.
+pub fn phase_shape(
+    channels: &[&[f64]],
+    sample_rate_hz: f64,
+    reference: usize,
+    band_hz: (f64, f64),
+    frequency_hz: f64,
+) -> Result<PhaseShape> {
+    let filter = butterworth(
+        SHAPE_FILTER_ORDER,
+        FilterBand::BandPass {
+            low_hz: band_hz.0,
+            high_hz: band_hz.1,
+        },
+        sample_rate_hz,
+    )?;
+    let filtered = filter.filtfilt_many(channels);
+    let refs: Vec<&[f64]> = filtered.iter().map(|c| c.as_slice()).collect();
+    let analytic = analytic_signals(&refs);
+    let n = channels[reference].len();
+    // Leave out the ends, where the analytic signal of a finite record is least accurate.
+    let trim = (n / 20).min((2.0 * sample_rate_hz / frequency_hz) as usize * 2);
+    let end = n.saturating_sub(trim).max(trim + 1).min(n);
+    // Skip the filter's ringing after the strongest onset: an impulse starts every mode at
+    // once, and the band-pass rings at its own centre with the *other* modes' shapes for a
+    // few of its time constants (tau = 1 / (fs |ln r|), r the largest pole radius).
+    let energy: Vec<f64> = (0..n)
+        .map(|t| analytic.iter().map(|z| z[t].norm_sqr()).sum())
+        .collect();
+    let onset = (trim..end)
+        .max_by(|&a, &b| energy[a].total_cmp(&energy[b]))
+        .unwrap_or(trim);
+    let r = filter.max_pole_radius();
+    let tau = if r > 0.0 && r < 1.0 {
+        1.0 / -r.ln()
+    } else {
+        0.0
+    };
+    let start = (onset + (3.0 * tau) as usize)
+        .min(end.saturating_sub(end / 4))
+        .max(trim);
+    let range = start..end;
+    let zr = &analytic[reference];
+    let l = analytic.len();
+    let mut cov = vec![Complex64::new(0.0, 0.0); l * l];
+    for i in 0..l {
+        for j in i..l {
+            let c: Complex64 = analytic[i][range.clone()]
+                .iter()
+                .zip(&analytic[j][range.clone()])
+                .map(|(a, b)| a * b.conj())
+                .sum();
+            cov[i * l + j] = c;
+            cov[j * l + i] = c.conj();
+        }
+    }
+    let v = hermitian_eigen(&cov, l).vector(0);
+    let shape: Vec<Complex64> = if v[reference].norm() > 1e-12 {
+        v.iter().map(|z| z / v[reference]).collect()
+    } else {
+        vec![Complex64::new(0.0, 0.0); l]
+    };
+    // Excerpt: from one period before the strongest envelope of the reference, 8 periods.
+    let peak = range
+        .clone()
+        .max_by(|&a, &b| zr[a].norm_sqr().total_cmp(&zr[b].norm_sqr()))
+        .unwrap_or(0);
+    let period = (sample_rate_hz / frequency_hz).max(1.0);
+    let start = peak.saturating_sub(period as usize);
+    let end = (start + (8.0 * period) as usize).min(n);
+    Ok(PhaseShape {
+        band_hz,
+        mpc: mpc(&shape),
+        shape,
+        excerpt_start_s: start as f64 / sample_rate_hz,
+        excerpt: filtered.iter().map(|c| c[start..end].to_vec()).collect(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::PI;
+
+    #[test]
+    fn separates_close_modes_and_reads_relative_phase() {
+        // 4.0 Hz: channels (1, -0.5, 0.8); 4.35 Hz: (1, 1, -1), decaying, 60 s at 128 Hz.
+        let fs = 128.0;
+        let n = 128 * 60;
+        let modes: [(f64, f64, [f64; 3]); 2] = [
+            (4.0, 0.01, [1.0, -0.5, 0.8]),
+            (4.35, 0.012, [1.0, 1.0, -1.0]),
+        ];
+        let chans: Vec<Vec<f64>> = (0..3)
+            .map(|c| {
+                (0..n)
+                    .map(|k| {
+                        let t = k as f64 / fs;
+                        modes
+                            .iter()
+                            .map(|(f, z, s)| {
+                                s[c] * (-z * 2.0 * PI * f * t).exp() * (2.0 * PI * f * t).sin()
+                            })
+                            .sum()
+                    })
+                    .collect()
+            })
+            .collect();
+        let refs: Vec<&[f64]> = chans.iter().map(|c| c.as_slice()).collect();
+        for (f, _, s) in &modes {
+            let others: Vec<f64> = modes.iter().map(|m| m.0).collect();
+            let band = shape_band(*f, None, &others, 0.0625);
+            let p = phase_shape(&refs, fs, 0, band, *f).unwrap();
+            for (got, want) in p.shape.iter().zip(s) {
+                assert!(
+                    (got.norm() - want.abs()).abs() < 0.03,
+                    "{f}: {got} vs {want}"
+                );
+                let rel = PhaseRelation::from_phase_deg(got.arg().to_degrees());
+                let expect = if *want > 0.0 {
+                    PhaseRelation::InPhase
+                } else {
+                    PhaseRelation::AntiPhase
+                };
+                assert_eq!(rel, expect, "{f}: {got}");
+                // The neighbour's resonance tail inside the pass band biases the phase by a
+                // few degrees for modes this close (0.35 Hz apart, 0.05 Hz half-bandwidth).
+                assert!(got.arg().sin().abs() < 0.1, "{f}: phase {}", got.arg());
+            }
+            assert!(p.mpc > 0.99, "{}", p.mpc);
+            assert_eq!(p.excerpt.len(), 3);
+        }
+    }
+
+    #[test]
+    fn wraps_and_classifies_phases() {
+        assert_eq!(wrap_deg(190.0), -170.0);
+        assert_eq!(wrap_deg(-180.0), 180.0);
+        assert_eq!(
+            PhaseRelation::from_phase_deg(-170.0),
+            PhaseRelation::AntiPhase
+        );
+        assert_eq!(
+            PhaseRelation::from_phase_deg(90.0),
+            PhaseRelation::OutOfPhase
+        );
+        let z = analytic_signal(
+            &(0..64)
+                .map(|k| (2.0 * PI * 4.0 * k as f64 / 64.0).cos())
+                .collect::<Vec<_>>(),
+        );
+        assert!((z[3].norm() - 1.0).abs() < 1e-12);
+    }
+}
