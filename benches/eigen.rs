@@ -507,6 +507,16 @@ fn run(name: &str, frame: fn() -> Frame, sweep: bool) {
             modes.residuals[j]
         );
     }
+    if let Ok(dir) = std::env::var("EIGEN_BENCH_EXPORT") {
+        let tag = name.replace(' ', "_");
+        let text: String = modes
+            .eigenvalues
+            .iter()
+            .map(|l| format!("{l:.17e}\n"))
+            .collect();
+        let path = std::path::Path::new(&dir).join(format!("{tag}_eigenvalues.txt"));
+        enterprise_modal::report::output::write_atomic(&path, text.as_bytes()).unwrap();
+    }
     let agree = modes
         .eigenvalues
         .iter()

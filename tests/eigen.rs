@@ -444,3 +444,110 @@ fn matrix_market_round_trip_of_a_stiffness() {
     let back = matrix_market::read(&path).unwrap().into_sparse().unwrap();
     assert_eq!(back.to_dense(), k.to_dense());
 }
+
+/// Trilinear (Q1) elements on an `n^3` grid of interior nodes, spacing h, fixed boundary:
+/// `K = Kx My Mz + Mx Ky Mz + Mx My Kz`, `M = Mx My Mz` (Kronecker products); eigenvalues
+/// `lambda_i + lambda_j + lambda_k` with multiplicities up to 6 (distinct i, j, k).
+fn q1_cube(n: usize, h: f64) -> (Sparse, Sparse, Vec<f64>) {
+    let (k1, m1) = linear_elements(n, h);
+    let kron3 =
+        |a: &Mat<f64>, b: &Mat<f64>, c: &Mat<f64>, out: &mut Vec<Triplet<usize, usize, f64>>| {
+            let mut ab = Vec::new();
+            kron(a, b, 1.0, &mut ab);
+            let ab = sparse(n * n, &ab).to_dense();
+            kron(&ab, c, 1.0, out);
+        };
+    let mut tk = Vec::new();
+    kron3(&k1, &m1, &m1, &mut tk);
+    kron3(&m1, &k1, &m1, &mut tk);
+    kron3(&m1, &m1, &k1, &mut tk);
+    let mut tm = Vec::new();
+    kron3(&m1, &m1, &m1, &mut tm);
+    let l = linear_element_eigenvalues(n, h);
+    let mut exact = Vec::new();
+    for a in &l {
+        for b in &l {
+            for c in &l {
+                exact.push(a + b + c);
+            }
+        }
+    }
+    exact.sort_by(f64::total_cmp);
+    let n3 = n * n * n;
+    (sparse(n3, &tk), sparse(n3, &tm), exact)
+}
+
+#[test]
+fn cube_grid_finds_six_fold_eigenvalues_with_block_size_four() {
+    // 10^3 interior nodes, h = 0.1 m. The lowest 20 are 1 + 3 + 3 + 3 + 1 + 6 + 3 copies of
+    // (1,1,1), (1,1,2), (1,2,2), (1,1,3), (2,2,2), (1,2,3), (2,2,3): a six-fold eigenvalue,
+    // more copies than the block size.
+    let (k, m, exact) = q1_cube(10, 0.1);
+    let modes =
+        shift_invert_lanczos(k.as_ref(), m.as_ref(), &LanczosOptions::lowest(20).unwrap()).unwrap();
+    let six = (1..20)
+        .filter(|&j| relative_error(exact[j], exact[j - 1]) < 1e-12)
+        .count();
+    assert!(six >= 13, "{six}");
+    for (j, (&l, &e)) in modes.eigenvalues.iter().zip(&exact).enumerate() {
+        assert!(relative_error(l, e) < 1e-10, "mode {j}: {l} vs {e}");
+    }
+    let sturm = modes.sturm.unwrap();
+    assert!(sturm.passed(), "{sturm:?}");
+    assert!(m_orthonormality_error(&modes, &m) < 1e-12);
+}
+
+#[test]
+fn single_vector_lanczos_recovers_missed_copies_by_deflation() {
+    // Block size 1 cannot see more than one copy of a repeated eigenvalue except through
+    // rounding; the Sturm check notices the missing copies and deflated passes find them.
+    let (k, m, exact) = q1_cube(10, 0.1);
+    let options = LanczosOptions::lowest(20)
+        .unwrap()
+        .with_block_size(1)
+        .unwrap();
+    let modes = shift_invert_lanczos(k.as_ref(), m.as_ref(), &options).unwrap();
+    for (j, (&l, &e)) in modes.eigenvalues.iter().zip(&exact).enumerate() {
+        assert!(relative_error(l, e) < 1e-10, "mode {j}: {l} vs {e}");
+    }
+    assert!(modes.sturm.unwrap().passed());
+    assert!(m_orthonormality_error(&modes, &m) < 1e-12);
+}
+
+#[test]
+fn a_count_that_splits_a_degenerate_pair_still_passes_the_sturm_check() {
+    // exact[1] = exact[2] on the square grid: asking for 2 modes cuts the pair.
+    let (k, m, exact) = q1_grid(20, 20, 0.1, 0.1);
+    assert!(relative_error(exact[1], exact[2]) < 1e-12);
+    let modes =
+        shift_invert_lanczos(k.as_ref(), m.as_ref(), &LanczosOptions::lowest(2).unwrap()).unwrap();
+    let sturm = modes.sturm.unwrap();
+    assert_eq!(sturm.counted(), 3, "{sturm:?}");
+    assert_eq!(sturm.known_beyond, 1, "{sturm:?}");
+    assert!(sturm.passed());
+    let unchecked = LanczosOptions::lowest(2).unwrap().with_sturm_check(false);
+    let modes = shift_invert_lanczos(k.as_ref(), m.as_ref(), &unchecked).unwrap();
+    assert!(modes.sturm.is_none());
+}
+
+#[test]
+fn band_from_zero_includes_the_rigid_body_mode() {
+    let (n, k, m) = (60, 1e3, 0.5);
+    let (kk, mm) = chain(n, k, m, false);
+    let f = |j: usize| {
+        let s = (j as f64 * PI / (2.0 * n as f64)).sin();
+        (4.0 * k / m).sqrt() * s / (2.0 * PI)
+    };
+    let modes = shift_invert_lanczos(
+        kk.as_ref(),
+        mm.as_ref(),
+        &LanczosOptions::band(0.0, 0.5 * (f(3) + f(4))).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(modes.len(), 4);
+    assert!(modes.eigenvalues[0].abs() < 1e-9 * modes.eigenvalues[1]);
+    for (j, fj) in modes.frequencies_hz().iter().enumerate().skip(1) {
+        assert!(relative_error(*fj, f(j)) < 1e-10);
+    }
+    assert!(modes.sturm.unwrap().passed());
+}

@@ -504,10 +504,35 @@ impl Run<'_> {
                 }
                 let (shift, info) = self.factorize_moving(self.options.shift, -1.0)?;
                 let below = info.inertia.negative;
-                let mut modes = self.lowest_above(shift, count)?;
+                let mut modes = self.lowest_above(shift, count, None)?;
                 if self.options.sturm_check {
-                    let check =
+                    let mut check =
                         self.sturm_above(shift, below, &modes.set.eigenvalues, &modes.extra)?;
+                    let mut expansions = 0;
+                    while check.missed() > 0 && expansions < MAX_EXPANSIONS {
+                        // Missed modes (an eigenvalue of multiplicity above the block size,
+                        // or a start block blind to a mode): deflate what was found and search
+                        // again from fresh random vectors.
+                        expansions += 1;
+                        let (missed, below_value) = (check.missed(), check.upper_shift);
+                        self.factorize_at(shift)?;
+                        let prelocked = self.prelocked(&modes.set, shift);
+                        modes = self.lowest_above(shift, count, Some(&prelocked))?;
+                        check =
+                            self.sturm_above(shift, below, &modes.set.eigenvalues, &modes.extra)?;
+                        self.notes.push(format!(
+                            "the Sturm check found {missed} missed mode(s) below {:.6e} rad^2/s^2 \
+                             (an eigenvalue of multiplicity above the block size {}?); a second \
+                             Lanczos pass with the found modes deflated {}",
+                            below_value,
+                            self.options.block_size,
+                            if check.passed() {
+                                "recovered them"
+                            } else {
+                                "did not recover all"
+                            }
+                        ));
+                    }
                     modes.set.sturm = Some(check);
                 }
                 Ok(self.finish(modes.set))
@@ -525,39 +550,76 @@ impl Run<'_> {
                     .inertia
                     .negative
                     .saturating_sub(lower_info.inertia.negative);
-                let mut set = if count == 0 {
-                    ModeSet {
-                        eigenvalues: Vec::new(),
-                        vectors: Mat::zeros(n, 0),
-                        residuals: Vec::new(),
-                        sturm: None,
-                        shift: Some(lower),
-                        notes: Vec::new(),
-                        stats: SolveStats::default(),
-                    }
-                } else {
-                    let modes = self.lowest_above(lower, count)?;
-                    let mut set = modes.set;
-                    // A mode above the band means one inside it was missed; keep the result
-                    // honest and let the Sturm check report the miss.
-                    let keep: Vec<usize> = (0..set.len())
-                        .filter(|&j| set.eigenvalues[j] < upper)
-                        .collect();
-                    if keep.len() < set.len() {
-                        set = select(set, &keep);
-                    }
-                    set
-                };
-                set.sturm = Some(SturmCheck {
+                let sturm = |returned: usize| SturmCheck {
                     lower_shift: lower,
                     below_lower_shift: lower_info.inertia.negative,
                     upper_shift: upper,
                     below_upper_shift: upper_info.inertia.negative,
-                    returned: set.len(),
+                    returned,
                     known_beyond: 0,
-                });
+                };
+                if count == 0 {
+                    let set = ModeSet {
+                        eigenvalues: Vec::new(),
+                        vectors: Mat::zeros(n, 0),
+                        residuals: Vec::new(),
+                        sturm: Some(sturm(0)),
+                        shift: Some(lower),
+                        notes: Vec::new(),
+                        stats: SolveStats::default(),
+                    };
+                    return Ok(self.finish(set));
+                }
+                let mut modes = self.lowest_above(lower, count, None)?;
+                let in_band =
+                    |set: &ModeSet| set.eigenvalues.iter().filter(|&&l| l < upper).count();
+                let mut expansions = 0;
+                while in_band(&modes.set) < count && expansions < MAX_EXPANSIONS {
+                    expansions += 1;
+                    let missed = count - in_band(&modes.set);
+                    let prelocked = self.prelocked(&modes.set, lower);
+                    modes = self.lowest_above(lower, count, Some(&prelocked))?;
+                    self.notes.push(format!(
+                        "{missed} mode(s) in the band were missed by the first Lanczos pass; a \
+                         second pass with the found modes deflated {}",
+                        if in_band(&modes.set) == count {
+                            "recovered them"
+                        } else {
+                            "did not recover all"
+                        }
+                    ));
+                }
+                // A mode above the band means one inside it was missed: keep the result honest
+                // and let the Sturm check report the miss.
+                let mut set = modes.set;
+                let keep: Vec<usize> = (0..set.len())
+                    .filter(|&j| set.eigenvalues[j] < upper)
+                    .collect();
+                if keep.len() < set.len() {
+                    set = select(set, &keep);
+                }
+                set.sturm = Some(sturm(set.len()));
                 Ok(self.finish(set))
             }
+        }
+    }
+
+    /// Refactorises at exactly `shift` (known to be nonsingular: it was used before).
+    fn factorize_at(&mut self, shift: f64) -> Result<()> {
+        self.factor
+            .factorize(self.stiffness, Some(self.mass), shift)?;
+        self.stats.factorizations += 1;
+        Ok(())
+    }
+
+    /// The modes of `set` as locked Lanczos vectors for the shift `shift`.
+    fn prelocked(&self, set: &ModeSet, shift: f64) -> Prelocked {
+        let mut mass_vectors = Mat::<f64>::zeros(set.vectors.nrows(), set.vectors.ncols());
+        self.mass_product(mass_vectors.as_mut(), set.vectors.as_ref());
+        Prelocked {
+            vectors: set.vectors.clone(),
+            mass_vectors,
+            theta: set.eigenvalues.iter().map(|l| 1.0 / (l - shift)).collect(),
         }
     }
 
@@ -638,8 +700,13 @@ impl Run<'_> {
     }
 
     /// The `count` lowest eigenpairs above `shift`, with the factor of `K - shift M` current.
-    fn lowest_above(&mut self, shift: f64, count: usize) -> Result<Found> {
-        let ritz = self.block_lanczos(shift, count)?;
+    fn lowest_above(
+        &mut self,
+        shift: f64,
+        count: usize,
+        prelocked: Option<&Prelocked>,
+    ) -> Result<Found> {
+        let ritz = self.block_lanczos(shift, count, prelocked)?;
         let mut set = self.rayleigh_ritz(ritz.vectors, ritz.mass_vectors)?;
         set.shift = Some(shift);
         Ok(Found {
@@ -663,9 +730,14 @@ impl Run<'_> {
         Ok(w)
     }
 
-    fn block_lanczos(&mut self, shift: f64, count: usize) -> Result<RitzResult> {
+    fn block_lanczos(
+        &mut self,
+        shift: f64,
+        count: usize,
+        prelocked: Option<&Prelocked>,
+    ) -> Result<RitzResult> {
         let mut work = std::mem::take(self.work);
-        let result = self.block_lanczos_in(&mut work, shift, count);
+        let result = self.block_lanczos_in(&mut work, shift, count, prelocked);
         *self.work = work;
         result
     }
@@ -675,12 +747,14 @@ impl Run<'_> {
         work: &mut Workspace,
         shift: f64,
         count: usize,
+        prelocked: Option<&Prelocked>,
     ) -> Result<RitzResult> {
         let n = self.factor.dim();
         let b = self.options.block_size.min(n);
         let default_basis = (2 * count + 2 * b).max(8 * b);
         let requested = self.options.basis_size.unwrap_or(default_basis);
-        let m_max = requested.min(n);
+        let pre = prelocked.map_or(0, |p| p.theta.len());
+        let m_max = (requested + pre).min(n);
         if m_max < n && m_max < count + 3 * b {
             return Err(Error::parameter(
                 "basis size",
@@ -703,23 +777,32 @@ impl Run<'_> {
         let mut t = Mat::<f64>::zeros(cap, cap);
         let mut locked_theta: Vec<f64> = Vec::new();
         let mut lock_events = 0;
-        let mut rng = SplitMix64::new(self.options.seed);
+        // A different random stream for a deflated second pass.
+        let mut rng = SplitMix64::new(self.options.seed ^ (pre as u64).wrapping_mul(0x9e37_79b9));
+        if let Some(pl) = prelocked {
+            q.as_mut().subcols_mut(0, pre).copy_from(&pl.vectors);
+            p.as_mut().subcols_mut(0, pre).copy_from(&pl.mass_vectors);
+            locked_theta.extend_from_slice(&pl.theta);
+        }
+        let mut nl = pre;
 
         // Start block: Op applied to random vectors, so it lies in the range of Op (no
-        // components in the null space of a singular M).
+        // components in the null space of a singular M), orthogonal to locked vectors.
         let start = Mat::from_fn(n, b, |_, _| rng.uniform());
-        let w = self.apply(start.as_ref(), None)?;
-        let (width, _r) = self.orthonormalize_block(w, q, p, 0, &vec![0.0; b], &mut rng)?;
+        let mut w = self.apply(start.as_ref(), None)?;
+        for _pass in 0..2 {
+            project_out(&mut w, q.as_ref().subcols(0, nl), p.as_ref().subcols(0, nl));
+        }
+        let (width, _r) = self.orthonormalize_block(w, q, p, nl, &vec![0.0; b], &mut rng)?;
         if width == 0 {
             return Err(Error::analysis(
-                "the mass matrix annihilates every start vector (M = 0?)",
+                "no start vector survives the mass matrix and the deflation (M = 0?)",
             ));
         }
-        let mut nl = 0;
-        let mut c = 0;
-        let mut m = width;
+        let mut c = nl;
+        let mut m = nl + width;
         // Start of the previous block, for the local orthogonalisation pass.
-        let mut prev = 0;
+        let mut prev = nl;
         let mut steps = 0;
         loop {
             steps += 1;
@@ -823,7 +906,18 @@ impl Run<'_> {
                 Candidate::Locked(..) => true,
                 Candidate::Active(i, _) => converged(i),
             };
-            let done = order.len() >= count && order[..count].iter().all(is_converged);
+            // In a deflated pass the locked modes alone may fill the wanted set before the
+            // new Krylov space has grown; require its largest Ritz value to have converged
+            // too (Lanczos finds the extreme eigenvalue of the deflated operator first, so
+            // if it lies below the wanted ones nothing was missed).
+            let deflated_ready = pre == 0
+                || exhausted
+                || (0..a)
+                    .filter(|&i| theta[i] > 0.0)
+                    .max_by(|&x, &y| theta[x].total_cmp(&theta[y]))
+                    .is_none_or(converged);
+            let done =
+                deflated_ready && order.len() >= count && order[..count].iter().all(is_converged);
             if done {
                 let wanted = &order[..count];
                 let extra: Vec<f64> = order[count..]
@@ -1008,9 +1102,8 @@ impl Run<'_> {
                 // Thick restart: keep the locked vectors, the best active Ritz vectors and
                 // the coupling of the new block to them.
                 self.stats.restarts += 1;
-                let hi = m_max - 2 * b;
-                let l_keep = ((m + count) / 2).max(count + b).min(hi).max(count.min(hi));
-                let active_keep = l_keep.saturating_sub(nl).min(a).max(1);
+                let room = m_max.saturating_sub(nl + 2 * b).max(1);
+                let active_keep = ((a + count) / 2).max(count + b).min(room).min(a).max(1);
                 // The largest theta first (the wanted ones).
                 let mut order_all: Vec<usize> = (0..a).collect();
                 order_all.sort_by(|&x, &y| theta[y].total_cmp(&theta[x]));
@@ -1248,6 +1341,19 @@ impl Run<'_> {
     }
 }
 
+/// Modes found by an earlier pass, locked from the start of a deflated second pass.
+struct Prelocked {
+    /// M-orthonormal vectors.
+    vectors: Mat<f64>,
+    /// `M` times the vectors.
+    mass_vectors: Mat<f64>,
+    /// `1 / (lambda - sigma)` of each.
+    theta: Vec<f64>,
+}
+
+/// Deflated second passes after a failed Sturm check.
+const MAX_EXPANSIONS: usize = 2;
+
 /// A lowest-mode result and the converged eigenvalues beyond it.
 struct Found {
     set: ModeSet,
@@ -1366,5 +1472,176 @@ impl SplitMix64 {
     /// Uniform in [-1, 1).
     fn uniform(&mut self) -> f64 {
         (self.next() >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use faer::sparse::{SparseColMat, Triplet};
+
+    fn diagonal(values: &[f64]) -> SparseColMat<usize, f64> {
+        let t: Vec<_> = values
+            .iter()
+            .enumerate()
+            .map(|(i, &v)| Triplet::new(i, i, v))
+            .collect();
+        SparseColMat::try_new_from_triplets(values.len(), values.len(), &t).unwrap()
+    }
+
+    #[test]
+    fn builders_validate_and_name_the_parameter() {
+        let e = LanczosOptions::lowest(0).unwrap_err();
+        assert!(e.to_string().contains("`count`"), "{e}");
+        assert!(LanczosOptions::band(-1.0, 2.0).is_err());
+        assert!(LanczosOptions::band(3.0, 2.0).is_err());
+        assert!(LanczosOptions::band(0.0, f64::INFINITY).is_err());
+        let o = LanczosOptions::lowest(5).unwrap();
+        let e = o.clone().with_tolerance(0.5).unwrap_err();
+        assert!(e.to_string().contains("tolerance") && e.to_string().contains("[1e-15, 1e-2]"));
+        let e = o.clone().with_block_size(0).unwrap_err();
+        assert!(e.to_string().contains("block size") && e.to_string().contains("1..=16"));
+        assert!(o.clone().with_block_size(17).is_err());
+        assert!(o.clone().with_shift(f64::NAN).is_err());
+        assert!(o.clone().with_max_iterations(0).is_err());
+        assert!(o.clone().with_basis_size(1).is_err());
+        assert!(o.clone().with_sturm_tolerance(1.0).is_err());
+        let o = o.with_block_size(2).unwrap().with_shift(-3.0).unwrap();
+        assert_eq!((o.block_size(), o.shift()), (2, -3.0));
+    }
+
+    #[test]
+    fn tiny_problem_exhausts_the_krylov_space_exactly() {
+        let k = diagonal(&[5.0, 1.0, 4.0, 2.0, 3.0]);
+        let m = diagonal(&[1.0; 5]);
+        let modes =
+            shift_invert_lanczos(k.as_ref(), m.as_ref(), &LanczosOptions::lowest(5).unwrap())
+                .unwrap();
+        for (j, l) in modes.eigenvalues.iter().enumerate() {
+            assert!((l - (j + 1) as f64).abs() < 1e-12, "{l}");
+        }
+        assert!(modes.sturm.unwrap().passed());
+        let e = shift_invert_lanczos(k.as_ref(), m.as_ref(), &LanczosOptions::lowest(6).unwrap())
+            .unwrap_err();
+        assert!(e.to_string().contains("count"), "{e}");
+    }
+
+    #[test]
+    fn shift_on_an_eigenvalue_is_moved_and_noted() {
+        // K - 2 M has an exactly zero pivot.
+        let k = diagonal(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0]);
+        let m = diagonal(&[1.0; 8]);
+        let options = LanczosOptions::lowest(3).unwrap().with_shift(2.0).unwrap();
+        let modes = shift_invert_lanczos(k.as_ref(), m.as_ref(), &options).unwrap();
+        assert!(
+            modes.notes.iter().any(|n| n.contains("moved")),
+            "{:?}",
+            modes.notes
+        );
+        // Moved down: the eigenvalue at the old shift is the first one above the new shift.
+        assert!(modes.shift.unwrap() < 2.0);
+        for (l, e) in modes.eigenvalues.iter().zip([2.0, 3.0, 4.0]) {
+            assert!((l - e).abs() < 1e-12, "{l}");
+        }
+    }
+
+    #[test]
+    fn massless_dofs_match_the_condensed_chain() {
+        // 2p + 1 nodes, springs k between neighbours and to ground at both ends, mass m on
+        // odd nodes only: equivalent to a fixed-fixed chain of p masses with springs k / 2,
+        // lambda_j = 2 k / m sin^2(j pi / (2 (p + 1))).
+        let (p, k, mass) = (40, 3.0e4, 1.5);
+        let n = 2 * p + 1;
+        let mut tk = Vec::new();
+        for i in 0..n - 1 {
+            tk.push(Triplet::new(i, i, k));
+            tk.push(Triplet::new(i + 1, i + 1, k));
+            tk.push(Triplet::new(i, i + 1, -k));
+            tk.push(Triplet::new(i + 1, i, -k));
+        }
+        tk.push(Triplet::new(0, 0, k));
+        tk.push(Triplet::new(n - 1, n - 1, k));
+        let kk = SparseColMat::try_new_from_triplets(n, n, &tk).unwrap();
+        let masses: Vec<f64> = (0..n)
+            .map(|i| if i % 2 == 1 { mass } else { 0.0 })
+            .collect();
+        let mm = diagonal(&masses);
+        let modes = shift_invert_lanczos(
+            kk.as_ref(),
+            mm.as_ref(),
+            &LanczosOptions::lowest(8).unwrap(),
+        )
+        .unwrap();
+        for (j, l) in modes.eigenvalues.iter().enumerate() {
+            let s = ((j + 1) as f64 * std::f64::consts::PI / (2.0 * (p as f64 + 1.0))).sin();
+            let exact = 2.0 * k / mass * s * s;
+            assert!(
+                (l - exact).abs() < 1e-10 * exact,
+                "mode {j}: {l} vs {exact}"
+            );
+        }
+        assert!(modes.max_residual() < 1e-10);
+        assert!(modes.sturm.unwrap().passed());
+        // Mass-normalised although M is singular.
+        let phi = modes.vectors.col_as_slice(0);
+        let gm: f64 = phi.iter().zip(&masses).map(|(x, w)| w * x * x).sum();
+        assert!((gm - 1.0).abs() < 1e-12);
+        let dense = crate::eigen::dense_eigen(kk.as_ref(), mm.as_ref()).unwrap();
+        assert_eq!(dense.len(), p);
+        assert!((dense.eigenvalues[0] - modes.eigenvalues[0]).abs() < 1e-10 * modes.eigenvalues[0]);
+    }
+
+    #[test]
+    fn entries_outside_the_planned_pattern_are_refused() {
+        let k = diagonal(&[1.0, 2.0, 3.0]);
+        let m = diagonal(&[1.0; 3]);
+        let mut solver = ShiftInvertSolver::for_pencil(k.as_ref(), m.as_ref()).unwrap();
+        let t = [
+            Triplet::new(0, 0, 2.0),
+            Triplet::new(1, 0, -1.0),
+            Triplet::new(0, 1, -1.0),
+            Triplet::new(1, 1, 2.0),
+            Triplet::new(2, 2, 1.0),
+        ];
+        let k2 = SparseColMat::try_new_from_triplets(3, 3, &t).unwrap();
+        let e = solver
+            .solve(k2.as_ref(), m.as_ref(), &LanczosOptions::lowest(2).unwrap())
+            .unwrap_err();
+        assert!(
+            e.to_string().contains("stiffness") && e.to_string().contains("pattern"),
+            "{e}"
+        );
+        let k4 = diagonal(&[1.0; 4]);
+        assert!(
+            solver
+                .solve(k4.as_ref(), m.as_ref(), &LanczosOptions::lowest(2).unwrap())
+                .is_err()
+        );
+    }
+
+    #[test]
+    fn asymmetric_input_is_refused() {
+        let t = [
+            Triplet::new(0, 0, 2.0),
+            Triplet::new(1, 0, -1.0),
+            Triplet::new(1, 1, 2.0),
+        ];
+        let k = SparseColMat::<usize, f64>::try_new_from_triplets(2, 2, &t).unwrap();
+        let m = diagonal(&[1.0; 2]);
+        let e = shift_invert_lanczos(k.as_ref(), m.as_ref(), &LanczosOptions::lowest(1).unwrap())
+            .unwrap_err();
+        assert!(
+            e.to_string().contains("stiffness") && e.to_string().contains("symmetric"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn random_generator_is_uniform_in_the_unit_interval() {
+        let mut rng = SplitMix64::new(1);
+        let v: Vec<f64> = (0..10_000).map(|_| rng.uniform()).collect();
+        assert!(v.iter().all(|x| (-1.0..1.0).contains(x)));
+        let mean = v.iter().sum::<f64>() / v.len() as f64;
+        assert!(mean.abs() < 0.03, "{mean}");
     }
 }
