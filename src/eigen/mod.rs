@@ -12,7 +12,7 @@
 //!   all modes in a frequency band, with residuals and a Sturm-sequence check
 //!   ([`lanczos`]);
 //! - [`dense_eigen`]: every mode of a small model, for cross-checks ([`dense`]);
-//! - [`static_solve`] / [`StaticSolver`]: `K u = f` ([`static_solve`](mod@static_solve));
+//! - [`static_solve()`] / [`StaticSolver`]: `K u = f` ([module](mod@static_solve));
 //! - [`SymmetricFactor`]: the shared planned LDL^T factorisation with inertia ([`factor`]).
 //!
 //! Eigenvalues are `omega^2` in rad^2/s^2 when `K` is in N/m and `M` in kg (any consistent
