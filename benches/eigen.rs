@@ -1,15 +1,21 @@
-//! Benchmark of the eigen module on a synthetic 3D frame model resembling the Enterprise
-//! wheel: an annular lattice of steel tubes (3D Euler-Bernoulli beams, 6 DOF per node,
-//! consistent mass), clamped at the inner ring ("hub fixed").
+//! Benchmark of the eigen module on two synthetic 3D frame models of the size of the
+//! Enterprise wheel model (about 16,500 DOF; 3D Euler-Bernoulli beams, 6 DOF per node,
+//! consistent mass, steel E = 210 GPa, nu = 0.3, rho = 7850 kg/m^3, hub clamped):
 //!
-//! Run: `cargo bench --bench eigen` (release). Prints the time of each stage, the lowest 20
-//! frequencies and the solver's work counters. With `EIGEN_BENCH_EXPORT=<dir>` it also writes
-//! the stiffness and mass matrices in MatrixMarket format for an independent check (scipy).
+//! - "20-boom wheel": 20 radial two-chord booms joined by ring beams, 16,320 DOF, the closer
+//!   resemblance to the target model (see `boom_wheel`);
+//! - "annular lattice": a denser 2-layer annular grid with diagonals, 16,800 DOF, about 3.5
+//!   times the factor fill, a pessimistic case (see `annular_lattice`).
 //!
-//! Synthetic model parameters: 140 angular stations, 11 radial stations from 2.0 m to 7.3 m
-//! (the inner one clamped), 2 layers 0.8 m apart; radial, circumferential and layer-to-layer
-//! beams plus one diagonal per cell in each layer; rectangular hollow section 80 x 40 x 4 mm;
-//! E = 210 GPa, nu = 0.3, rho = 7850 kg/m^3. 2,800 free nodes, 16,800 DOF.
+//! Run: `cargo bench --bench eigen` (release). Prints, per model: assembly, symbolic analysis,
+//! numeric refactorisation (symbolic reused), a 4-vector block solve, the lowest 20 modes
+//! (single shot: plan + factorise + iterate + Sturm check; and with the plan reused), a band
+//! search, the frequencies and the work counters. CPU time of the thread is printed next to
+//! wall time because the machine is shared. Environment:
+//! `EIGEN_BENCH_MODEL=<substring>` picks one model, `EIGEN_BENCH_SWEEP=1` sweeps block and
+//! basis sizes, `EIGEN_BENCH_SOLVES=<n>` only repeats the solve (for profiling), and
+//! `EIGEN_BENCH_EXPORT=<dir>` writes K, M (MatrixMarket) and the eigenvalues for an
+//! independent check (scipy).
 
 use std::time::Instant;
 
@@ -507,6 +513,24 @@ fn run(name: &str, frame: fn() -> Frame, sweep: bool) {
             modes.residuals[j]
         );
     }
+    // Band mode: every mode between the 3rd and the 15th frequency (shifts inside the
+    // spectrum: indefinite LDL^T).
+    let (f_lo, f_hi) = (0.5 * (f[1] + f[2]), 0.5 * (f[14] + f[15]));
+    let band = LanczosOptions::band(f_lo, f_hi).unwrap();
+    let (t_band, band_modes) = best_of(3, || solver.solve(k.as_ref(), m.as_ref(), &band).unwrap());
+    let band_agree = band_modes
+        .eigenvalues
+        .iter()
+        .zip(&modes.eigenvalues[2..15])
+        .map(|(a, b)| ((a - b) / b).abs())
+        .fold(0.0, f64::max);
+    println!(
+        "band [{f_lo:.3}, {f_hi:.3}] Hz: {} modes in {t_band}, max backward error {:.1e}, \
+         agrees with the lowest-20 run to {band_agree:.1e}, sturm passed: {}",
+        band_modes.len(),
+        band_modes.max_residual(),
+        band_modes.sturm.is_some_and(|s| s.passed())
+    );
     if let Ok(dir) = std::env::var("EIGEN_BENCH_EXPORT") {
         let tag = name.replace(' ', "_");
         let text: String = modes

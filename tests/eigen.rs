@@ -213,12 +213,8 @@ fn fixed_chain_matches_closed_form() {
     // lambda_j = 4 k / m sin^2(j pi / (2 (n + 1))), k = 1e4 N/m, m = 2 kg, n = 300.
     let (n, k, m) = (300, 1e4, 2.0);
     let (kk, mm) = chain(n, k, m, true);
-    let modes = shift_invert_lanczos(
-        kk.as_ref(),
-        mm.as_ref(),
-        &LanczosOptions::lowest(12).unwrap(),
-    )
-    .unwrap();
+    // Owned matrices by reference work as well as `as_ref()` views.
+    let modes = shift_invert_lanczos(&kk, &mm, &LanczosOptions::lowest(12).unwrap()).unwrap();
     assert_eq!(modes.len(), 12);
     for (j, &l) in modes.eigenvalues.iter().enumerate() {
         let s = ((j + 1) as f64 * PI / (2.0 * (n as f64 + 1.0))).sin();

@@ -24,7 +24,7 @@ use faer::{Mat, MatRef, Par, Side};
 
 use crate::error::{Error, Result};
 
-use super::pencil::{SparseMatrix, backward_error, check_pencil};
+use super::pencil::{AsSparse, backward_error, check_pencil};
 use super::{ModeSet, SolveStats, normalise_signs};
 
 /// Largest dimension the dense solver accepts (its memory grows as `n^2`, time as `n^3`).
@@ -37,7 +37,8 @@ pub const MASSLESS_TOLERANCE: f64 = 1e-12;
 ///
 /// For models up to [`DENSE_LIMIT`] degrees of freedom. See the module documentation for
 /// the treatment of a singular mass matrix.
-pub fn dense_eigen(stiffness: SparseMatrix<'_>, mass: SparseMatrix<'_>) -> Result<ModeSet> {
+pub fn dense_eigen(stiffness: impl AsSparse, mass: impl AsSparse) -> Result<ModeSet> {
+    let (stiffness, mass) = (stiffness.as_sparse(), mass.as_sparse());
     check_pencil(stiffness, mass)?;
     check_size(stiffness.nrows())?;
     dense_eigen_matrices(stiffness.to_dense().as_ref(), mass.to_dense().as_ref())

@@ -37,7 +37,7 @@ use faer::{Conj, Mat, MatMut, MatRef, Par, Side};
 
 use crate::error::{Error, Result};
 
-use super::pencil::{SparseMatrix, check_square, sym_matmul};
+use super::pencil::{AsSparse, SparseMatrix, check_square, sym_matmul};
 
 /// Pivot ratio `|a_ii / d_i|` above which the matrix counts as singular to working precision.
 ///
@@ -511,9 +511,10 @@ fn lower_pattern_with_diagonal(
 /// The union of the sparsity patterns of two square matrices of equal size (the pattern a
 /// [`SymmetricFactor`] for `K - sigma M` must be planned on).
 pub fn union_pattern(
-    stiffness: SparseMatrix<'_>,
-    mass: SparseMatrix<'_>,
+    stiffness: impl AsSparse,
+    mass: impl AsSparse,
 ) -> Result<SymbolicSparseColMat<usize>> {
+    let (stiffness, mass) = (stiffness.as_sparse(), mass.as_sparse());
     check_square("stiffness", stiffness)?;
     check_square("mass", mass)?;
     if stiffness.nrows() != mass.nrows() {

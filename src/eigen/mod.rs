@@ -27,7 +27,7 @@ pub mod static_solve;
 pub use dense::{dense_eigen, dense_eigen_matrices};
 pub use factor::{FactorInfo, Inertia, SymmetricFactor, union_pattern};
 pub use lanczos::{LanczosOptions, ShiftInvertSolver, SolveStats, Target, shift_invert_lanczos};
-pub use pencil::SparseMatrix;
+pub use pencil::{AsSparse, SparseMatrix};
 pub use static_solve::{StaticSolver, static_solve};
 
 use faer::Mat;

@@ -15,6 +15,32 @@ use crate::error::{Error, Result};
 /// A borrowed sparse matrix in the layout the FE assembly produces.
 pub type SparseMatrix<'a> = SparseColMatRef<'a, usize, f64>;
 
+/// Anything that can be viewed as a [`SparseMatrix`]: a `SparseColMat<usize, f64>` (by
+/// reference) or a `SparseColMatRef`, so that both `solve(&k, &m, ..)` and
+/// `solve(k.as_ref(), m.as_ref(), ..)` work.
+pub trait AsSparse {
+    /// The borrowed view.
+    fn as_sparse(&self) -> SparseMatrix<'_>;
+}
+
+impl AsSparse for faer::sparse::SparseColMat<usize, f64> {
+    fn as_sparse(&self) -> SparseMatrix<'_> {
+        self.as_ref()
+    }
+}
+
+impl AsSparse for SparseColMatRef<'_, usize, f64> {
+    fn as_sparse(&self) -> SparseMatrix<'_> {
+        *self
+    }
+}
+
+impl<T: AsSparse + ?Sized> AsSparse for &T {
+    fn as_sparse(&self) -> SparseMatrix<'_> {
+        (**self).as_sparse()
+    }
+}
+
 /// Relative tolerance of the symmetry check: `|a_ij - a_ji| <= SYMMETRY_TOLERANCE *
 /// max(|a_ij|, |a_ji|) + 1e-14 max|a|`. Assembly of `T^T k T` element matrices is symmetric
 /// to a few ulps; a matrix with only one triangle stored fails by the entry's full size.

@@ -11,7 +11,7 @@ use faer::{Mat, MatRef};
 use crate::error::{Error, Result};
 
 use super::factor::{FactorInfo, SymmetricFactor};
-use super::pencil::{SparseMatrix, check_symmetric};
+use super::pencil::{AsSparse, check_symmetric};
 
 /// A factorised stiffness matrix for repeated static solves.
 #[derive(Debug)]
@@ -23,7 +23,8 @@ pub struct StaticSolver {
 impl StaticSolver {
     /// Plans (AMD ordering, symbolic analysis) and factorises `stiffness`, symmetric with both
     /// triangles stored. Fails with [`Error::analysis`] if it is singular.
-    pub fn new(stiffness: SparseMatrix<'_>) -> Result<Self> {
+    pub fn new(stiffness: impl AsSparse) -> Result<Self> {
+        let stiffness = stiffness.as_sparse();
         check_symmetric("stiffness", stiffness)?;
         let mut factor = SymmetricFactor::new(stiffness.symbolic(), 8)?;
         let info = factor.factorize(stiffness, None, 0.0)?;
@@ -32,7 +33,8 @@ impl StaticSolver {
     }
 
     /// Refactorises numerically with new values on the same sparsity pattern (or a subset).
-    pub fn refactorize(&mut self, stiffness: SparseMatrix<'_>) -> Result<()> {
+    pub fn refactorize(&mut self, stiffness: impl AsSparse) -> Result<()> {
+        let stiffness = stiffness.as_sparse();
         check_symmetric("stiffness", stiffness)?;
         let info = self.factor.factorize(stiffness, None, 0.0)?;
         check_nonsingular(&info)?;
@@ -93,7 +95,7 @@ fn check_nonsingular(info: &FactorInfo) -> Result<()> {
 }
 
 /// Solves `K u = loads` once (plans, factorises and solves; see [`StaticSolver`]).
-pub fn static_solve(stiffness: SparseMatrix<'_>, loads: &[f64]) -> Result<Vec<f64>> {
+pub fn static_solve(stiffness: impl AsSparse, loads: &[f64]) -> Result<Vec<f64>> {
     StaticSolver::new(stiffness)?.solve(loads)
 }
 

@@ -15,7 +15,9 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use faer::Mat;
-use faer::sparse::{SparseColMat, SparseColMatRef, Triplet};
+use faer::sparse::{SparseColMat, Triplet};
+
+use crate::eigen::pencil::AsSparse;
 
 use crate::error::{Error, Location, Result};
 use crate::report::output::write_atomic;
@@ -74,10 +76,11 @@ impl MatrixMarket {
 /// [`crate::eigen::pencil::check_symmetric`] (it is checked); only `i >= j` is written.
 pub fn write_sparse(
     path: &Path,
-    matrix: SparseColMatRef<'_, usize, f64>,
+    matrix: impl AsSparse,
     symmetry: Symmetry,
     comment: &str,
 ) -> Result<()> {
+    let matrix = matrix.as_sparse();
     if symmetry == Symmetry::Symmetric {
         crate::eigen::pencil::check_symmetric("matrix", matrix)?;
     }

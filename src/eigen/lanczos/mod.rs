@@ -53,7 +53,7 @@ use crate::error::{Error, Result};
 
 use super::factor::{FactorInfo, SymmetricFactor, union_pattern};
 use super::pencil::{
-    CompactSymmetric, SparseMatrix, SymmetryChecker, check_pencil, norm_inf, sym_matmul,
+    AsSparse, CompactSymmetric, SparseMatrix, SymmetryChecker, check_pencil, norm_inf, sym_matmul,
 };
 use super::{ModeSet, SturmCheck};
 
@@ -155,7 +155,7 @@ impl ShiftInvertSolver {
     }
 
     /// Plans the solver for the pattern of `stiffness ∪ mass`.
-    pub fn for_pencil(stiffness: SparseMatrix<'_>, mass: SparseMatrix<'_>) -> Result<Self> {
+    pub fn for_pencil(stiffness: impl AsSparse, mass: impl AsSparse) -> Result<Self> {
         let pattern: SymbolicSparseColMat<usize> = union_pattern(stiffness, mass)?;
         Self::new(pattern.as_ref())
     }
@@ -173,10 +173,11 @@ impl ShiftInvertSolver {
     /// Computes the modes requested by `options` (numeric factorisations only).
     pub fn solve(
         &mut self,
-        stiffness: SparseMatrix<'_>,
-        mass: SparseMatrix<'_>,
+        stiffness: impl AsSparse,
+        mass: impl AsSparse,
         options: &LanczosOptions,
     ) -> Result<ModeSet> {
+        let (stiffness, mass) = (stiffness.as_sparse(), mass.as_sparse());
         self.stiffness_check.check("stiffness", stiffness)?;
         self.mass_check.check("mass", mass)?;
         let n = self.factor.dim();
@@ -223,12 +224,13 @@ impl ShiftInvertSolver {
     /// another source (a file, another solver) against the model.
     pub fn sturm_check(
         &mut self,
-        stiffness: SparseMatrix<'_>,
-        mass: SparseMatrix<'_>,
+        stiffness: impl AsSparse,
+        mass: impl AsSparse,
         lower_shift: f64,
         eigenvalues: &[f64],
         options: &LanczosOptions,
     ) -> Result<SturmCheck> {
+        let (stiffness, mass) = (stiffness.as_sparse(), mass.as_sparse());
         check_pencil(stiffness, mass)?;
         if !lower_shift.is_finite() {
             return Err(Error::parameter("lower shift", "must be finite"));
@@ -259,10 +261,11 @@ impl ShiftInvertSolver {
 /// Computes the modes requested by `options` (plans, factorises and iterates; see
 /// [`ShiftInvertSolver`] to reuse the plan).
 pub fn shift_invert_lanczos(
-    stiffness: SparseMatrix<'_>,
-    mass: SparseMatrix<'_>,
+    stiffness: impl AsSparse,
+    mass: impl AsSparse,
     options: &LanczosOptions,
 ) -> Result<ModeSet> {
+    let (stiffness, mass) = (stiffness.as_sparse(), mass.as_sparse());
     ShiftInvertSolver::for_pencil(stiffness, mass)?.solve(stiffness, mass, options)
 }
 
