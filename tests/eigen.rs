@@ -350,6 +350,8 @@ fn band_mode_returns_exactly_the_modes_in_the_band() {
     let sturm = modes.sturm.unwrap();
     assert!(sturm.passed());
     assert_eq!(sturm.counted(), 13);
+    // The indefinite factorisation solved accurately (no warning note).
+    assert!(modes.notes.is_empty(), "{:?}", modes.notes);
     // An empty band is not an error.
     let gap_lo = f[0] * 0.2;
     let gap_hi = f[0] * 0.3;

@@ -222,6 +222,12 @@ impl SymmetricFactor {
         let info = match result {
             Ok(_) => self.pivot_summary(shift),
             Err(faer::linalg::cholesky::ldlt::factor::LdltError::ZeroPivot { index }) => {
+                // faer 0.24 reports the pivot 1-based from the simplicial and 0-based from
+                // the supernodal factorisation.
+                let index = match self.symbolic.raw() {
+                    SymbolicCholeskyRaw::Simplicial(_) => index.saturating_sub(1),
+                    SymbolicCholeskyRaw::Supernodal(_) => index,
+                };
                 let worst_dof = match self.symbolic.perm() {
                     Some(p) => p.arrays().0[index.min(self.n - 1)],
                     None => index,
@@ -546,4 +552,144 @@ pub fn union_pattern(
     Ok(SymbolicSparseColMat::new_checked(
         n, n, col_ptr, None, row_idx,
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use faer::sparse::{SparseColMat, Triplet};
+
+    /// Tridiagonal `tridiag(-1, 2, -1)` of size n (eigenvalues 2 - 2 cos(j pi / (n + 1))).
+    fn laplacian(n: usize) -> SparseColMat<usize, f64> {
+        let mut t = Vec::new();
+        for i in 0..n {
+            t.push(Triplet::new(i, i, 2.0));
+            if i + 1 < n {
+                t.push(Triplet::new(i + 1, i, -1.0));
+                t.push(Triplet::new(i, i + 1, -1.0));
+            }
+        }
+        SparseColMat::try_new_from_triplets(n, n, &t).unwrap()
+    }
+
+    fn identity(n: usize) -> SparseColMat<usize, f64> {
+        let t: Vec<_> = (0..n).map(|i| Triplet::new(i, i, 1.0)).collect();
+        SparseColMat::try_new_from_triplets(n, n, &t).unwrap()
+    }
+
+    #[test]
+    fn inertia_counts_the_eigenvalues_below_the_shift() {
+        let n = 50;
+        let (k, m) = (laplacian(n), identity(n));
+        let pattern = union_pattern(&k, &m).unwrap();
+        let mut factor = SymmetricFactor::new(pattern.as_ref(), 4).unwrap();
+        // (1.0 would be exactly the 17th eigenvalue: see the singular test.)
+        for shift in [-0.5, 0.3, 1.1, 2.5, 3.9, 4.5] {
+            let info = factor
+                .factorize(k.as_ref(), Some(m.as_ref()), shift)
+                .unwrap();
+            let exact = (1..=n)
+                .filter(|&j| {
+                    2.0 - 2.0 * (j as f64 * std::f64::consts::PI / (n as f64 + 1.0)).cos() < shift
+                })
+                .count();
+            assert_eq!(info.inertia.negative, exact, "shift {shift}");
+            assert_eq!(info.inertia.negative + info.inertia.positive, n);
+            assert!(!info.is_singular());
+            // An accurate solve also for the indefinite shifts.
+            let b = Mat::from_fn(n, 2, |i, j| (i + j) as f64);
+            let mut x = b.clone();
+            factor.solve_in_place(x.as_mut()).unwrap();
+            let r =
+                factor.solve_residual(k.as_ref(), Some(m.as_ref()), shift, x.as_ref(), b.as_ref());
+            assert!(r < 1e-13, "shift {shift}: residual {r:e}");
+        }
+    }
+
+    #[test]
+    fn supernodal_inertia_of_a_grid_laplacian() {
+        // 7-point Laplacian on a 14^3 grid: eigenvalues mu_i + mu_j + mu_k with
+        // mu_i = 2 - 2 cos(i pi / 15); enough fill for the supernodal factorisation.
+        let g = 14;
+        let n = g * g * g;
+        let index = |x: usize, y: usize, z: usize| (z * g + y) * g + x;
+        let mut t = Vec::new();
+        for z in 0..g {
+            for y in 0..g {
+                for x in 0..g {
+                    let i = index(x, y, z);
+                    t.push(Triplet::new(i, i, 6.0));
+                    let mut link = |j: usize| {
+                        t.push(Triplet::new(i, j, -1.0));
+                        t.push(Triplet::new(j, i, -1.0));
+                    };
+                    if x + 1 < g {
+                        link(index(x + 1, y, z));
+                    }
+                    if y + 1 < g {
+                        link(index(x, y + 1, z));
+                    }
+                    if z + 1 < g {
+                        link(index(x, y, z + 1));
+                    }
+                }
+            }
+        }
+        let k = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &t).unwrap();
+        let m = identity(n);
+        let mu: Vec<f64> = (1..=g)
+            .map(|i| 2.0 - 2.0 * (i as f64 * std::f64::consts::PI / (g as f64 + 1.0)).cos())
+            .collect();
+        let mut factor = SymmetricFactor::new(union_pattern(&k, &m).unwrap().as_ref(), 4).unwrap();
+        assert!(factor.is_supernodal());
+        for shift in [0.3, 1.01, 3.3, 6.1, 11.7] {
+            let info = factor
+                .factorize(k.as_ref(), Some(m.as_ref()), shift)
+                .unwrap();
+            let mut exact = 0;
+            for a in &mu {
+                for b in &mu {
+                    exact += mu.iter().filter(|&&c| a + b + c < shift).count();
+                }
+            }
+            assert_eq!(info.inertia.negative, exact, "shift {shift}");
+            assert!(!info.is_singular());
+        }
+    }
+
+    #[test]
+    fn a_shift_on_an_eigenvalue_is_singular() {
+        // diag(1, 2, 3) - 2 I has an exact zero pivot.
+        let t: Vec<_> = (0..3).map(|i| Triplet::new(i, i, (i + 1) as f64)).collect();
+        let k = SparseColMat::<usize, f64>::try_new_from_triplets(3, 3, &t).unwrap();
+        let m = identity(3);
+        let mut factor = SymmetricFactor::new(union_pattern(&k, &m).unwrap().as_ref(), 1).unwrap();
+        let info = factor.factorize(k.as_ref(), Some(m.as_ref()), 2.0).unwrap();
+        assert!(info.is_singular());
+        assert_eq!(info.worst_dof, 1);
+        assert!(
+            factor.solve_in_place(Mat::zeros(3, 1).as_mut()).is_err() || info.inertia.zero == 0
+        );
+    }
+
+    #[test]
+    fn misuse_is_reported() {
+        let k = laplacian(4);
+        let mut factor = SymmetricFactor::new(k.symbolic(), 1).unwrap();
+        // Solve before factorising.
+        assert!(factor.solve_in_place(Mat::zeros(4, 1).as_mut()).is_err());
+        // Wrong dimension, non-finite shift, non-finite entry.
+        assert!(factor.factorize(laplacian(5).as_ref(), None, 0.0).is_err());
+        assert!(factor.factorize(k.as_ref(), None, f64::NAN).is_err());
+        let vals: Vec<f64> = k
+            .val()
+            .iter()
+            .map(|v| if *v == 2.0 { f64::INFINITY } else { *v })
+            .collect();
+        let bad = SparseColMat::new(k.symbolic().to_owned().unwrap(), vals);
+        let e = factor.factorize(bad.as_ref(), None, 0.0).unwrap_err();
+        assert!(e.to_string().contains("not finite"), "{e}");
+        factor.factorize(k.as_ref(), None, 0.0).unwrap();
+        assert!(factor.solve_in_place(Mat::zeros(3, 1).as_mut()).is_err());
+    }
 }

@@ -290,6 +290,9 @@ struct Run<'a> {
 /// harmless for shift-invert, only one exactly on it is not.
 const SINGULAR_SHIFT_RATIO: f64 = 1e14;
 
+/// Relative solve residual of an indefinite factorisation above which a note warns.
+const INDEFINITE_SOLVE_TOLERANCE: f64 = 1e-8;
+
 impl Run<'_> {
     /// `dst = M x`.
     fn mass_product(&self, dst: faer::MatMut<'_, f64>, x: MatRef<'_, f64>) {
@@ -312,6 +315,7 @@ impl Run<'_> {
                     ));
                 }
                 let (shift, info) = self.factorize_moving(self.options.shift, -1.0)?;
+                self.check_indefinite_solve(shift, &info)?;
                 let below = info.inertia.negative;
                 let mut modes = self.lowest_above(shift, count, None)?;
                 if self.options.sturm_check {
@@ -355,6 +359,7 @@ impl Run<'_> {
                     to_lambda(low_hz)
                 };
                 let (lower, lower_info) = self.factorize_moving(lower_request, -1.0)?;
+                self.check_indefinite_solve(lower, &lower_info)?;
                 let count = upper_info
                     .inertia
                     .negative
@@ -506,6 +511,36 @@ impl Run<'_> {
             "K - sigma M stays singular for shifts near {requested:e} rad^2/s^2: the stiffness \
              and mass matrices share a null space (a massless mechanism)"
         )))
+    }
+
+    /// For an indefinite `K - sigma M` (eigenvalues below the shift) the LDL^T without
+    /// pivoting can lose accuracy through element growth; measure the relative residual of
+    /// one solve and say so if it is poor (the final residuals then show the effect).
+    fn check_indefinite_solve(&mut self, shift: f64, info: &FactorInfo) -> Result<()> {
+        if info.inertia.negative == 0 {
+            return Ok(());
+        }
+        let n = self.factor.dim();
+        let b = Mat::from_fn(n, 1, |i, _| 1.0 + ((i * 7919) % 13) as f64 / 13.0);
+        let mut x = b.clone();
+        self.factor.solve_in_place(x.as_mut())?;
+        self.stats.solves += 1;
+        let residual = self.factor.solve_residual(
+            self.stiffness,
+            Some(self.mass),
+            shift,
+            x.as_ref(),
+            b.as_ref(),
+        );
+        if residual.is_nan() || residual > INDEFINITE_SOLVE_TOLERANCE {
+            self.notes.push(format!(
+                "the LDL^T factorisation of the indefinite K - sigma M at sigma = {shift:e} \
+                 rad^2/s^2 solves with a relative residual of {residual:.1e} (element growth \
+                 without pivoting); the modes may be inaccurate: check their residuals or move \
+                 the shift"
+            ));
+        }
+        Ok(())
     }
 
     /// The `count` lowest eigenpairs above `shift`, with the factor of `K - shift M` current.
