@@ -404,12 +404,27 @@ fn best_of<T>(reps: usize, mut f: impl FnMut() -> T) -> (Timing, T) {
     (best, out.unwrap())
 }
 
+/// The default Enterprise wheel model of `fe::enterprise` (hub fixed), assembled.
+fn enterprise_wheel() -> (SparseColMat<usize, f64>, SparseColMat<usize, f64>) {
+    use enterprise_modal::fe::enterprise::{EnterpriseConfig, generate};
+    use enterprise_modal::fe::{AssemblyOptions, System};
+    let model = generate(&EnterpriseConfig::default()).expect("generate the wheel");
+    let system = System::build(&model, &AssemblyOptions::default()).expect("build the wheel");
+    (system.stiffness(), system.mass())
+}
+
+type Model = fn() -> (SparseColMat<usize, f64>, SparseColMat<usize, f64>);
+
 fn main() {
     faer::set_global_parallelism(faer::Par::Seq);
     let sweep = std::env::var("EIGEN_BENCH_SWEEP").is_ok();
-    for (name, frame) in [
-        ("20-boom wheel", boom_wheel as fn() -> Frame),
-        ("annular lattice", annular_lattice as fn() -> Frame),
+    for (name, model) in [
+        ("Enterprise wheel", enterprise_wheel as Model),
+        ("20-boom wheel", (|| boom_wheel().assemble()) as Model),
+        (
+            "annular lattice",
+            (|| annular_lattice().assemble()) as Model,
+        ),
     ] {
         if let Ok(only) = std::env::var("EIGEN_BENCH_MODEL")
             && !name.contains(only.as_str())
@@ -417,13 +432,13 @@ fn main() {
             continue;
         }
         println!();
-        println!("== {name} (synthetic, hub clamped; best of several runs) ==");
-        run(name, frame, sweep);
+        println!("== {name} (hub fixed; best of several runs) ==");
+        run(name, model, sweep);
     }
 }
 
-fn run(name: &str, frame: fn() -> Frame, sweep: bool) {
-    let (t_build, (k, m)) = best_of(3, || frame().assemble());
+fn run(name: &str, model: Model, sweep: bool) {
+    let (t_build, (k, m)) = best_of(3, model);
     let n = k.nrows();
     println!(
         "model: {n} DOF, nnz(K) = {}, nnz(M) = {}; build {}",
@@ -513,17 +528,33 @@ fn run(name: &str, frame: fn() -> Frame, sweep: bool) {
             modes.residuals[j]
         );
     }
-    // Band mode: every mode between the 3rd and the 15th frequency (shifts inside the
-    // spectrum: indefinite LDL^T).
-    let (f_lo, f_hi) = (0.5 * (f[1] + f[2]), 0.5 * (f[14] + f[15]));
+    // Band mode: edges in the first clear gaps after the 2nd and the 14th frequency (not on
+    // a degenerate pair), so shifts sit inside the spectrum (indefinite LDL^T).
+    let gap_after = |j0: usize| {
+        (j0..f.len() - 1)
+            .find(|&j| f[j + 1] - f[j] > 1e-6 * f[j + 1])
+            .map_or(f[f.len() - 1] * 1.001, |j| 0.5 * (f[j] + f[j + 1]))
+    };
+    let (f_lo, f_hi) = (gap_after(1), gap_after(13));
     let band = LanczosOptions::band(f_lo, f_hi).unwrap();
     let (t_band, band_modes) = best_of(3, || solver.solve(k.as_ref(), m.as_ref(), &band).unwrap());
-    let band_agree = band_modes
+    let expected: Vec<f64> = modes
         .eigenvalues
         .iter()
-        .zip(&modes.eigenvalues[2..15])
-        .map(|(a, b)| ((a - b) / b).abs())
-        .fold(0.0, f64::max);
+        .zip(&f)
+        .filter(|&(_, &fj)| fj > f_lo && fj < f_hi)
+        .map(|(&l, _)| l)
+        .collect();
+    let band_agree = if expected.len() == band_modes.len() {
+        band_modes
+            .eigenvalues
+            .iter()
+            .zip(&expected)
+            .map(|(a, b)| ((a - b) / b).abs())
+            .fold(0.0, f64::max)
+    } else {
+        f64::NAN
+    };
     println!(
         "band [{f_lo:.3}, {f_hi:.3}] Hz: {} modes in {t_band}, max backward error {:.1e}, \
          agrees with the lowest-20 run to {band_agree:.1e}, sturm passed: {}",

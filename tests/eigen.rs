@@ -549,3 +549,34 @@ fn band_from_zero_includes_the_rigid_body_mode() {
     }
     assert!(modes.sturm.unwrap().passed());
 }
+
+#[test]
+fn band_edges_exactly_on_eigenvalues_give_a_consistent_answer() {
+    // Edges on a repeated pair and on a simple eigenvalue of the square grid: whichever side
+    // the inertia puts them, the returned modes match the count.
+    let (k, m, exact) = q1_grid(20, 20, 0.1, 0.1);
+    let f: Vec<f64> = exact.iter().map(|l| l.sqrt() / (2.0 * PI)).collect();
+    assert!(relative_error(exact[1], exact[2]) < 1e-12);
+    for (lo, hi) in [(f[1], f[9]), (f[0], f[3]), (f[3], f[12])] {
+        let modes = shift_invert_lanczos(
+            k.as_ref(),
+            m.as_ref(),
+            &LanczosOptions::band(lo, hi).unwrap(),
+        )
+        .unwrap();
+        let sturm = modes.sturm.unwrap();
+        assert!(sturm.passed(), "[{lo}, {hi}]: {sturm:?}");
+        assert!(!modes.is_empty());
+        for &l in &modes.eigenvalues {
+            let fl = l.sqrt() / (2.0 * PI);
+            assert!(
+                fl >= lo * (1.0 - 1e-9) && fl <= hi * (1.0 + 1e-9),
+                "{fl} outside [{lo}, {hi}]"
+            );
+        }
+        // Every returned value is one of the closed-form eigenvalues.
+        for &l in &modes.eigenvalues {
+            assert!(exact.iter().any(|&e| relative_error(l, e) < 1e-10), "{l}");
+        }
+    }
+}

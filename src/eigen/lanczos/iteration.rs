@@ -13,6 +13,21 @@ use super::super::pencil::{backward_error, sym_matmul};
 use super::super::{ModeSet, normalise_signs};
 use super::{Prelocked, Run, SolveStats, Workspace};
 
+/// How a Lanczos run ended (errors aside).
+pub(super) enum Outcome {
+    /// The wanted pairs converged.
+    Converged(RitzResult),
+    /// The Krylov space became invariant before `count` pairs were found: either fewer
+    /// eigenvalues exist above the shift, or the shift sits so close to an eigenvalue that
+    /// every other direction drowned in rounding.
+    Exhausted {
+        /// Pairs with eigenvalues above the shift in the invariant space.
+        found: usize,
+        /// Dimension of the invariant space.
+        basis: usize,
+    },
+}
+
 /// The Lanczos result before the final Rayleigh-Ritz step.
 pub(super) struct RitzResult {
     /// Purified Ritz vectors of the wanted pairs (n x count).
@@ -30,7 +45,7 @@ impl Run<'_> {
         shift: f64,
         count: usize,
         prelocked: Option<&Prelocked>,
-    ) -> Result<RitzResult> {
+    ) -> Result<Outcome> {
         let mut work = std::mem::take(self.work);
         let result = self.block_lanczos_in(&mut work, shift, count, prelocked);
         *self.work = work;
@@ -43,7 +58,7 @@ impl Run<'_> {
         shift: f64,
         count: usize,
         prelocked: Option<&Prelocked>,
-    ) -> Result<RitzResult> {
+    ) -> Result<Outcome> {
         let n = self.factor.dim();
         let b = self.options.block_size.min(n);
         let default_basis = (2 * count + 2 * b).max(8 * b);
@@ -263,11 +278,11 @@ impl Run<'_> {
                 let (ya, pa) = (combine(q), combine(p));
                 if ka == count {
                     // Only active pairs (the usual case): already in the wanted order.
-                    return Ok(RitzResult {
+                    return Ok(Outcome::Converged(RitzResult {
                         vectors: ya,
                         mass_vectors: pa,
                         extra_eigenvalues: extra,
-                    });
+                    }));
                 }
                 let mut x = Mat::<f64>::zeros(n, count);
                 let mut mx = Mat::<f64>::zeros(n, count);
@@ -281,18 +296,17 @@ impl Run<'_> {
                         mx.col_as_slice_mut(j).copy_from_slice(p.col_as_slice(i));
                     }
                 }
-                return Ok(RitzResult {
+                return Ok(Outcome::Converged(RitzResult {
                     vectors: x,
                     mass_vectors: mx,
                     extra_eigenvalues: extra,
-                });
+                }));
             }
             if exhausted {
-                let found = order.len();
-                return Err(Error::analysis(format!(
-                    "only {found} eigenvalues exist above the shift {shift:e} rad^2/s^2 \
-                     (the Krylov space is exhausted), {count} were requested"
-                )));
+                return Ok(Outcome::Exhausted {
+                    found: order.len(),
+                    basis: m,
+                });
             }
 
             // Dominant locking: pairs whose theta exceeds the count-th wanted one by a

@@ -41,6 +41,8 @@
 //! needs.
 
 mod iteration;
+
+use iteration::Outcome;
 mod options;
 
 pub use options::{LanczosOptions, Target};
@@ -314,10 +316,8 @@ impl Run<'_> {
                         ),
                     ));
                 }
-                let (shift, info) = self.factorize_moving(self.options.shift, -1.0)?;
-                self.check_indefinite_solve(shift, &info)?;
-                let below = info.inertia.negative;
-                let mut modes = self.lowest_above(shift, count, None)?;
+                let (mut modes, shift, below) =
+                    self.lowest_above_robust(self.options.shift, |_| count)?;
                 if self.options.sturm_check {
                     let mut check =
                         self.sturm_above(shift, below, &modes.set.eigenvalues, &modes.extra)?;
@@ -330,14 +330,17 @@ impl Run<'_> {
                         let (missed, below_value) = (check.missed(), check.upper_shift);
                         self.factorize_at(shift)?;
                         let prelocked = self.prelocked(&modes.set, shift);
-                        modes = self.lowest_above(shift, count, Some(&prelocked))?;
+                        if let Search::Found(found) =
+                            self.lowest_above(shift, count, Some(&prelocked))?
+                        {
+                            modes = *found;
+                        }
                         check =
                             self.sturm_above(shift, below, &modes.set.eigenvalues, &modes.extra)?;
                         self.notes.push(format!(
-                            "the Sturm check found {missed} missed mode(s) below {:.6e} rad^2/s^2 \
-                             (an eigenvalue of multiplicity above the block size {}?); a second \
-                             Lanczos pass with the found modes deflated {}",
-                            below_value,
+                            "the Sturm check found {missed} missed mode(s) below {below_value:.6e} \
+                             rad^2/s^2 (an eigenvalue of multiplicity above the block size {}?); \
+                             a second Lanczos pass with the found modes deflated {}",
                             self.options.block_size,
                             if check.passed() {
                                 "recovered them"
@@ -350,72 +353,96 @@ impl Run<'_> {
                 }
                 Ok(self.finish(modes.set))
             }
-            Target::Band { low_hz, high_hz } => {
-                let to_lambda = |f: f64| (2.0 * std::f64::consts::PI * f).powi(2);
-                let (upper, upper_info) = self.factorize_moving(to_lambda(high_hz), 1.0)?;
-                let lower_request = if low_hz == 0.0 {
-                    self.options.shift.min(DEFAULT_SHIFT)
-                } else {
-                    to_lambda(low_hz)
-                };
-                let (lower, lower_info) = self.factorize_moving(lower_request, -1.0)?;
-                self.check_indefinite_solve(lower, &lower_info)?;
-                let count = upper_info
-                    .inertia
-                    .negative
-                    .saturating_sub(lower_info.inertia.negative);
-                let sturm = |returned: usize| SturmCheck {
-                    lower_shift: lower,
-                    below_lower_shift: lower_info.inertia.negative,
-                    upper_shift: upper,
-                    below_upper_shift: upper_info.inertia.negative,
-                    returned,
-                    known_beyond: 0,
-                };
-                if count == 0 {
-                    let set = ModeSet {
-                        eigenvalues: Vec::new(),
-                        vectors: Mat::zeros(n, 0),
-                        residuals: Vec::new(),
-                        sturm: Some(sturm(0)),
-                        shift: Some(lower),
-                        notes: Vec::new(),
-                        stats: SolveStats::default(),
-                    };
-                    return Ok(self.finish(set));
-                }
-                let mut modes = self.lowest_above(lower, count, None)?;
-                let in_band =
-                    |set: &ModeSet| set.eigenvalues.iter().filter(|&&l| l < upper).count();
-                let mut expansions = 0;
-                while in_band(&modes.set) < count && expansions < MAX_EXPANSIONS {
-                    expansions += 1;
-                    let missed = count - in_band(&modes.set);
-                    let prelocked = self.prelocked(&modes.set, lower);
-                    modes = self.lowest_above(lower, count, Some(&prelocked))?;
-                    self.notes.push(format!(
-                        "{missed} mode(s) in the band were missed by the first Lanczos pass; a \
-                         second pass with the found modes deflated {}",
-                        if in_band(&modes.set) == count {
-                            "recovered them"
-                        } else {
-                            "did not recover all"
-                        }
-                    ));
-                }
-                // A mode above the band means one inside it was missed: keep the result honest
-                // and let the Sturm check report the miss.
-                let mut set = modes.set;
-                let keep: Vec<usize> = (0..set.len())
-                    .filter(|&j| set.eigenvalues[j] < upper)
-                    .collect();
-                if keep.len() < set.len() {
-                    set = select(set, &keep);
-                }
-                set.sturm = Some(sturm(set.len()));
-                Ok(self.finish(set))
-            }
+            Target::Band { low_hz, high_hz } => self.band(low_hz, high_hz),
         }
+    }
+
+    /// Every mode in the closed band `[low_hz, high_hz]`.
+    ///
+    /// The band is counted by the inertia at `lambda_lo` and `lambda_hi`. An eigenvalue
+    /// within rounding of an edge may fall on either side (an edge shift that is exactly
+    /// singular moves outwards, keeping such an eigenvalue inside); the count and the
+    /// returned modes always agree.
+    /// The Lanczos shift sits a little below the band rather than on its edge, which a user
+    /// may well put exactly on an eigenvalue; the modes between it and the band are found too
+    /// and dropped by rank, so band membership follows the inertia counts.
+    fn band(&mut self, low_hz: f64, high_hz: f64) -> Result<ModeSet> {
+        let n = self.factor.dim();
+        let to_lambda = |f: f64| (2.0 * std::f64::consts::PI * f).powi(2);
+        let (upper, upper_info) = self.factorize_moving(to_lambda(high_hz), 1.0)?;
+        let (lower, lower_info) = if low_hz == 0.0 {
+            // Rigid-body modes sit at zero up to rounding: count from a negative shift.
+            self.factorize_moving(self.options.shift.min(DEFAULT_SHIFT), -1.0)?
+        } else {
+            self.factorize_moving(to_lambda(low_hz), -1.0)?
+        };
+        let (below_lower, below_upper) = (lower_info.inertia.negative, upper_info.inertia.negative);
+        let count = below_upper.saturating_sub(below_lower);
+        let sturm = |returned: usize| SturmCheck {
+            lower_shift: lower,
+            below_lower_shift: below_lower,
+            upper_shift: upper,
+            below_upper_shift: below_upper,
+            returned,
+            known_beyond: 0,
+        };
+        if count == 0 {
+            let set = ModeSet {
+                eigenvalues: Vec::new(),
+                vectors: Mat::zeros(n, 0),
+                residuals: Vec::new(),
+                sturm: Some(sturm(0)),
+                shift: Some(lower),
+                notes: Vec::new(),
+                stats: SolveStats::default(),
+            };
+            return Ok(self.finish(set));
+        }
+        let request = if low_hz == 0.0 {
+            lower
+        } else {
+            lower - BAND_SHIFT_OFFSET * (upper - lower)
+        };
+        // The modes between the Lanczos shift and the band are found too (then dropped).
+        let total = |below_shift: usize| below_upper.saturating_sub(below_shift);
+        let (mut modes, shift, below_shift) = self.lowest_above_robust(request, total)?;
+        let skip = below_lower.saturating_sub(below_shift);
+        let in_band = |set: &ModeSet| {
+            set.eigenvalues
+                .iter()
+                .skip(skip)
+                .filter(|&&l| l <= upper * (1.0 + 1e-12) + f64::MIN_POSITIVE)
+                .count()
+        };
+        let mut expansions = 0;
+        while in_band(&modes.set) < count && expansions < MAX_EXPANSIONS {
+            expansions += 1;
+            let missed = count - in_band(&modes.set);
+            let prelocked = self.prelocked(&modes.set, shift);
+            if let Search::Found(found) =
+                self.lowest_above(shift, total(below_shift), Some(&prelocked))?
+            {
+                modes = *found;
+            }
+            self.notes.push(format!(
+                "{missed} mode(s) in the band were missed by the first Lanczos pass; a second \
+                 pass with the found modes deflated {}",
+                if in_band(&modes.set) == count {
+                    "recovered them"
+                } else {
+                    "did not recover all"
+                }
+            ));
+        }
+        // Keep the band by rank; a mode above the band would mean one inside was missed:
+        // keep the result honest and let the Sturm check report the miss.
+        let set = modes.set;
+        let keep: Vec<usize> = (skip..set.len())
+            .filter(|&j| set.eigenvalues[j] <= upper * (1.0 + 1e-12) + f64::MIN_POSITIVE)
+            .collect();
+        let mut set = select(set, &keep);
+        set.sturm = Some(sturm(set.len()));
+        Ok(self.finish(set))
     }
 
     /// Refactorises at exactly `shift` (known to be nonsingular: it was used before).
@@ -549,14 +576,68 @@ impl Run<'_> {
         shift: f64,
         count: usize,
         prelocked: Option<&Prelocked>,
-    ) -> Result<Found> {
-        let ritz = self.block_lanczos(shift, count, prelocked)?;
+    ) -> Result<Search> {
+        let ritz = match self.block_lanczos(shift, count, prelocked)? {
+            Outcome::Converged(ritz) => ritz,
+            Outcome::Exhausted { found, basis } => {
+                return Ok(Search::Exhausted { found, basis });
+            }
+        };
         let mut set = self.rayleigh_ritz(ritz.vectors, ritz.mass_vectors)?;
         set.shift = Some(shift);
-        Ok(Found {
+        Ok(Search::Found(Box::new(Found {
             set,
             extra: ritz.extra_eigenvalues,
-        })
+        })))
+    }
+
+    /// [`Self::lowest_above`] at the shift `requested` (factorised here), retrying once with
+    /// a slightly lower shift if the Krylov space is exhausted early: a shift within rounding
+    /// of an eigenvalue makes that one eigenvector swamp every start vector. Returns the
+    /// modes, the shift used and the number of eigenvalues below it.
+    fn lowest_above_robust(
+        &mut self,
+        requested: f64,
+        count_for: impl Fn(usize) -> usize,
+    ) -> Result<(Found, f64, usize)> {
+        let (mut shift, mut info) = self.factorize_moving(requested, -1.0)?;
+        self.check_indefinite_solve(shift, &info)?;
+        let mut retried = false;
+        loop {
+            let count = count_for(info.inertia.negative);
+            match self.lowest_above(shift, count, None)? {
+                Search::Found(found) => return Ok((*found, shift, info.inertia.negative)),
+                Search::Exhausted { found, basis } if retried => {
+                    return Err(Error::analysis(format!(
+                        "only {found} eigenvalues exist above the shift {shift:e} rad^2/s^2 \
+                         (the Krylov space is exhausted at dimension {basis}), {count} were \
+                         requested"
+                    )));
+                }
+                Search::Exhausted { basis, .. } => {
+                    retried = true;
+                    let step =
+                        EXHAUSTION_SHIFT_STEP * shift.abs().max(1e-9 * self.spectral_scale());
+                    let moved = shift - step;
+                    self.notes.push(format!(
+                        "the Krylov space was exhausted at dimension {basis} with the shift \
+                         {shift:e} rad^2/s^2 (within rounding of an eigenvalue?); retried with \
+                         {moved:e}"
+                    ));
+                    (shift, info) = self.factorize_moving(moved, -1.0)?;
+                    self.check_indefinite_solve(shift, &info)?;
+                }
+            }
+        }
+    }
+
+    /// `||K|| / ||M||`, an upper estimate of the eigenvalue magnitudes.
+    fn spectral_scale(&self) -> f64 {
+        if self.norm_m > 0.0 {
+            self.norm_k / self.norm_m
+        } else {
+            1.0
+        }
     }
 
     /// `W = Op X = (K - sigma M)^{-1} M X`.
@@ -587,6 +668,19 @@ struct Prelocked {
 
 /// Deflated second passes after a failed Sturm check.
 const MAX_EXPANSIONS: usize = 2;
+
+/// Offset of the band search's Lanczos shift below the band, relative to the band width in
+/// rad^2/s^2.
+const BAND_SHIFT_OFFSET: f64 = 1e-3;
+
+/// Relative step by which the shift moves after an early exhaustion.
+const EXHAUSTION_SHIFT_STEP: f64 = 1e-5;
+
+/// Result of [`Run::lowest_above`].
+enum Search {
+    Found(Box<Found>),
+    Exhausted { found: usize, basis: usize },
+}
 
 /// A lowest-mode result and the converged eigenvalues beyond it.
 struct Found {
