@@ -1,15 +1,21 @@
-//! Benchmark of the eigen module on a synthetic 3D frame model resembling the Enterprise
-//! wheel: an annular lattice of steel tubes (3D Euler-Bernoulli beams, 6 DOF per node,
-//! consistent mass), clamped at the inner ring ("hub fixed").
+//! Benchmark of the eigen module on two synthetic 3D frame models of the size of the
+//! Enterprise wheel model (about 16,500 DOF; 3D Euler-Bernoulli beams, 6 DOF per node,
+//! consistent mass, steel E = 210 GPa, nu = 0.3, rho = 7850 kg/m^3, hub clamped):
 //!
-//! Run: `cargo bench --bench eigen` (release). Prints the time of each stage, the lowest 20
-//! frequencies and the solver's work counters. With `EIGEN_BENCH_EXPORT=<dir>` it also writes
-//! the stiffness and mass matrices in MatrixMarket format for an independent check (scipy).
+//! - "20-boom wheel": 20 radial two-chord booms joined by ring beams, 16,320 DOF, the closer
+//!   resemblance to the target model (see `boom_wheel`);
+//! - "annular lattice": a denser 2-layer annular grid with diagonals, 16,800 DOF, about 3.5
+//!   times the factor fill, a pessimistic case (see `annular_lattice`).
 //!
-//! Synthetic model parameters: 140 angular stations, 11 radial stations from 2.0 m to 7.3 m
-//! (the inner one clamped), 2 layers 0.8 m apart; radial, circumferential and layer-to-layer
-//! beams plus one diagonal per cell in each layer; rectangular hollow section 80 x 40 x 4 mm;
-//! E = 210 GPa, nu = 0.3, rho = 7850 kg/m^3. 2,800 free nodes, 16,800 DOF.
+//! Run: `cargo bench --bench eigen` (release). Prints, per model: assembly, symbolic analysis,
+//! numeric refactorisation (symbolic reused), a 4-vector block solve, the lowest 20 modes
+//! (single shot: plan + factorise + iterate + Sturm check; and with the plan reused), a band
+//! search, the frequencies and the work counters. CPU time of the thread is printed next to
+//! wall time because the machine is shared. Environment:
+//! `EIGEN_BENCH_MODEL=<substring>` picks one model, `EIGEN_BENCH_SWEEP=1` sweeps block and
+//! basis sizes, `EIGEN_BENCH_SOLVES=<n>` only repeats the solve (for profiling), and
+//! `EIGEN_BENCH_EXPORT=<dir>` writes K, M (MatrixMarket) and the eigenvalues for an
+//! independent check (scipy).
 
 use std::time::Instant;
 
@@ -398,12 +404,27 @@ fn best_of<T>(reps: usize, mut f: impl FnMut() -> T) -> (Timing, T) {
     (best, out.unwrap())
 }
 
+/// The default Enterprise wheel model of `fe::enterprise` (hub fixed), assembled.
+fn enterprise_wheel() -> (SparseColMat<usize, f64>, SparseColMat<usize, f64>) {
+    use enterprise_modal::fe::enterprise::{EnterpriseConfig, generate};
+    use enterprise_modal::fe::{AssemblyOptions, System};
+    let model = generate(&EnterpriseConfig::default()).expect("generate the wheel");
+    let system = System::build(&model, &AssemblyOptions::default()).expect("build the wheel");
+    (system.stiffness(), system.mass())
+}
+
+type Model = fn() -> (SparseColMat<usize, f64>, SparseColMat<usize, f64>);
+
 fn main() {
     faer::set_global_parallelism(faer::Par::Seq);
     let sweep = std::env::var("EIGEN_BENCH_SWEEP").is_ok();
-    for (name, frame) in [
-        ("20-boom wheel", boom_wheel as fn() -> Frame),
-        ("annular lattice", annular_lattice as fn() -> Frame),
+    for (name, model) in [
+        ("Enterprise wheel", enterprise_wheel as Model),
+        ("20-boom wheel", (|| boom_wheel().assemble()) as Model),
+        (
+            "annular lattice",
+            (|| annular_lattice().assemble()) as Model,
+        ),
     ] {
         if let Ok(only) = std::env::var("EIGEN_BENCH_MODEL")
             && !name.contains(only.as_str())
@@ -411,13 +432,13 @@ fn main() {
             continue;
         }
         println!();
-        println!("== {name} (synthetic, hub clamped; best of several runs) ==");
-        run(name, frame, sweep);
+        println!("== {name} (hub fixed; best of several runs) ==");
+        run(name, model, sweep);
     }
 }
 
-fn run(name: &str, frame: fn() -> Frame, sweep: bool) {
-    let (t_build, (k, m)) = best_of(3, || frame().assemble());
+fn run(name: &str, model: Model, sweep: bool) {
+    let (t_build, (k, m)) = best_of(3, model);
     let n = k.nrows();
     println!(
         "model: {n} DOF, nnz(K) = {}, nnz(M) = {}; build {}",
@@ -506,6 +527,50 @@ fn run(name: &str, frame: fn() -> Frame, sweep: bool) {
             fj,
             modes.residuals[j]
         );
+    }
+    // Band mode: edges in the first clear gaps after the 2nd and the 14th frequency (not on
+    // a degenerate pair), so shifts sit inside the spectrum (indefinite LDL^T).
+    let gap_after = |j0: usize| {
+        (j0..f.len() - 1)
+            .find(|&j| f[j + 1] - f[j] > 1e-6 * f[j + 1])
+            .map_or(f[f.len() - 1] * 1.001, |j| 0.5 * (f[j] + f[j + 1]))
+    };
+    let (f_lo, f_hi) = (gap_after(1), gap_after(13));
+    let band = LanczosOptions::band(f_lo, f_hi).unwrap();
+    let (t_band, band_modes) = best_of(3, || solver.solve(k.as_ref(), m.as_ref(), &band).unwrap());
+    let expected: Vec<f64> = modes
+        .eigenvalues
+        .iter()
+        .zip(&f)
+        .filter(|&(_, &fj)| fj > f_lo && fj < f_hi)
+        .map(|(&l, _)| l)
+        .collect();
+    let band_agree = if expected.len() == band_modes.len() {
+        band_modes
+            .eigenvalues
+            .iter()
+            .zip(&expected)
+            .map(|(a, b)| ((a - b) / b).abs())
+            .fold(0.0, f64::max)
+    } else {
+        f64::NAN
+    };
+    println!(
+        "band [{f_lo:.3}, {f_hi:.3}] Hz: {} modes in {t_band}, max backward error {:.1e}, \
+         agrees with the lowest-20 run to {band_agree:.1e}, sturm passed: {}",
+        band_modes.len(),
+        band_modes.max_residual(),
+        band_modes.sturm.is_some_and(|s| s.passed())
+    );
+    if let Ok(dir) = std::env::var("EIGEN_BENCH_EXPORT") {
+        let tag = name.replace(' ', "_");
+        let text: String = modes
+            .eigenvalues
+            .iter()
+            .map(|l| format!("{l:.17e}\n"))
+            .collect();
+        let path = std::path::Path::new(&dir).join(format!("{tag}_eigenvalues.txt"));
+        enterprise_modal::report::output::write_atomic(&path, text.as_bytes()).unwrap();
     }
     let agree = modes
         .eigenvalues

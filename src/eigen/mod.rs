@@ -12,7 +12,7 @@
 //!   all modes in a frequency band, with residuals and a Sturm-sequence check
 //!   ([`lanczos`]);
 //! - [`dense_eigen`]: every mode of a small model, for cross-checks ([`dense`]);
-//! - [`static_solve`] / [`StaticSolver`]: `K u = f` ([`static_solve`](mod@static_solve));
+//! - [`static_solve()`] / [`StaticSolver`]: `K u = f` ([module](mod@static_solve));
 //! - [`SymmetricFactor`]: the shared planned LDL^T factorisation with inertia ([`factor`]).
 //!
 //! Eigenvalues are `omega^2` in rad^2/s^2 when `K` is in N/m and `M` in kg (any consistent
@@ -27,7 +27,7 @@ pub mod static_solve;
 pub use dense::{dense_eigen, dense_eigen_matrices};
 pub use factor::{FactorInfo, Inertia, SymmetricFactor, union_pattern};
 pub use lanczos::{LanczosOptions, ShiftInvertSolver, SolveStats, Target, shift_invert_lanczos};
-pub use pencil::SparseMatrix;
+pub use pencil::{AsSparse, SparseMatrix};
 pub use static_solve::{StaticSolver, static_solve};
 
 use faer::Mat;
