@@ -5,3 +5,4 @@ pub mod matrix_market;
 pub mod output;
 pub mod plot;
 pub mod ride;
+pub mod update;

@@ -1,0 +1,819 @@
+//! Update job files (TOML, `format = "enterprise-modal/update-job/v1"`): which model, which
+//! measured targets, where the sensors are, which parameters to tune within which bounds,
+//! the weights, the pairing rules, the optimiser and its stopping rules.
+//!
+//! ```toml
+//! format = "enterprise-modal/update-job/v1"
+//! name = "main-beam"
+//!
+//! [model]
+//! file = "enterprise-wheel.toml"          # a model file (relative to this job file), or
+//! # generator = { mesh = 5 }              # the Enterprise generator (missing fields default)
+//! exclude_groups = []                     # assembly groups to leave out
+//! set = { drive_n_m_per_rad = inf }       # fixed parameter values (not tuned)
+//!
+//! [[sensors]]                             # channel -> node and direction
+//! channel = "s1"
+//! boom_angle_deg = 0.0                    # or node = "interface_01" / node = 17
+//! direction = "normal"                    # normal, radial, tangential or [x, y, z]
+//! # sensor_layout = "layout.toml"         # instead: an identify sensor layout
+//!
+//! [targets]
+//! modes_json = "../reports/identify/modes.json"   # an identify result, and/or
+//! select = [1, 2, 3, 4]                   # which of its modes (1-based; default all)
+//! [[targets.modes]]                       # explicit targets
+//! frequency_hz = 1.6
+//! nodal_diameter = 1                      # optional
+//! shape = { s1 = 1.0, s3 = -1.0 }         # optional, real, per channel
+//! weight = 1.0                            # optional, overrides [weights] frequency
+//!
+//! [[parameters]]                          # any named model parameter
+//! name = "main_beam_torsion_n_m_per_rad"
+//! start = 3.0e7
+//! min = 1.0e6
+//! max = 1.0e9
+//! scaling = "log"                         # or "linear"
+//!
+//! [weights]                               # defaults 1.0 and 0.01
+//! frequency = 1.0
+//! mac = 0.01
+//!
+//! [pairing]                               # see PairingSection
+//! [optimiser]                             # see OptimiserOptions
+//! [identifiability]
+//! rcond = 1e-3
+//!
+//! [[starts]]                              # further starting points (name = value)
+//! main_beam_torsion_n_m_per_rad = 1.0e7
+//! ```
+//!
+//! Every problem is reported with the file, the line and the key (`parameters[1].start`).
+
+use std::collections::BTreeMap;
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+use toml::Spanned;
+
+use crate::error::{Error, Location, Result};
+use crate::fe::Model;
+use crate::fe::enterprise::{EnterpriseConfig, generate};
+use crate::fe::model_file::read_model;
+use crate::ingest::sensors::{SensorDirection, SensorLayout};
+
+use super::evaluate::ModeOptions;
+use super::identifiability::DEFAULT_RCOND;
+use super::optimiser::OptimiserOptions;
+use super::pairing::PairingOptions;
+use super::parametrisation::{ParameterSpec, Scaling};
+use super::sensors::{ResolvedSensor, SensorAxis, SensorSpec, resolve_sensors};
+use super::targets::{Target, default_label, read_identify_modes, shape_at_channels};
+
+/// The format string of a job file.
+pub const JOB_FORMAT: &str = "enterprise-modal/update-job/v1";
+
+/// Default weight of the relative frequency residuals.
+pub const DEFAULT_FREQUENCY_WEIGHT: f64 = 1.0;
+
+/// Default weight of the `1 - MAC` residuals: a MAC of 0.9 then costs as much as a 1 %
+/// frequency error (four sensors determine shapes far less well than frequencies).
+pub const DEFAULT_MAC_WEIGHT: f64 = 0.01;
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct JobFile {
+    format: Spanned<String>,
+    name: String,
+    #[serde(default)]
+    description: String,
+    model: Spanned<ModelSection>,
+    #[serde(default)]
+    sensors: Vec<Spanned<SensorSpec>>,
+    #[serde(default)]
+    sensor_layout: Option<Spanned<String>>,
+    targets: Spanned<TargetsSection>,
+    parameters: Vec<Spanned<ParameterEntry>>,
+    #[serde(default)]
+    weights: Option<Spanned<WeightsSection>>,
+    #[serde(default)]
+    pairing: Option<Spanned<PairingSection>>,
+    #[serde(default)]
+    optimiser: Option<Spanned<OptimiserOptions>>,
+    #[serde(default)]
+    identifiability: Option<Spanned<IdentifiabilitySection>>,
+    #[serde(default)]
+    starts: Vec<Spanned<BTreeMap<String, f64>>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ModelSection {
+    #[serde(default)]
+    file: Option<String>,
+    #[serde(default)]
+    generator: Option<toml::Table>,
+    #[serde(default)]
+    exclude_groups: Vec<String>,
+    #[serde(default)]
+    set: BTreeMap<String, f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TargetsSection {
+    #[serde(default)]
+    modes_json: Option<String>,
+    #[serde(default)]
+    select: Vec<usize>,
+    #[serde(default)]
+    modes: Vec<Spanned<ExplicitTarget>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ExplicitTarget {
+    frequency_hz: f64,
+    #[serde(default)]
+    nodal_diameter: Option<usize>,
+    #[serde(default)]
+    label: Option<String>,
+    #[serde(default)]
+    shape: Option<BTreeMap<String, f64>>,
+    #[serde(default)]
+    weight: Option<f64>,
+    #[serde(default)]
+    mac_weight: Option<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ParameterEntry {
+    name: String,
+    start: f64,
+    min: f64,
+    max: f64,
+    #[serde(default = "default_scaling")]
+    scaling: Scaling,
+}
+
+fn default_scaling() -> Scaling {
+    Scaling::Log
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields, default)]
+struct WeightsSection {
+    frequency: f64,
+    mac: f64,
+}
+
+impl Default for WeightsSection {
+    fn default() -> Self {
+        Self {
+            frequency: DEFAULT_FREQUENCY_WEIGHT,
+            mac: DEFAULT_MAC_WEIGHT,
+        }
+    }
+}
+
+/// The `[pairing]` table: how many modes to compute and how to pair them.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PairingSection {
+    /// Model modes computed per evaluation (default `max(2 targets + 4, 8)`).
+    #[serde(default)]
+    pub modes: Option<usize>,
+    /// Shift in Hz; the modes computed are the lowest above it (default 0: just below zero,
+    /// so that no low mode can be missed however soft a tuned support becomes).
+    #[serde(default)]
+    pub shift_hz: Option<f64>,
+    /// Relative spacing under which model modes form a degenerate cluster (default 0.01).
+    #[serde(default)]
+    pub degenerate_tolerance: Option<f64>,
+    /// Largest relative frequency error of a pair (default 0.5).
+    #[serde(default)]
+    pub max_frequency_error: Option<f64>,
+    /// Smallest MAC of a pair for targets with shapes (default 0.2).
+    #[serde(default)]
+    pub min_mac: Option<f64>,
+    /// Smallest visibility of a mode at the sensors (default 0.05; 0 disables).
+    #[serde(default)]
+    pub min_visibility: Option<f64>,
+    /// Require equal nodal diameters when both are known (default true).
+    #[serde(default)]
+    pub use_nodal_diameter: Option<bool>,
+    /// Sturm-sequence check at every evaluation (default true).
+    #[serde(default)]
+    pub sturm_check: Option<bool>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields, default)]
+struct IdentifiabilitySection {
+    rcond: f64,
+}
+
+impl Default for IdentifiabilitySection {
+    fn default() -> Self {
+        Self {
+            rcond: DEFAULT_RCOND,
+        }
+    }
+}
+
+/// Where the model came from.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ModelOrigin {
+    /// A model file.
+    File(PathBuf),
+    /// The Enterprise generator with this configuration.
+    Generator(EnterpriseConfig),
+}
+
+/// A parsed and resolved update job.
+#[derive(Debug, Clone)]
+pub struct UpdateJob {
+    /// Job name.
+    pub name: String,
+    /// Description.
+    pub description: String,
+    /// The job file.
+    pub path: PathBuf,
+    /// Where the model came from.
+    pub origin: ModelOrigin,
+    /// The model, with the `set` values applied and the tuned parameters at their start
+    /// values.
+    pub model: Model,
+    /// Assembly groups left out.
+    pub exclude_groups: Vec<String>,
+    /// Fixed parameter values applied from `model.set`.
+    pub fixed: BTreeMap<String, f64>,
+    /// Sensors resolved on the model.
+    pub sensors: Vec<ResolvedSensor>,
+    /// Targets.
+    pub targets: Vec<Target>,
+    /// Parameters to tune.
+    pub parameters: Vec<ParameterSpec>,
+    /// Further starting points (physical values, job parameter order).
+    pub starts: Vec<Vec<f64>>,
+    /// Pairing options.
+    pub pairing: PairingOptions,
+    /// Mode computation options.
+    pub modes: ModeOptions,
+    /// Optimiser options.
+    pub optimiser: OptimiserOptions,
+    /// Identifiability threshold.
+    pub rcond: f64,
+    /// Things the user should know (unmapped channels, complex shape components).
+    pub notes: Vec<String>,
+}
+
+struct Locator {
+    path: PathBuf,
+    line_starts: Vec<usize>,
+}
+
+impl Locator {
+    fn new(path: &Path, text: &str) -> Self {
+        Self {
+            path: path.to_path_buf(),
+            line_starts: std::iter::once(0)
+                .chain(text.match_indices('\n').map(|(i, _)| i + 1))
+                .collect(),
+        }
+    }
+
+    fn line_of(&self, offset: usize) -> usize {
+        match self.line_starts.binary_search(&offset) {
+            Ok(i) => i + 1,
+            Err(i) => i,
+        }
+    }
+
+    fn at(&self, span: &Range<usize>, key: impl ToString) -> Location {
+        Location::file(&self.path)
+            .line(self.line_of(span.start))
+            .column(key.to_string())
+    }
+
+    fn error(&self, span: &Range<usize>, key: impl ToString, msg: impl Into<String>) -> Error {
+        Error::input(self.at(span, key), msg)
+    }
+
+    /// Puts a parameter error (from a validating builder) at `span`, keyed by its name.
+    fn relocate(&self, span: &Range<usize>, e: Error) -> Error {
+        match e {
+            Error::InvalidParameter { name, message } => Error::input(self.at(span, name), message),
+            other => other,
+        }
+    }
+}
+
+fn resolve_path(job: &Path, rel: &str) -> PathBuf {
+    let p = Path::new(rel);
+    if p.is_absolute() {
+        p.to_path_buf()
+    } else {
+        job.parent().unwrap_or(Path::new(".")).join(p)
+    }
+}
+
+/// Reads and resolves a job file (reads the model and any `modes_json` it names).
+pub fn read_job(path: &Path) -> Result<UpdateJob> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    parse_job(&text, path)
+}
+
+fn generator_config(table: &toml::Table) -> std::result::Result<EnterpriseConfig, String> {
+    let mut base = toml::Table::try_from(EnterpriseConfig::default()).map_err(|e| e.to_string())?;
+    for (k, v) in table {
+        if !base.contains_key(k) {
+            return Err(format!(
+                "unknown generator field `{k}`; known: {}",
+                base.keys().cloned().collect::<Vec<_>>().join(", ")
+            ));
+        }
+        base.insert(k.clone(), v.clone());
+    }
+    toml::Value::Table(base)
+        .try_into::<EnterpriseConfig>()
+        .map_err(|e| e.message().trim().to_string())
+}
+
+/// Parses job-file text; `path` locates relative paths and names the file in errors.
+pub fn parse_job(text: &str, path: &Path) -> Result<UpdateJob> {
+    let loc = Locator::new(path, text);
+    let file: JobFile = toml::from_str(text).map_err(|e| {
+        let mut l = Location::file(path);
+        if let Some(span) = e.span() {
+            let line = loc.line_of(span.start);
+            l = l
+                .line(line)
+                .column(span.start - loc.line_starts[line - 1] + 1);
+        }
+        Error::input(l, e.message().trim().to_string())
+    })?;
+    if file.format.get_ref() != JOB_FORMAT {
+        return Err(loc.error(
+            &file.format.span(),
+            "format",
+            format!(
+                "unsupported format `{}`: expected \"{JOB_FORMAT}\"",
+                file.format.get_ref()
+            ),
+        ));
+    }
+    let notes = Vec::new();
+
+    // The model.
+    let model_span = file.model.span();
+    let model_section = file.model.into_inner();
+    let (mut model, origin) = match (&model_section.file, &model_section.generator) {
+        (Some(_), Some(_)) | (None, None) => {
+            return Err(loc.error(
+                &model_span,
+                "model",
+                "give exactly one of `file` (a model file) or `generator` (the Enterprise generator)",
+            ));
+        }
+        (Some(f), None) => {
+            let p = resolve_path(path, f);
+            let (m, _) = read_model(&p)?;
+            (m, ModelOrigin::File(p))
+        }
+        (None, Some(table)) => {
+            let config = generator_config(table)
+                .map_err(|m| loc.error(&model_span, "model.generator", m))?;
+            let m = generate(&config).map_err(|e| match e {
+                Error::InvalidParameter { name, message } => {
+                    loc.error(&model_span, format!("model.generator.{name}"), message)
+                }
+                other => other,
+            })?;
+            (m, ModelOrigin::Generator(config))
+        }
+    };
+    let groups = model.groups();
+    for g in &model_section.exclude_groups {
+        if !groups.contains(g) {
+            return Err(loc.error(
+                &model_span,
+                "model.exclude_groups",
+                format!(
+                    "the model has no group `{g}`; its groups are: {}",
+                    groups.iter().cloned().collect::<Vec<_>>().join(", ")
+                ),
+            ));
+        }
+    }
+    for (name, value) in &model_section.set {
+        model.set_parameter(name, *value).map_err(|e| {
+            loc.relocate(
+                &model_span,
+                match e {
+                    Error::InvalidParameter { message, .. } => {
+                        Error::parameter(format!("model.set.{name}"), message)
+                    }
+                    other => other,
+                },
+            )
+        })?;
+    }
+
+    // Parameters.
+    let mut specs = Vec::with_capacity(file.parameters.len());
+    if file.parameters.is_empty() {
+        return Err(Error::input(
+            Location::file(path).column("parameters"),
+            "the job tunes no parameters; add at least one [[parameters]] entry",
+        ));
+    }
+    for (i, entry) in file.parameters.iter().enumerate() {
+        let span = entry.span();
+        let e = entry.get_ref();
+        let key = |field: &str| format!("parameters[{i}].{field}");
+        let Some(mp) = model.parameter(&e.name) else {
+            return Err(loc.error(
+                &span,
+                key("name"),
+                format!(
+                    "the model has no parameter `{}`; it has: {}",
+                    e.name,
+                    model.parameter_names().join(", ")
+                ),
+            ));
+        };
+        if model_section.set.contains_key(&e.name) {
+            return Err(loc.error(
+                &span,
+                key("name"),
+                format!("`{}` is also fixed in model.set", e.name),
+            ));
+        }
+        let lo_allowed = mp.min.unwrap_or(0.0).max(0.0);
+        if e.min < lo_allowed {
+            return Err(loc.error(
+                &span,
+                key("min"),
+                format!(
+                    "{} is below what the model allows for `{}` ({lo_allowed})",
+                    e.min, e.name
+                ),
+            ));
+        }
+        if let Some(hi) = mp.max
+            && e.max > hi
+        {
+            return Err(loc.error(
+                &span,
+                key("max"),
+                format!("{} is above the model's max {hi} for `{}`", e.max, e.name),
+            ));
+        }
+        let spec = ParameterSpec {
+            name: e.name.clone(),
+            start: e.start,
+            min: e.min,
+            max: e.max,
+            scaling: e.scaling,
+        };
+        spec.validate().map_err(|err| match err {
+            Error::InvalidParameter { name, message } => {
+                let field = name.rsplit('.').next().unwrap_or("").to_string();
+                loc.error(&span, key(&field), message)
+            }
+            other => other,
+        })?;
+        if specs.iter().any(|s: &ParameterSpec| s.name == spec.name) {
+            return Err(loc.error(&span, key("name"), format!("`{}` is listed twice", e.name)));
+        }
+        model
+            .set_parameter(&spec.name, spec.start)
+            .map_err(|err| loc.relocate(&span, err))?;
+        specs.push(spec);
+    }
+
+    // Sensors.
+    let mut sensor_specs: Vec<SensorSpec> = Vec::new();
+    let mut sensor_spans: Vec<Range<usize>> = Vec::new();
+    match (&file.sensor_layout, file.sensors.is_empty()) {
+        (Some(layout), false) => {
+            return Err(loc.error(
+                &layout.span(),
+                "sensor_layout",
+                "give either [[sensors]] entries or a sensor_layout file, not both",
+            ));
+        }
+        (Some(layout), true) => {
+            let p = resolve_path(path, layout.get_ref());
+            let l = SensorLayout::read(&p)?;
+            for s in l.sensors {
+                sensor_specs.push(SensorSpec {
+                    channel: s.channel,
+                    node: None,
+                    boom_angle_deg: Some(s.boom_angle_deg),
+                    direction: SensorAxis::Named(
+                        match s.direction {
+                            SensorDirection::Normal => "normal",
+                            SensorDirection::Radial => "radial",
+                            SensorDirection::Tangential => "tangential",
+                        }
+                        .into(),
+                    ),
+                    polarity: s.polarity,
+                });
+                sensor_spans.push(layout.span());
+            }
+        }
+        (None, _) => {
+            for s in &file.sensors {
+                sensor_specs.push(s.get_ref().clone());
+                sensor_spans.push(s.span());
+            }
+        }
+    }
+    let sensors = resolve_sensors(&model, &sensor_specs).map_err(|e| match e {
+        Error::InvalidParameter { name, message } => {
+            let span = name
+                .strip_prefix("sensors[")
+                .and_then(|r| r.split(']').next())
+                .and_then(|i| i.parse::<usize>().ok())
+                .and_then(|i| sensor_spans.get(i).cloned())
+                .unwrap_or(0..0);
+            loc.error(&span, name, message)
+        }
+        other => other,
+    })?;
+    let channels: Vec<String> = sensors.iter().map(|s| s.channel.clone()).collect();
+
+    // Weights and targets.
+    let weights = file.weights.as_ref().map(|w| w.get_ref());
+    let default_weights = WeightsSection::default();
+    let w = weights.unwrap_or(&default_weights);
+    for (value, key) in [(w.frequency, "weights.frequency"), (w.mac, "weights.mac")] {
+        if !(value.is_finite() && value >= 0.0) {
+            let span = file.weights.as_ref().map_or(0..0, |s| s.span());
+            return Err(loc.error(&span, key, format!("must be finite and >= 0, got {value}")));
+        }
+    }
+    let targets_span = file.targets.span();
+    let ts = file.targets.into_inner();
+    let mut notes = notes;
+    let mut targets = Vec::new();
+    if let Some(rel) = &ts.modes_json {
+        let p = resolve_path(path, rel);
+        let measured = read_identify_modes(&p)?;
+        let indices: Vec<usize> = if ts.select.is_empty() {
+            (1..=measured.len()).collect()
+        } else {
+            ts.select.clone()
+        };
+        for &k in &indices {
+            if k == 0 || k > measured.len() {
+                return Err(loc.error(
+                    &targets_span,
+                    "targets.select",
+                    format!(
+                        "mode {k} does not exist: {} has modes 1..={}",
+                        p.display(),
+                        measured.len()
+                    ),
+                ));
+            }
+            let m = &measured[k - 1];
+            let (shape, unmapped) = shape_at_channels(m, &channels);
+            if !unmapped.is_empty() {
+                notes.push(format!(
+                    "mode {k} of {}: channels {} have no [[sensors]] entry and are ignored",
+                    p.display(),
+                    unmapped.join(", ")
+                ));
+            }
+            if !m.complex_channels.is_empty() {
+                notes.push(format!(
+                    "mode {k} of {}: channels {} have phases far from 0/180 deg (complex shape); the real MAC understates the agreement",
+                    p.display(),
+                    m.complex_channels.join(", ")
+                ));
+            }
+            let has_values = shape.iter().any(|v| v.is_some());
+            targets.push(Target {
+                label: default_label(m.frequency_hz, m.nodal_diameter),
+                frequency_hz: m.frequency_hz,
+                damping_ratio: m.damping_ratio,
+                nodal_diameter: m.nodal_diameter,
+                shape: has_values.then_some(shape),
+                frequency_weight: w.frequency,
+                mac_weight: w.mac,
+                source: format!("{} mode {k}", p.display()),
+            });
+        }
+    } else if !ts.select.is_empty() {
+        return Err(loc.error(
+            &targets_span,
+            "targets.select",
+            "selects modes of `modes_json`, which is not given",
+        ));
+    }
+    for (i, t) in ts.modes.iter().enumerate() {
+        let span = t.span();
+        let t = t.get_ref();
+        let key = |field: &str| format!("targets.modes[{i}].{field}");
+        if !(t.frequency_hz.is_finite() && t.frequency_hz > 0.0) {
+            return Err(loc.error(
+                &span,
+                key("frequency_hz"),
+                format!("must be a positive frequency in Hz, got {}", t.frequency_hz),
+            ));
+        }
+        for (v, field) in [(t.weight, "weight"), (t.mac_weight, "mac_weight")] {
+            if let Some(v) = v
+                && !(v.is_finite() && v >= 0.0)
+            {
+                return Err(loc.error(
+                    &span,
+                    key(field),
+                    format!("must be finite and >= 0, got {v}"),
+                ));
+            }
+        }
+        let shape = match &t.shape {
+            None => None,
+            Some(map) => {
+                for (ch, v) in map {
+                    if !channels.contains(ch) {
+                        return Err(loc.error(
+                            &span,
+                            key("shape"),
+                            format!(
+                                "channel `{ch}` has no [[sensors]] entry (mapped: {})",
+                                channels.join(", ")
+                            ),
+                        ));
+                    }
+                    if !v.is_finite() {
+                        return Err(loc.error(
+                            &span,
+                            key("shape"),
+                            format!("the value of `{ch}` must be finite, got {v}"),
+                        ));
+                    }
+                }
+                Some(channels.iter().map(|c| map.get(c).copied()).collect())
+            }
+        };
+        targets.push(Target {
+            label: t
+                .label
+                .clone()
+                .unwrap_or_else(|| default_label(t.frequency_hz, t.nodal_diameter)),
+            frequency_hz: t.frequency_hz,
+            damping_ratio: None,
+            nodal_diameter: t.nodal_diameter,
+            shape,
+            frequency_weight: t.weight.unwrap_or(w.frequency),
+            mac_weight: t.mac_weight.unwrap_or(w.mac),
+            source: format!("targets.modes[{i}]"),
+        });
+    }
+    if targets.is_empty() {
+        return Err(loc.error(
+            &targets_span,
+            "targets",
+            "no targets: give `modes_json` or [[targets.modes]] entries",
+        ));
+    }
+    if targets.iter().any(|t| t.shape.is_some()) && sensors.is_empty() {
+        return Err(loc.error(
+            &targets_span,
+            "sensors",
+            "targets have shapes but no [[sensors]] map their channels to the model",
+        ));
+    }
+
+    // Pairing and mode options.
+    let pairing_span = file.pairing.as_ref().map_or(0..0, |s| s.span());
+    let ps = file
+        .pairing
+        .map(Spanned::into_inner)
+        .unwrap_or(PairingSection {
+            modes: None,
+            shift_hz: None,
+            degenerate_tolerance: None,
+            max_frequency_error: None,
+            min_mac: None,
+            min_visibility: None,
+            use_nodal_diameter: None,
+            sturm_check: None,
+        });
+    let defaults = PairingOptions::default();
+    let pairing = PairingOptions {
+        degenerate_tolerance: ps
+            .degenerate_tolerance
+            .unwrap_or(defaults.degenerate_tolerance),
+        max_frequency_error: ps
+            .max_frequency_error
+            .unwrap_or(defaults.max_frequency_error),
+        min_mac: ps.min_mac.unwrap_or(defaults.min_mac),
+        use_nodal_diameter: ps.use_nodal_diameter.unwrap_or(defaults.use_nodal_diameter),
+        min_visibility: ps.min_visibility.unwrap_or(if sensors.is_empty() {
+            0.0
+        } else {
+            defaults.min_visibility
+        }),
+    };
+    pairing
+        .validate()
+        .map_err(|e| loc.relocate(&pairing_span, e))?;
+    let f_min = targets
+        .iter()
+        .map(|t| t.frequency_hz)
+        .fold(f64::INFINITY, f64::min);
+    let modes = ModeOptions {
+        count: ps.modes.unwrap_or((2 * targets.len() + 4).max(8)),
+        shift_hz: ps.shift_hz.unwrap_or(0.0),
+        sturm_check: ps.sturm_check.unwrap_or(true),
+    };
+    if modes.count == 0 {
+        return Err(loc.error(&pairing_span, "pairing.modes", "must be at least 1"));
+    }
+    if !(modes.shift_hz.is_finite() && modes.shift_hz >= 0.0 && modes.shift_hz < f_min) {
+        return Err(loc.error(
+            &pairing_span,
+            "pairing.shift_hz",
+            format!(
+                "must be >= 0 and below the lowest target ({f_min} Hz), got {}",
+                modes.shift_hz
+            ),
+        ));
+    }
+
+    // Optimiser and identifiability.
+    let optimiser_span = file.optimiser.as_ref().map_or(0..0, |s| s.span());
+    let optimiser = file.optimiser.map(Spanned::into_inner).unwrap_or_default();
+    optimiser
+        .validate()
+        .map_err(|e| loc.relocate(&optimiser_span, e))?;
+    let rcond = file
+        .identifiability
+        .as_ref()
+        .map_or(DEFAULT_RCOND, |s| s.get_ref().rcond);
+    if !(rcond > 0.0 && rcond < 1.0) {
+        let span = file.identifiability.as_ref().map_or(0..0, |s| s.span());
+        return Err(loc.error(
+            &span,
+            "identifiability.rcond",
+            format!("must be in (0, 1), got {rcond}"),
+        ));
+    }
+
+    // Further starting points.
+    let mut starts = Vec::new();
+    for (i, s) in file.starts.iter().enumerate() {
+        let span = s.span();
+        let mut values: Vec<f64> = specs.iter().map(|p| p.start).collect();
+        for (name, v) in s.get_ref() {
+            let Some(k) = specs.iter().position(|p| &p.name == name) else {
+                return Err(loc.error(
+                    &span,
+                    format!("starts[{i}].{name}"),
+                    "is not a tuned parameter (list it under [[parameters]])",
+                ));
+            };
+            let p = &specs[k];
+            if !(v.is_finite() && *v > p.min && *v < p.max) {
+                return Err(loc.error(
+                    &span,
+                    format!("starts[{i}].{name}"),
+                    format!(
+                        "must lie strictly inside the bounds ({}, {}), got {v}",
+                        p.min, p.max
+                    ),
+                ));
+            }
+            values[k] = *v;
+        }
+        starts.push(values);
+    }
+
+    Ok(UpdateJob {
+        name: file.name,
+        description: file.description,
+        path: path.to_path_buf(),
+        origin,
+        model,
+        exclude_groups: model_section.exclude_groups,
+        fixed: model_section.set,
+        sensors,
+        targets,
+        parameters: specs,
+        starts,
+        pairing,
+        modes,
+        optimiser,
+        rcond,
+        notes,
+    })
+}
