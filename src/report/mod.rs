@@ -7,3 +7,4 @@ pub mod matrix_market;
 pub mod output;
 pub mod plot;
 pub mod ride;
+pub mod update;
