@@ -4,3 +4,4 @@
 pub mod matrix_market;
 pub mod output;
 pub mod plot;
+pub mod reduce;

@@ -1,0 +1,309 @@
+//! Craig-Bampton reduction (Craig & Bampton, AIAA J. 6(7), 1968; Craig & Kurdila,
+//! *Fundamentals of Structural Dynamics*, 2nd ed., ch. 18).
+//!
+//! Guyan's constraint modes `Psi = -K_ii^{-1} K_ib` (see [`super::guyan`]) are enriched with
+//! the lowest `m` *fixed-interface* modes of the interior, `K_ii phi = lambda M_ii phi` with
+//! the boundary held:
+//!
+//! ```text
+//! u = T [u_b; q],   T = [ I  0 ; Psi  Phi ],
+//! K_r = T^T K T = [ K_G  0 ; 0  Lambda ],   M_r = T^T M T = [ M_G  M_bm ; M_mb  I ].
+//! ```
+//!
+//! `Phi` is mass-normalised, so the modal block of `M_r` is the identity and that of `K_r` is
+//! `Lambda = diag(omega_k^2)`; the stiffness coupling vanishes because the constraint modes
+//! are in static equilibrium (`Phi^T (K_ii Psi + K_ib) = 0`). The boundary DOFs stay physical,
+//! so supports and joints can be attached to them after the reduction.
+//!
+//! As a Rayleigh-Ritz method every reduced eigenvalue bounds the exact one of the same index
+//! from above, the bounds improve monotonically as modes are added (the Ritz spaces are
+//! nested), and with all `n_i` interior modes the reduction is exact. With `m = 0` it is the
+//! Guyan reduction.
+//!
+//! The fixed-interface modes come from [`crate::eigen::shift_invert_lanczos`] on the sparse
+//! `(K_ii, M_ii)`, with its Sturm-sequence check that no mode was skipped, or from the dense
+//! solver for small interiors.
+
+use faer::sparse::SparseColMat;
+
+use crate::eigen::{LanczosOptions, ModeSet, SparseMatrix, dense_eigen, shift_invert_lanczos};
+use crate::error::{Error, Result};
+
+use super::guyan::constraint_modes;
+use super::partition::Partition;
+use super::projection::project;
+use super::{Method, Reduction};
+
+/// Interiors up to this many DOFs use the dense eigen solver with [`FixedInterfaceSolver::Auto`].
+pub const DENSE_INTERIOR_LIMIT: usize = 400;
+
+/// Which eigen solver computes the fixed-interface modes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum FixedInterfaceSolver {
+    /// Dense for interiors up to [`DENSE_INTERIOR_LIMIT`] DOFs or when more than a third of
+    /// the interior modes are asked for, shift-invert Lanczos otherwise.
+    #[default]
+    Auto,
+    /// Always the sparse shift-invert Lanczos solver.
+    Sparse,
+    /// Always the dense solver (small interiors only).
+    Dense,
+}
+
+/// Options of [`craig_bampton`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct CraigBamptonOptions {
+    modes: usize,
+    solver: FixedInterfaceSolver,
+    tolerance: f64,
+}
+
+impl CraigBamptonOptions {
+    /// `modes` fixed-interface modes (0 gives the Guyan reduction).
+    pub fn new(modes: usize) -> Self {
+        Self {
+            modes,
+            solver: FixedInterfaceSolver::Auto,
+            tolerance: crate::eigen::lanczos::DEFAULT_TOLERANCE,
+        }
+    }
+
+    /// The eigen solver for the fixed-interface modes.
+    pub fn with_solver(mut self, solver: FixedInterfaceSolver) -> Self {
+        self.solver = solver;
+        self
+    }
+
+    /// Lanczos convergence tolerance, in `[1e-15, 1e-2]`.
+    pub fn with_tolerance(mut self, tolerance: f64) -> Result<Self> {
+        if !(1e-15..=1e-2).contains(&tolerance) {
+            return Err(Error::parameter(
+                "tolerance",
+                format!("must be in [1e-15, 1e-2], got {tolerance}"),
+            ));
+        }
+        self.tolerance = tolerance;
+        Ok(self)
+    }
+
+    /// Number of fixed-interface modes.
+    pub fn modes(&self) -> usize {
+        self.modes
+    }
+}
+
+/// The lowest `count` modes of `(K_ii, M_ii)`, mass-normalised, with notes (a degenerate pair
+/// cut by `count`).
+pub fn fixed_interface_modes(
+    kii: &SparseColMat<usize, f64>,
+    mii: &SparseColMat<usize, f64>,
+    count: usize,
+    options: &CraigBamptonOptions,
+) -> Result<(ModeSet, Vec<String>)> {
+    let ni = kii.nrows();
+    if count > ni {
+        return Err(Error::parameter(
+            "modes",
+            format!("must be at most the {ni} interior DOFs, got {count}"),
+        ));
+    }
+    let dense = match options.solver {
+        FixedInterfaceSolver::Dense => true,
+        FixedInterfaceSolver::Sparse => false,
+        FixedInterfaceSolver::Auto => ni <= DENSE_INTERIOR_LIMIT || 3 * count > ni,
+    };
+    let mut notes = Vec::new();
+    let modes = if dense {
+        let all = dense_eigen(kii.as_ref(), mii.as_ref())?;
+        if all.len() < count {
+            return Err(Error::parameter(
+                "modes",
+                format!(
+                    "the interior has only {} modes with mass (its mass matrix is singular), \
+                     got {count}",
+                    all.len()
+                ),
+            ));
+        }
+        if count < all.len() && close(all.eigenvalues[count - 1], all.eigenvalues[count]) {
+            notes.push(cut_cluster_note(count));
+        }
+        take(all, count)
+    } else {
+        let lanczos = LanczosOptions::lowest(count)?.with_tolerance(options.tolerance)?;
+        let modes = shift_invert_lanczos(kii.as_ref(), mii.as_ref(), &lanczos)?;
+        if let Some(sturm) = modes.sturm {
+            if !sturm.passed() {
+                return Err(Error::analysis(format!(
+                    "fixed-interface modes: the Sturm check counts {} eigenvalues below {:.6e} \
+                     rad^2/s^2 but the Lanczos solver returned {}: a mode was missed",
+                    sturm.counted(),
+                    sturm.upper_shift,
+                    sturm.returned + sturm.known_beyond
+                )));
+            }
+            if sturm.known_beyond > 0 {
+                notes.push(cut_cluster_note(count));
+            }
+        }
+        if modes.len() != count {
+            return Err(Error::analysis(format!(
+                "fixed-interface modes: asked for {count}, the solver returned {}",
+                modes.len()
+            )));
+        }
+        modes
+    };
+    Ok((modes, notes))
+}
+
+fn close(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-6 * a.abs().max(b.abs())
+}
+
+fn cut_cluster_note(count: usize) -> String {
+    format!(
+        "fixed-interface mode {count} belongs to a degenerate group that continues beyond the \
+         {count} modes kept: the reduced model does not keep the structure's symmetry exactly \
+         (use one mode more or fewer)"
+    )
+}
+
+fn take(mut modes: ModeSet, count: usize) -> ModeSet {
+    modes.eigenvalues.truncate(count);
+    modes.residuals.truncate(count);
+    modes.vectors = modes.vectors.subcols(0, count).to_owned();
+    modes
+}
+
+/// Craig-Bampton reduction of `(stiffness, mass)` (symmetric, both triangles stored) onto the
+/// equations `boundary` plus `options.modes()` fixed-interface modes. The rows of the reduced
+/// matrices are the boundary DOFs in the order given, then the modal DOFs in ascending
+/// frequency.
+pub fn craig_bampton(
+    stiffness: SparseMatrix<'_>,
+    mass: SparseMatrix<'_>,
+    boundary: &[usize],
+    options: &CraigBamptonOptions,
+) -> Result<Reduction> {
+    let partition = Partition::new(stiffness.nrows(), boundary)?;
+    let kii = partition.interior_block(stiffness)?;
+    let kib = partition.coupling_block(stiffness)?;
+    let constraint = constraint_modes(&kii, &kib)?;
+    if options.modes == 0 {
+        return project(
+            stiffness,
+            mass,
+            &partition,
+            &constraint,
+            None,
+            Method::Guyan,
+            Vec::new(),
+        );
+    }
+    let mii = partition.interior_block(mass)?;
+    let (modes, notes) = fixed_interface_modes(&kii, &mii, options.modes, options)?;
+    project(
+        stiffness,
+        mass,
+        &partition,
+        &constraint,
+        Some(&modes),
+        Method::CraigBampton {
+            modes: options.modes,
+        },
+        notes,
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use faer::sparse::Triplet;
+
+    /// A free-free chain of `n` masses (mass 1 + 0.1 j) joined by unit springs.
+    fn chain(n: usize) -> (SparseColMat<usize, f64>, SparseColMat<usize, f64>) {
+        let mut k = Vec::new();
+        let mut m = Vec::new();
+        for i in 0..n {
+            let deg = if i == 0 || i + 1 == n { 1.0 } else { 2.0 };
+            k.push(Triplet::new(i, i, deg));
+            m.push(Triplet::new(i, i, 1.0 + 0.1 * i as f64));
+            if i + 1 < n {
+                k.push(Triplet::new(i, i + 1, -1.0));
+                k.push(Triplet::new(i + 1, i, -1.0));
+            }
+        }
+        (
+            SparseColMat::try_new_from_triplets(n, n, &k).unwrap(),
+            SparseColMat::try_new_from_triplets(n, n, &m).unwrap(),
+        )
+    }
+
+    #[test]
+    fn modal_blocks_are_lambda_and_identity_and_uncoupled_in_stiffness() {
+        let (k, m) = chain(30);
+        let r = craig_bampton(
+            k.as_ref(),
+            m.as_ref(),
+            &[0, 29],
+            &CraigBamptonOptions::new(5),
+        )
+        .unwrap();
+        assert_eq!(r.method, Method::CraigBampton { modes: 5 });
+        assert_eq!(r.dim(), 7);
+        let scale = r.stiffness[(0, 0)].abs();
+        for a in 0..5 {
+            for b in 0..5 {
+                let kab = r.stiffness[(2 + a, 2 + b)];
+                let mab = r.mass[(2 + a, 2 + b)];
+                if a == b {
+                    assert!((kab - r.fixed_interface_eigenvalues[a]).abs() < 1e-12);
+                    assert!((mab - 1.0).abs() < 1e-12);
+                } else {
+                    assert!(kab.abs() < 1e-12 && mab.abs() < 1e-12);
+                }
+            }
+            for bnd in 0..2 {
+                assert!(r.stiffness[(bnd, 2 + a)].abs() < 1e-12 * scale.max(1.0));
+            }
+        }
+    }
+
+    #[test]
+    fn sparse_and_dense_fixed_interface_modes_agree() {
+        let (k, m) = chain(60);
+        let options = CraigBamptonOptions::new(6);
+        let dense = craig_bampton(
+            k.as_ref(),
+            m.as_ref(),
+            &[0, 59],
+            &options.clone().with_solver(FixedInterfaceSolver::Dense),
+        )
+        .unwrap();
+        let sparse = craig_bampton(
+            k.as_ref(),
+            m.as_ref(),
+            &[0, 59],
+            &options.with_solver(FixedInterfaceSolver::Sparse),
+        )
+        .unwrap();
+        for (a, b) in dense
+            .fixed_interface_eigenvalues
+            .iter()
+            .zip(&sparse.fixed_interface_eigenvalues)
+        {
+            assert!((a - b).abs() < 1e-10 * a, "{a} vs {b}");
+        }
+    }
+
+    #[test]
+    fn too_many_modes_is_a_parameter_error() {
+        let (k, m) = chain(5);
+        let e = craig_bampton(k.as_ref(), m.as_ref(), &[0], &CraigBamptonOptions::new(5))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("modes") && e.contains("4 interior"), "{e}");
+        assert!(CraigBamptonOptions::new(1).with_tolerance(0.5).is_err());
+    }
+}

@@ -1,0 +1,335 @@
+//! The `enterprise-modal/reduced/v1` JSON sidecar of an exported reduced model: what every row
+//! of the MatrixMarket matrices means, in which units, and where the model came from.
+//!
+//! This module only converts between [`ReducedModel`] and [`Sidecar`] (pure data); the files
+//! are written and read by `crate::report::reduce` (the format is documented in
+//! `models/REDUCED.md`).
+
+use faer::Mat;
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::fe::{Component, NodeId};
+
+use super::Method;
+use super::boundary::{BoundaryDof, BoundaryNode};
+use super::damping::ModalDamping;
+use super::frame::ExcludedMass;
+use super::reduced_model::{ReducedModel, RigidBodyProperties, SourceInfo};
+use super::supports::Support;
+
+/// Schema string of the sidecar.
+pub const REDUCED_FORMAT: &str = "enterprise-modal/reduced/v1";
+
+/// File names of the matrices, relative to the sidecar's directory.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MatrixFiles {
+    /// Stiffness matrix file (MatrixMarket, coordinate real symmetric).
+    pub stiffness: String,
+    /// Mass matrix file.
+    pub mass: String,
+    /// Damping matrix file, if exported.
+    pub damping: Option<String>,
+}
+
+impl Default for MatrixFiles {
+    fn default() -> Self {
+        Self {
+            stiffness: "stiffness.mtx".into(),
+            mass: "mass.mtx".into(),
+            damping: None,
+        }
+    }
+}
+
+/// Units of the matrices and coordinates (text, for people and other tools).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Units {
+    /// Boundary coordinates.
+    pub boundary_coordinates: String,
+    /// Modal coordinates.
+    pub modal_coordinates: String,
+    /// Stiffness entries.
+    pub stiffness: String,
+    /// Mass entries.
+    pub mass: String,
+    /// Damping entries.
+    pub damping: String,
+}
+
+impl Default for Units {
+    fn default() -> Self {
+        Self {
+            boundary_coordinates: "m (ux, uy, uz), rad (rx, ry, rz); global axes of the source model".into(),
+            modal_coordinates: "amplitude of a mass-normalised fixed-interface mode (Phi^T M_ii Phi = I), kg^0.5 m".into(),
+            stiffness: "N/m (translation-translation), N/rad (translation-rotation), N m/rad (rotation-rotation); modal-modal block diag(omega^2) in 1/s^2, boundary-modal block zero".into(),
+            mass: "kg (translation-translation), kg m (translation-rotation), kg m^2 (rotation-rotation); modal-modal block identity, boundary-modal block kg^0.5 (translation) or kg^0.5 m (rotation)".into(),
+            damping: "N s/m, N s/rad, N m s/rad (as the stiffness, times s)".into(),
+        }
+    }
+}
+
+/// One row of the reduced matrices.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum DofEntry {
+    /// A physical DOF of a boundary node.
+    Boundary {
+        /// 0-based row (the MatrixMarket file is 1-based: row + 1).
+        row: usize,
+        /// Node id.
+        node: NodeId,
+        /// Component.
+        component: Component,
+    },
+    /// A fixed-interface mode.
+    Modal {
+        /// 0-based row.
+        row: usize,
+        /// Mode number, 1-based, ascending frequency.
+        mode: usize,
+        /// Its fixed-interface natural frequency, Hz.
+        frequency_hz: f64,
+    },
+}
+
+/// Damping description.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DampingInfo {
+    /// Modal damping ratio of every elastic mode of the reduced (free) model.
+    pub modal_ratio: f64,
+    /// Rigid-body modes left undamped.
+    pub rigid_body_modes: usize,
+}
+
+/// The sidecar document.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Sidecar {
+    /// [`REDUCED_FORMAT`].
+    pub format: String,
+    /// One-paragraph description.
+    pub description: String,
+    /// `guyan` or `craig-bampton`.
+    pub method: String,
+    /// Fixed-interface modes kept.
+    pub fixed_interface_modes: usize,
+    /// Matrix size.
+    pub dimension: usize,
+    /// Boundary DOFs (the first rows).
+    pub boundary_dof_count: usize,
+    /// Modal DOFs (the last rows).
+    pub modal_dof_count: usize,
+    /// Matrix files.
+    pub matrices: MatrixFiles,
+    /// Units.
+    pub units: Units,
+    /// Boundary nodes with coordinates, m.
+    pub boundary_nodes: Vec<BoundaryNode>,
+    /// Every row, in order.
+    pub dofs: Vec<DofEntry>,
+    /// Fixed-interface natural frequencies, Hz.
+    pub fixed_interface_frequencies_hz: Vec<f64>,
+    /// Damping, if a damping matrix is exported.
+    pub damping: Option<DampingInfo>,
+    /// Mass and centre of mass from the reduced mass matrix.
+    pub rigid_body: RigidBodyProperties,
+    /// Gravity of the source model, m/s^2.
+    pub gravity_m_s2: [f64; 3],
+    /// Supports of the source model left out of the reduction, to attach in the simulator.
+    pub supports: Vec<Support>,
+    /// Point masses left out of the reduction (the gondolas), kg.
+    pub excluded_point_masses: Vec<ExcludedMass>,
+    /// Source model.
+    pub source: SourceInfo,
+    /// Notes.
+    pub notes: Vec<String>,
+}
+
+impl ReducedModel {
+    /// The sidecar for this model with matrix files `files` (its `damping` entry is set from
+    /// the model).
+    pub fn to_sidecar(&self, files: &MatrixFiles) -> Sidecar {
+        let nb = self.boundary_dofs.len();
+        let mut dofs: Vec<DofEntry> = self
+            .boundary_dofs
+            .iter()
+            .enumerate()
+            .map(|(row, d)| DofEntry::Boundary {
+                row,
+                node: d.node,
+                component: d.component,
+            })
+            .collect();
+        dofs.extend(
+            self.fixed_interface_frequencies_hz
+                .iter()
+                .enumerate()
+                .map(|(k, &f)| DofEntry::Modal {
+                    row: nb + k,
+                    mode: k + 1,
+                    frequency_hz: f,
+                }),
+        );
+        let mut matrices = files.clone();
+        if self.damping.is_none() {
+            matrices.damping = None;
+        } else if matrices.damping.is_none() {
+            matrices.damping = Some("damping.mtx".into());
+        }
+        Sidecar {
+            format: REDUCED_FORMAT.into(),
+            description: format!(
+                "{} reduced model of `{}`: {} boundary DOFs on {} nodes, then {} modal DOFs. \
+                 Free-floating (the supports listed under `supports` are to be attached to the \
+                 boundary DOFs).",
+                self.method.label(),
+                self.source.model_name,
+                nb,
+                self.nodes.len(),
+                self.modal_dofs()
+            ),
+            method: self.method.name().into(),
+            fixed_interface_modes: self.modal_dofs(),
+            dimension: self.dim(),
+            boundary_dof_count: nb,
+            modal_dof_count: self.modal_dofs(),
+            matrices,
+            units: Units::default(),
+            boundary_nodes: self.nodes.clone(),
+            dofs,
+            fixed_interface_frequencies_hz: self.fixed_interface_frequencies_hz.clone(),
+            damping: self.damping.as_ref().map(|d| DampingInfo {
+                modal_ratio: d.ratio,
+                rigid_body_modes: d.rigid_body_modes,
+            }),
+            rigid_body: self.rigid_body_properties(),
+            gravity_m_s2: self.gravity_m_s2,
+            supports: self.supports.clone(),
+            excluded_point_masses: self.excluded_masses.clone(),
+            source: self.source.clone(),
+            notes: self.notes.clone(),
+        }
+    }
+
+    /// Rebuilds a reduced model from a sidecar and its matrices, checking that they agree.
+    /// `context` names the sidecar in error messages.
+    pub fn from_sidecar(
+        sidecar: Sidecar,
+        stiffness: Mat<f64>,
+        mass: Mat<f64>,
+        damping: Option<Mat<f64>>,
+        context: &str,
+    ) -> Result<Self> {
+        let bad = |what: String| Error::parameter(context, what);
+        if sidecar.format != REDUCED_FORMAT {
+            return Err(bad(format!(
+                "unsupported format `{}`: expected \"{REDUCED_FORMAT}\"",
+                sidecar.format
+            )));
+        }
+        let n = sidecar.dimension;
+        if sidecar.boundary_dof_count + sidecar.modal_dof_count != n {
+            return Err(bad(format!(
+                "boundary_dof_count {} + modal_dof_count {} != dimension {n}",
+                sidecar.boundary_dof_count, sidecar.modal_dof_count
+            )));
+        }
+        if sidecar.dofs.len() != n {
+            return Err(bad(format!(
+                "lists {} dofs, dimension is {n}",
+                sidecar.dofs.len()
+            )));
+        }
+        if sidecar.fixed_interface_frequencies_hz.len() != sidecar.modal_dof_count
+            || sidecar.fixed_interface_modes != sidecar.modal_dof_count
+        {
+            return Err(bad(format!(
+                "modal_dof_count {} disagrees with fixed_interface_modes {} / {} frequencies",
+                sidecar.modal_dof_count,
+                sidecar.fixed_interface_modes,
+                sidecar.fixed_interface_frequencies_hz.len()
+            )));
+        }
+        let method = match (sidecar.method.as_str(), sidecar.modal_dof_count) {
+            ("guyan", 0) => Method::Guyan,
+            ("craig-bampton", m) => Method::CraigBampton { modes: m },
+            (other, m) => {
+                return Err(bad(format!(
+                    "method `{other}` with {m} modal DOFs: expected guyan (0 modes) or \
+                     craig-bampton"
+                )));
+            }
+        };
+        let mut boundary_dofs = Vec::with_capacity(sidecar.boundary_dof_count);
+        for (i, d) in sidecar.dofs.iter().enumerate() {
+            match *d {
+                DofEntry::Boundary {
+                    row,
+                    node,
+                    component,
+                } if row == i && i < sidecar.boundary_dof_count => {
+                    if !sidecar.boundary_nodes.iter().any(|b| b.id == node) {
+                        return Err(bad(format!(
+                            "dofs[{i}] refers to node {node}, which is not in boundary_nodes"
+                        )));
+                    }
+                    boundary_dofs.push(BoundaryDof { node, component });
+                }
+                DofEntry::Modal { row, mode, .. }
+                    if row == i
+                        && i >= sidecar.boundary_dof_count
+                        && mode == i - sidecar.boundary_dof_count + 1 => {}
+                _ => {
+                    return Err(bad(format!(
+                        "dofs[{i}] is out of order: boundary rows come first, then modal rows \
+                         with mode = 1, 2, ...; every row equal to its position"
+                    )));
+                }
+            }
+        }
+        for (name, a) in [("stiffness", Some(&stiffness)), ("mass", Some(&mass))]
+            .into_iter()
+            .chain(std::iter::once(("damping", damping.as_ref())))
+        {
+            let Some(a) = a else { continue };
+            if a.nrows() != n || a.ncols() != n {
+                return Err(bad(format!(
+                    "the {name} matrix is {} x {}, dimension is {n}",
+                    a.nrows(),
+                    a.ncols()
+                )));
+            }
+        }
+        if sidecar.damping.is_some() != damping.is_some() {
+            return Err(bad(
+                "the damping entry and the damping matrix must be given together".into(),
+            ));
+        }
+        let damping = match (sidecar.damping, damping) {
+            (Some(info), Some(matrix)) => Some(ModalDamping {
+                ratio: info.modal_ratio,
+                rigid_body_modes: info.rigid_body_modes,
+                matrix,
+            }),
+            _ => None,
+        };
+        Ok(Self {
+            method,
+            nodes: sidecar.boundary_nodes,
+            boundary_dofs,
+            fixed_interface_frequencies_hz: sidecar.fixed_interface_frequencies_hz,
+            stiffness,
+            mass,
+            damping,
+            gravity_m_s2: sidecar.gravity_m_s2,
+            supports: sidecar.supports,
+            excluded_masses: sidecar.excluded_point_masses,
+            source: sidecar.source,
+            notes: sidecar.notes,
+        })
+    }
+}

@@ -1,0 +1,354 @@
+//! Files of the `reduce` command: the exported reduced model (MatrixMarket `K`, `M`, `C` and
+//! the `enterprise-modal/reduced/v1` sidecar, see `models/REDUCED.md`), its reader, and the
+//! reduction-error report (JSON, CSV, SVG convergence plot, terminal table).
+//!
+//! The matrices are written first and the sidecar last, each atomically, so a reader that
+//! finds a sidecar also finds complete matrices.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use faer::Mat;
+use faer::sparse::{SparseColMat, Triplet};
+use serde::Serialize;
+
+use crate::error::{Error, Result};
+use crate::reduce::Method;
+use crate::reduce::ReducedModel;
+use crate::reduce::check::{FrequencyCase, StaticCase};
+use crate::reduce::export::{MatrixFiles, Sidecar};
+use crate::report::matrix_market::{self, Symmetry};
+use crate::report::output::{CsvTable, ensure_dir, write_atomic, write_json};
+use crate::report::plot::{Chart, Series, SeriesStyle, render_grid};
+
+/// File name of the sidecar inside an export directory.
+pub const SIDECAR_FILE: &str = "reduced.json";
+
+/// Schema of the reduction report.
+pub const REPORT_FORMAT: &str = "enterprise-modal/reduction-check/v1";
+
+fn dense_to_sparse(a: &Mat<f64>) -> Result<SparseColMat<usize, f64>> {
+    let mut t = Vec::new();
+    for j in 0..a.ncols() {
+        for i in 0..a.nrows() {
+            let v = a[(i, j)];
+            if v != 0.0 {
+                t.push(Triplet::new(i, j, v));
+            }
+        }
+    }
+    SparseColMat::try_new_from_triplets(a.nrows(), a.ncols(), &t)
+        .map_err(|e| Error::analysis(format!("cannot build sparse matrix: {e:?}")))
+}
+
+/// Writes `model` into `dir` (created if needed): `stiffness.mtx`, `mass.mtx`, `damping.mtx`
+/// (if the model has damping) and the sidecar [`SIDECAR_FILE`], last. Returns the paths.
+pub fn write_reduced_model(dir: &Path, model: &ReducedModel) -> Result<Vec<PathBuf>> {
+    ensure_dir(dir)?;
+    let sidecar = model.to_sidecar(&MatrixFiles::default());
+    let header = |what: &str, unit: &str| {
+        format!(
+            "enterprise-modal reduced model ({}): {what}, {unit}\n\
+             rows/columns: {} boundary DOFs then {} modal DOFs, order and units in {SIDECAR_FILE}",
+            model.method.label(),
+            sidecar.boundary_dof_count,
+            sidecar.modal_dof_count
+        )
+    };
+    let mut written = Vec::new();
+    let mut write = |file: &str, matrix: &Mat<f64>, comment: String| -> Result<()> {
+        let path = dir.join(file);
+        matrix_market::write_sparse(
+            &path,
+            dense_to_sparse(matrix)?.as_ref(),
+            Symmetry::Symmetric,
+            &comment,
+        )?;
+        written.push(path);
+        Ok(())
+    };
+    write(
+        &sidecar.matrices.stiffness,
+        &model.stiffness,
+        header("stiffness", "N/m, N/rad, N m/rad"),
+    )?;
+    write(
+        &sidecar.matrices.mass,
+        &model.mass,
+        header("mass", "kg, kg m, kg m^2"),
+    )?;
+    if let (Some(file), Some(d)) = (&sidecar.matrices.damping, &model.damping) {
+        write(
+            file,
+            &d.matrix,
+            header(
+                &format!("modal damping, ratio {} of every elastic mode", d.ratio),
+                "N s/m, N s/rad, N m s/rad",
+            ),
+        )?;
+    }
+    let path = dir.join(SIDECAR_FILE);
+    write_json(&path, &sidecar)?;
+    written.push(path);
+    Ok(written)
+}
+
+/// Reads a reduced model: `path` is the sidecar or a directory containing [`SIDECAR_FILE`];
+/// the matrices are found relative to the sidecar.
+pub fn read_reduced_model(path: &Path) -> Result<ReducedModel> {
+    let sidecar_path = if path.is_dir() {
+        path.join(SIDECAR_FILE)
+    } else {
+        path.to_path_buf()
+    };
+    let text = std::fs::read_to_string(&sidecar_path).map_err(|e| Error::io(&sidecar_path, e))?;
+    let sidecar: Sidecar = serde_json::from_str(&text).map_err(|e| {
+        Error::input(
+            crate::error::Location::file(&sidecar_path)
+                .line(e.line())
+                .column(e.column()),
+            e.to_string(),
+        )
+    })?;
+    let dir = sidecar_path
+        .parent()
+        .map(Path::to_path_buf)
+        .unwrap_or_default();
+    let read = |file: &str| -> Result<Mat<f64>> {
+        let p = dir.join(file);
+        Ok(matrix_market::read(&p)?.into_dense())
+    };
+    let stiffness = read(&sidecar.matrices.stiffness)?;
+    let mass = read(&sidecar.matrices.mass)?;
+    let damping = match &sidecar.matrices.damping {
+        Some(f) => Some(read(f)?),
+        None => None,
+    };
+    let context = sidecar_path.display().to_string();
+    ReducedModel::from_sidecar(sidecar, stiffness, mass, damping, &context)
+}
+
+/// The reduction-error report (`reduction.json`).
+#[derive(Debug, Clone, Serialize)]
+pub struct ReductionReport {
+    /// [`REPORT_FORMAT`].
+    pub format: String,
+    /// Source model file.
+    pub model_file: String,
+    /// The exported reduction's method.
+    pub exported_method: Method,
+    /// Boundary DOFs.
+    pub boundary_dof_count: usize,
+    /// Boundary nodes.
+    pub boundary_node_count: usize,
+    /// Equations of the full free frame.
+    pub full_equations: usize,
+    /// Groups left out of the reduction.
+    pub excluded_groups: Vec<String>,
+    /// Frequency comparison.
+    pub frequency_cases: Vec<FrequencyCase>,
+    /// Static deflection check (of the exported reduction).
+    pub static_cases: Vec<StaticCase>,
+    /// Wall-clock time per step, s.
+    pub timings_s: BTreeMap<String, f64>,
+    /// Notes.
+    pub notes: Vec<String>,
+}
+
+fn method_short(m: Method) -> String {
+    match m {
+        Method::Guyan => "Guyan".into(),
+        Method::CraigBampton { modes } => format!("CB {modes}"),
+    }
+}
+
+fn method_key(m: Method) -> String {
+    match m {
+        Method::Guyan => "guyan".into(),
+        Method::CraigBampton { modes } => format!("cb{modes}"),
+    }
+}
+
+/// The frequency comparison of one case as a terminal table.
+pub fn frequency_table(case: &FrequencyCase) -> String {
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "{} ({}): full model {} DOF, {} rigid-body mode(s)",
+        case.name, case.description, case.full_dofs, case.full_rigid_body_modes
+    );
+    let _ = write!(out, "{:>5} {:>10}", "mode", "full Hz");
+    for r in &case.reduced {
+        let _ = write!(
+            out,
+            " {:>18}",
+            format!("{} ({} DOF)", method_short(r.method), r.dofs)
+        );
+    }
+    out.push('\n');
+    let rigid = case.full_rigid_body_modes;
+    for (i, f) in case.full_hz.iter().enumerate() {
+        let _ = write!(out, "{:>5} {:>10.4}", i + 1, f);
+        for r in &case.reduced {
+            let cell = if i < rigid {
+                match r.frequencies_hz.get(i) {
+                    Some(x) if i < r.rigid_body_modes => format!("{x:.4}"),
+                    _ => "-".into(),
+                }
+            } else {
+                let e = i - rigid;
+                match (
+                    r.frequencies_hz.get(r.rigid_body_modes + e),
+                    r.elastic_relative_errors.get(e),
+                ) {
+                    (Some(x), Some(err)) => format!("{x:.4} {:+.2}%", 100.0 * err),
+                    _ => "-".into(),
+                }
+            };
+            let _ = write!(out, " {cell:>18}");
+        }
+        out.push('\n');
+    }
+    out
+}
+
+/// Largest relative error (fraction) over the first `count` elastic modes.
+pub fn max_error(r: &crate::reduce::check::ReducedFrequencies, count: usize) -> f64 {
+    r.elastic_relative_errors
+        .iter()
+        .take(count)
+        .fold(0.0_f64, |a, e| a.max(e.abs()))
+}
+
+/// Writes `reduction.json`, `frequencies_<case>.csv`, `static.csv` and `convergence.svg`
+/// into `dir` (created if needed). Returns the paths.
+pub fn write_reduction_report(dir: &Path, report: &ReductionReport) -> Result<Vec<PathBuf>> {
+    ensure_dir(dir)?;
+    let mut written = Vec::new();
+    let path = dir.join("reduction.json");
+    write_json(&path, report)?;
+    written.push(path);
+    for case in &report.frequency_cases {
+        let mut header = vec!["elastic_mode".to_string(), "full_hz".to_string()];
+        for r in &case.reduced {
+            let k = method_key(r.method);
+            header.push(format!("{k}_hz"));
+            header.push(format!("{k}_error_percent"));
+        }
+        let mut table = CsvTable::new(header);
+        let rigid = case.full_rigid_body_modes;
+        for (e, f) in case.full_hz[rigid..].iter().enumerate() {
+            let mut row = vec![(e + 1) as f64, *f];
+            for r in &case.reduced {
+                row.push(
+                    r.frequencies_hz
+                        .get(r.rigid_body_modes + e)
+                        .copied()
+                        .unwrap_or(f64::NAN),
+                );
+                row.push(
+                    r.elastic_relative_errors
+                        .get(e)
+                        .map_or(f64::NAN, |x| 100.0 * x),
+                );
+            }
+            table.push_row(row)?;
+        }
+        let path = dir.join(format!("frequencies_{}.csv", case.name));
+        table.write(&path)?;
+        written.push(path);
+    }
+    if !report.static_cases.is_empty() {
+        let mut text = String::from(
+            "case,node,name,full_ux_m,full_uy_m,full_uz_m,reduced_ux_m,reduced_uy_m,reduced_uz_m\n",
+        );
+        for case in &report.static_cases {
+            for n in &case.nodes {
+                let _ = writeln!(
+                    text,
+                    "{},{},{},{},{},{},{},{},{}",
+                    case.name,
+                    n.node,
+                    n.name.as_deref().unwrap_or(""),
+                    n.full_m[0],
+                    n.full_m[1],
+                    n.full_m[2],
+                    n.reduced_m[0],
+                    n.reduced_m[1],
+                    n.reduced_m[2]
+                );
+            }
+        }
+        let path = dir.join("static.csv");
+        write_atomic(&path, text.as_bytes())?;
+        written.push(path);
+    }
+    if !report.frequency_cases.is_empty() {
+        let path = dir.join("convergence.svg");
+        write_atomic(
+            &path,
+            convergence_svg(&report.frequency_cases, 10)?.as_bytes(),
+        )?;
+        written.push(path);
+    }
+    Ok(written)
+}
+
+/// Relative frequency error (%, log scale) of the first `modes` elastic modes against the
+/// number of fixed-interface modes, one chart per case.
+pub fn convergence_svg(cases: &[FrequencyCase], modes: usize) -> Result<String> {
+    let charts: Vec<Chart> = cases
+        .iter()
+        .map(|case| {
+            let max_m = case
+                .reduced
+                .iter()
+                .map(|r| r.method.modal_dofs())
+                .max()
+                .unwrap_or(0) as f64;
+            let mut chart = Chart::new(
+                format!("Reduction error, {} frame", case.name.replace('_', "-")),
+                "fixed-interface modes (0 = Guyan)",
+                "|f_reduced - f_full| / f_full (%)",
+            )
+            .with_log_y()
+            .with_x_range(0.0, max_m.max(1.0));
+            let n = case
+                .reduced
+                .iter()
+                .map(|r| r.elastic_relative_errors.len())
+                .min()
+                .unwrap_or(0)
+                .min(modes);
+            for e in 0..n {
+                let points: Vec<(f64, f64)> = case
+                    .reduced
+                    .iter()
+                    .map(|r| {
+                        (
+                            r.method.modal_dofs() as f64,
+                            100.0 * r.elastic_relative_errors[e].abs(),
+                        )
+                    })
+                    .collect();
+                chart = chart.with_series(
+                    Series::line(format!("mode {}", e + 1), points)
+                        .with_style(SeriesStyle::LineAndPoints)
+                        .with_color(e),
+                );
+            }
+            chart.with_series(
+                Series::line("1 %", vec![(0.0, 1.0), (max_m.max(1.0), 1.0)])
+                    .with_color(7)
+                    .with_size(1),
+            )
+        })
+        .collect();
+    render_grid(
+        &charts,
+        charts.len().min(2),
+        600 * charts.len().min(2) as u32,
+        480 * charts.len().div_ceil(2) as u32,
+    )
+}
