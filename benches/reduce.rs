@@ -13,19 +13,37 @@ use enterprise_modal::fe::model_file::model_to_toml;
 use enterprise_modal::reduce::check::{CheckOptions, frequency_study, static_check};
 use enterprise_modal::reduce::{Frame, FrameOptions, Method};
 
+/// CPU time of this process (user + system), s, from /proc (Linux); `None` elsewhere. On a
+/// shared machine the wall time includes waiting for a core; the CPU time does not.
+fn cpu_time_s() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // Fields after the parenthesised command name; utime and stime are fields 14 and 15.
+    let rest = stat.rsplit_once(')')?.1;
+    let fields: Vec<&str> = rest.split_whitespace().collect();
+    let ticks: f64 = fields.get(11)?.parse::<f64>().ok()? + fields.get(12)?.parse::<f64>().ok()?;
+    Some(ticks / 100.0)
+}
+
 fn time<T>(label: &str, runs: usize, mut f: impl FnMut() -> T) -> T {
     let mut times: Vec<Duration> = Vec::with_capacity(runs);
+    let mut cpu: Vec<f64> = Vec::with_capacity(runs);
     let mut last = None;
     for _ in 0..runs {
+        let c = cpu_time_s();
         let t = Instant::now();
         last = Some(f());
         times.push(t.elapsed());
+        if let (Some(a), Some(b)) = (c, cpu_time_s()) {
+            cpu.push(b - a);
+        }
     }
     times.sort();
+    cpu.sort_by(f64::total_cmp);
     println!(
-        "{label:<44} min {:>8.1} ms   median {:>8.1} ms   ({runs} runs)",
+        "{label:<46} wall min {:>7.1} ms  median {:>7.1} ms  | cpu min {:>6.0} ms  ({runs} runs)",
         1e3 * times[0].as_secs_f64(),
-        1e3 * times[runs / 2].as_secs_f64()
+        1e3 * times[runs / 2].as_secs_f64(),
+        1e3 * cpu.first().copied().unwrap_or(f64::NAN)
     );
     last.expect("at least one run")
 }
@@ -51,6 +69,31 @@ fn main() -> enterprise_modal::Result<()> {
         frame.boundary.dof_count(),
         frame.system.equation_count() - frame.boundary.dof_count()
     );
+    // Steps of Craig-Bampton 20, one by one.
+    {
+        use enterprise_modal::reduce::craig_bampton::{CraigBamptonOptions, fixed_interface_modes};
+        use enterprise_modal::reduce::guyan::constraint_modes;
+        use enterprise_modal::reduce::partition::Partition;
+        let k = time("  assemble K, M", runs, || {
+            (frame.system.stiffness(), frame.system.mass())
+        });
+        let (k, m) = k;
+        let p = Partition::new(k.nrows(), &frame.boundary.equations)?;
+        let (kii, kib, mii) = time("  extract K_ii, K_ib, M_ii", runs, || {
+            (
+                p.interior_block(k.as_ref()),
+                p.coupling_block(k.as_ref()),
+                p.interior_block(m.as_ref()),
+            )
+        });
+        let (kii, kib, mii) = (kii?, kib?, mii?);
+        time("  constraint modes (factor K_ii, 132 solves)", runs, || {
+            constraint_modes(&kii, &kib)
+        })?;
+        time("  20 fixed-interface modes (Lanczos)", runs, || {
+            fixed_interface_modes(&kii, &mii, 20, &CraigBamptonOptions::new(20))
+        })?;
+    }
     time("Guyan", runs, || frame.reduce(Method::Guyan))?;
     time("Craig-Bampton, 20 modes", runs, || {
         frame.reduce(Method::CraigBampton { modes: 20 })

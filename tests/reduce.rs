@@ -436,7 +436,12 @@ fn hub_fixed_and_main_beam_supports_attached_after_reduction_are_exact() {
 fn sidecar_and_matrices_round_trip() {
     let model = mini_wheel();
     let frame = Frame::prepare(&model, &FrameOptions::default()).unwrap();
-    let r = frame.reduce(Method::CraigBampton { modes: 7 }).unwrap();
+    let r = frame
+        .reduce(Method::CraigBamptonCoupled {
+            modes: 7,
+            candidates: 30,
+        })
+        .unwrap();
     let reduced = ReducedModel::new(&frame, &r, Some(0.05), Some("mini.toml".into())).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let written = write_reduced_model(dir.path(), &reduced).unwrap();
@@ -477,6 +482,8 @@ fn sidecar_and_matrices_round_trip() {
     assert_eq!(json["supports"][0]["type"], "rigid_coupling");
     assert_eq!(json["supports"][0]["name"], "bearing");
     assert_eq!(json["dofs"][48]["kind"], "modal");
+    assert_eq!(json["fixed_interface_selection"], "interface_coupling");
+    assert_eq!(json["fixed_interface_candidates"], 30);
     assert_eq!(json["excluded_point_masses"].as_array().unwrap().len(), 12);
 }
 

@@ -27,6 +27,15 @@ pub enum MethodArg {
     CraigBampton,
 }
 
+/// Fixed-interface mode selection.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum SelectionArg {
+    /// The lowest-frequency modes (classical Craig-Bampton).
+    Lowest,
+    /// The modes with the largest effective interface mass among the candidates.
+    Coupling,
+}
+
 /// Arguments of `reduce`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -40,6 +49,17 @@ pub struct Args {
     /// Fixed-interface modes kept (Craig-Bampton only) [default: 20].
     #[arg(long)]
     pub modes: Option<usize>,
+
+    /// Which fixed-interface modes to keep: the lowest, or those with the largest effective
+    /// interface mass among the lowest --candidates (better when the lowest interior modes are
+    /// local member modes).
+    #[arg(long, value_enum, default_value = "lowest")]
+    pub mode_selection: SelectionArg,
+
+    /// Candidate pool of --mode-selection coupling: the lowest N fixed-interface modes
+    /// [default: 10 x modes].
+    #[arg(long)]
+    pub candidates: Option<usize>,
 
     /// Boundary nodes: node-set names, node names, remote-point names or node ids, comma
     /// separated [default: interface,remote_points].
@@ -88,14 +108,38 @@ fn method(args: &Args) -> Result<Method> {
             "--modes",
             format!("applies to --method craig-bampton only (got {m} with guyan)"),
         )),
+        (MethodArg::Guyan, _)
+            if args.mode_selection != SelectionArg::Lowest || args.candidates.is_some() =>
+        {
+            Err(Error::parameter(
+                "--mode-selection",
+                "--mode-selection coupling and --candidates apply to --method craig-bampton only",
+            ))
+        }
         (MethodArg::Guyan, _) => Ok(Method::Guyan),
         (MethodArg::CraigBampton, m) => {
             let modes = m.unwrap_or(20);
-            Ok(if modes == 0 {
-                Method::Guyan
-            } else {
-                Method::CraigBampton { modes }
-            })
+            match args.mode_selection {
+                SelectionArg::Lowest => {
+                    if let Some(c) = args.candidates {
+                        return Err(Error::parameter(
+                            "--candidates",
+                            format!("applies to --mode-selection coupling only (got {c})"),
+                        ));
+                    }
+                    Ok(Method::CraigBampton { modes }.with_modes(modes))
+                }
+                SelectionArg::Coupling => {
+                    let candidates = args.candidates.unwrap_or(10 * modes);
+                    if candidates < modes {
+                        return Err(Error::parameter(
+                            "--candidates",
+                            format!("must be at least --modes {modes}, got {candidates}"),
+                        ));
+                    }
+                    Ok(Method::CraigBamptonCoupled { modes, candidates }.with_modes(modes))
+                }
+            }
         }
     }
 }
@@ -154,14 +198,28 @@ pub fn run(args: &Args, ctx: Context) -> Result<()> {
         args.study_modes.iter().copied().max().unwrap_or(0)
     };
     let modes_needed = study_max.max(method.modal_dofs());
-    let t = Instant::now();
-    let full_reduction = frame.reduce(if modes_needed == 0 {
-        Method::Guyan
-    } else {
-        Method::CraigBampton {
+    let pool_method = match method {
+        Method::CraigBamptonCoupled { candidates, .. } => {
+            if modes_needed > candidates {
+                return Err(Error::parameter(
+                    "--study-modes",
+                    format!(
+                        "asks for {modes_needed} modes, more than the --candidates {candidates}"
+                    ),
+                ));
+            }
+            Method::CraigBamptonCoupled {
+                modes: modes_needed,
+                candidates,
+            }
+        }
+        _ => Method::CraigBampton {
             modes: modes_needed,
         }
-    })?;
+        .with_modes(modes_needed),
+    };
+    let t = Instant::now();
+    let full_reduction = frame.reduce(pool_method)?;
     timings.insert(
         format!("reduce_{}_modes", modes_needed),
         t.elapsed().as_secs_f64(),

@@ -23,7 +23,7 @@ use faer::linalg::solvers::Solve;
 use faer::{Mat, Side};
 use serde::Serialize;
 
-use crate::eigen::{LanczosOptions, ModeSet, dense_eigen_matrices, shift_invert_lanczos};
+use crate::eigen::{ModeSet, dense_eigen_matrices, shift_invert_lanczos};
 use crate::error::{Error, Result};
 use crate::fe::{AssemblyOptions, Component, NodeId, System};
 
@@ -130,7 +130,11 @@ fn full_modes(system: &System, count: usize) -> Result<ModeSet> {
     let k = system.stiffness();
     let m = system.mass();
     let count = count.min(system.equation_count());
-    shift_invert_lanczos(k.as_ref(), m.as_ref(), &LanczosOptions::lowest(count)?)
+    shift_invert_lanczos(
+        k.as_ref(),
+        m.as_ref(),
+        &super::lanczos_options(count, None)?,
+    )
 }
 
 fn reduced_entry(

@@ -23,10 +23,31 @@
 //! The fixed-interface modes come from [`crate::eigen::shift_invert_lanczos`] on the sparse
 //! `(K_ii, M_ii)`, with its Sturm-sequence check that no mode was skipped, or from the dense
 //! solver for small interiors.
+//!
+//! # Which fixed-interface modes
+//! The classical choice is the lowest `m`. In a frame made of many slender members the lowest
+//! fixed-interface modes are often *local* member modes (in the Enterprise frame: the flat-bar
+//! diagonals of the 20 booms, 14.5-19.8 Hz, forty of them) that hardly couple to the boundary,
+//! while the interior motion that corrects the global modes (the boom girders bending between
+//! hub and tip, 29.6 Hz, fixed-interface modes 122-124) is much higher. Adding the lowest modes
+//! then improves nothing but local modes. [`CraigBamptonOptions::with_candidates`] instead
+//! computes the lowest `candidates` modes and keeps the `m` with the largest *effective
+//! interface mass*
+//!
+//! ```text
+//! e_k = c_k^T M_G^{-1} c_k,   c_k = M_bi phi_k + Psi^T M_ii phi_k,
+//! ```
+//!
+//! the dimensionless fraction (0 to 1) of the mode's unit modal mass that moves with the
+//! boundary (`c_k` is the boundary-modal block of `M_r`, `M_G` the Guyan mass). Any subset of
+//! fixed-interface modes still gives a Ritz reduction with `K_bm = 0`, so the upper-bound
+//! property holds; the kept modes are ordered by decreasing `e_k`, so truncations are nested
+//! (Kammer & Triller, *Selection of component modes for Craig-Bampton substructure
+//! representations*, J. Vib. Acoust. 118, 1996, rank modes by the same interface coupling).
 
 use faer::sparse::SparseColMat;
 
-use crate::eigen::{LanczosOptions, ModeSet, SparseMatrix, dense_eigen, shift_invert_lanczos};
+use crate::eigen::{ModeSet, SparseMatrix, dense_eigen, shift_invert_lanczos};
 use crate::error::{Error, Result};
 
 use super::guyan::constraint_modes;
@@ -54,6 +75,7 @@ pub enum FixedInterfaceSolver {
 #[derive(Debug, Clone, PartialEq)]
 pub struct CraigBamptonOptions {
     modes: usize,
+    candidates: Option<usize>,
     solver: FixedInterfaceSolver,
     tolerance: f64,
 }
@@ -63,6 +85,7 @@ impl CraigBamptonOptions {
     pub fn new(modes: usize) -> Self {
         Self {
             modes,
+            candidates: None,
             solver: FixedInterfaceSolver::Auto,
             tolerance: crate::eigen::lanczos::DEFAULT_TOLERANCE,
         }
@@ -84,6 +107,33 @@ impl CraigBamptonOptions {
         }
         self.tolerance = tolerance;
         Ok(self)
+    }
+
+    /// Chooses the modes among the lowest `candidates` (`>= modes`) by effective interface
+    /// mass instead of taking the lowest `modes`.
+    pub fn with_candidates(mut self, candidates: usize) -> Result<Self> {
+        if candidates < self.modes {
+            return Err(Error::parameter(
+                "candidates",
+                format!(
+                    "must be at least the {} modes kept, got {candidates}",
+                    self.modes
+                ),
+            ));
+        }
+        self.candidates = Some(candidates);
+        Ok(self)
+    }
+
+    /// Options for `method` (Guyan: no modes).
+    pub fn for_method(method: Method) -> Result<Self> {
+        match method {
+            Method::Guyan => Ok(Self::new(0)),
+            Method::CraigBampton { modes } => Ok(Self::new(modes)),
+            Method::CraigBamptonCoupled { modes, candidates } => {
+                Self::new(modes).with_candidates(candidates)
+            }
+        }
     }
 
     /// Number of fixed-interface modes.
@@ -130,7 +180,7 @@ pub fn fixed_interface_modes(
         }
         take(all, count)
     } else {
-        let lanczos = LanczosOptions::lowest(count)?.with_tolerance(options.tolerance)?;
+        let lanczos = super::lanczos_options(count, Some(options.tolerance))?;
         let modes = shift_invert_lanczos(kii.as_ref(), mii.as_ref(), &lanczos)?;
         if let Some(sturm) = modes.sturm {
             if !sturm.passed() {
@@ -179,7 +229,8 @@ fn take(mut modes: ModeSet, count: usize) -> ModeSet {
 /// Craig-Bampton reduction of `(stiffness, mass)` (symmetric, both triangles stored) onto the
 /// equations `boundary` plus `options.modes()` fixed-interface modes. The rows of the reduced
 /// matrices are the boundary DOFs in the order given, then the modal DOFs in ascending
-/// frequency.
+/// frequency (lowest-mode selection) or in decreasing interface coupling (with
+/// [`CraigBamptonOptions::with_candidates`]).
 pub fn craig_bampton(
     stiffness: SparseMatrix<'_>,
     mass: SparseMatrix<'_>,
@@ -202,18 +253,81 @@ pub fn craig_bampton(
         );
     }
     let mii = partition.interior_block(mass)?;
-    let (modes, notes) = fixed_interface_modes(&kii, &mii, options.modes, options)?;
-    project(
+    let Some(candidates) = options.candidates else {
+        let (modes, notes) = fixed_interface_modes(&kii, &mii, options.modes, options)?;
+        return project(
+            stiffness,
+            mass,
+            &partition,
+            &constraint,
+            Some(&modes),
+            Method::CraigBampton {
+                modes: options.modes,
+            },
+            notes,
+        );
+    };
+    let (pool, mut notes) = fixed_interface_modes(&kii, &mii, candidates, options)?;
+    let all = project(
         stiffness,
         mass,
         &partition,
         &constraint,
-        Some(&modes),
-        Method::CraigBampton {
+        Some(&pool),
+        Method::CraigBampton { modes: candidates },
+        Vec::new(),
+    )?;
+    let coupling = interface_coupling(&all)?;
+    let mut order: Vec<usize> = (0..candidates).collect();
+    order.sort_by(|&a, &b| coupling[b].total_cmp(&coupling[a]).then(a.cmp(&b)));
+    order.truncate(options.modes);
+    let kept: f64 = order.iter().map(|&k| coupling[k]).sum();
+    let total: f64 = coupling.iter().sum();
+    notes.push(format!(
+        "{} of the lowest {candidates} fixed-interface modes ({:.2}-{:.2} Hz) kept by effective \
+         interface mass: {:.1} % of the candidates' total",
+        options.modes,
+        hz(pool.eigenvalues[0]),
+        hz(pool.eigenvalues[candidates - 1]),
+        if total > 0.0 {
+            100.0 * kept / total
+        } else {
+            0.0
+        }
+    ));
+    let mut reduction = all.select_modes(
+        &order,
+        Method::CraigBamptonCoupled {
             modes: options.modes,
+            candidates,
         },
-        notes,
-    )
+    );
+    reduction.diagnostics.notes = notes;
+    Ok(reduction)
+}
+
+fn hz(lambda: f64) -> f64 {
+    lambda.max(0.0).sqrt() / (2.0 * std::f64::consts::PI)
+}
+
+/// Effective interface mass `e_k = c_k^T M_G^{-1} c_k` of every modal DOF of `reduction`
+/// (dimensionless, in `[0, 1)` for mass-normalised modes; see the module documentation).
+pub fn interface_coupling(reduction: &Reduction) -> Result<Vec<f64>> {
+    use faer::linalg::solvers::Solve;
+    let nb = reduction.boundary_dofs();
+    let nm = reduction.modal_dofs();
+    let guyan_mass = reduction.mass.submatrix(0, 0, nb, nb).to_owned();
+    let llt = guyan_mass.llt(faer::Side::Lower).map_err(|e| {
+        Error::analysis(format!(
+            "the Guyan mass matrix is not positive definite ({e:?}): some boundary DOF has no \
+             mass"
+        ))
+    })?;
+    let c = reduction.mass.submatrix(0, nb, nb, nm).to_owned();
+    let x = llt.solve(&c);
+    Ok((0..nm)
+        .map(|k| (0..nb).map(|i| c[(i, k)] * x[(i, k)]).sum())
+        .collect())
 }
 
 #[cfg(test)]
@@ -295,6 +409,56 @@ mod tests {
         {
             assert!((a - b).abs() < 1e-10 * a, "{a} vs {b}");
         }
+    }
+
+    #[test]
+    fn coupling_selection_keeps_the_most_coupled_modes_in_decreasing_order() {
+        let (k, m) = chain(40);
+        let boundary = [0, 39];
+        let all = craig_bampton(
+            k.as_ref(),
+            m.as_ref(),
+            &boundary,
+            &CraigBamptonOptions::new(12),
+        )
+        .unwrap();
+        let coupling = interface_coupling(&all).unwrap();
+        assert!(
+            coupling.iter().all(|e| (0.0..1.0).contains(e)),
+            "{coupling:?}"
+        );
+        let options = CraigBamptonOptions::new(4).with_candidates(12).unwrap();
+        let picked = craig_bampton(k.as_ref(), m.as_ref(), &boundary, &options).unwrap();
+        assert_eq!(
+            picked.method,
+            Method::CraigBamptonCoupled {
+                modes: 4,
+                candidates: 12
+            }
+        );
+        let mine = interface_coupling(&picked).unwrap();
+        assert!(mine.windows(2).all(|w| w[0] >= w[1]), "{mine:?}");
+        let mut sorted = coupling.clone();
+        sorted.sort_by(|a, b| b.total_cmp(a));
+        for (a, b) in mine.iter().zip(&sorted) {
+            assert!((a - b).abs() < 1e-12, "{a} vs {b}");
+        }
+        // Each kept mode is one of the candidates, with its eigenvalue.
+        for l in &picked.fixed_interface_eigenvalues {
+            assert!(
+                all.fixed_interface_eigenvalues
+                    .iter()
+                    .any(|x| (x - l).abs() < 1e-9 * l)
+            );
+        }
+        assert!(
+            picked
+                .diagnostics
+                .notes
+                .iter()
+                .any(|n| n.contains("interface mass"))
+        );
+        assert!(CraigBamptonOptions::new(5).with_candidates(4).is_err());
     }
 
     #[test]

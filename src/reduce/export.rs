@@ -117,6 +117,12 @@ pub struct Sidecar {
     pub method: String,
     /// Fixed-interface modes kept.
     pub fixed_interface_modes: usize,
+    /// How they were chosen: `none` (Guyan), `lowest`, or `interface_coupling` (largest
+    /// effective interface mass among the lowest `fixed_interface_candidates`; the modal rows
+    /// are then in decreasing coupling, not in ascending frequency).
+    pub fixed_interface_selection: String,
+    /// Candidate pool of the `interface_coupling` selection.
+    pub fixed_interface_candidates: Option<usize>,
     /// Matrix size.
     pub dimension: usize,
     /// Boundary DOFs (the first rows).
@@ -194,6 +200,11 @@ impl ReducedModel {
             ),
             method: self.method.name().into(),
             fixed_interface_modes: self.modal_dofs(),
+            fixed_interface_selection: self.method.selection().into(),
+            fixed_interface_candidates: match self.method {
+                Method::CraigBamptonCoupled { candidates, .. } => Some(candidates),
+                _ => None,
+            },
             dimension: self.dim(),
             boundary_dof_count: nb,
             modal_dof_count: self.modal_dofs(),
@@ -254,13 +265,25 @@ impl ReducedModel {
                 sidecar.fixed_interface_frequencies_hz.len()
             )));
         }
-        let method = match (sidecar.method.as_str(), sidecar.modal_dof_count) {
-            ("guyan", 0) => Method::Guyan,
-            ("craig-bampton", m) => Method::CraigBampton { modes: m },
-            (other, m) => {
+        let method = match (
+            sidecar.method.as_str(),
+            sidecar.fixed_interface_selection.as_str(),
+            sidecar.modal_dof_count,
+            sidecar.fixed_interface_candidates,
+        ) {
+            ("guyan", "none", 0, None) => Method::Guyan,
+            ("craig-bampton", "lowest", m, None) if m > 0 => Method::CraigBampton { modes: m },
+            ("craig-bampton", "interface_coupling", m, Some(c)) if m > 0 && c >= m => {
+                Method::CraigBamptonCoupled {
+                    modes: m,
+                    candidates: c,
+                }
+            }
+            (method, selection, m, c) => {
                 return Err(bad(format!(
-                    "method `{other}` with {m} modal DOFs: expected guyan (0 modes) or \
-                     craig-bampton"
+                    "method `{method}` with selection `{selection}`, {m} modal DOFs and \
+                     candidates {c:?}: expected guyan / none / 0 modes, craig-bampton / lowest, \
+                     or craig-bampton / interface_coupling with candidates >= modes"
                 )));
             }
         };

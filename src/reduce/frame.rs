@@ -135,7 +135,7 @@ impl Frame {
             k.as_ref(),
             m.as_ref(),
             &self.boundary.equations,
-            &CraigBamptonOptions::new(method.modal_dofs()),
+            &CraigBamptonOptions::for_method(method)?,
         )
     }
 

@@ -40,7 +40,9 @@ pub mod reduced_model;
 pub mod supports;
 
 pub use boundary::{Boundary, BoundaryDof, BoundaryNode, DEFAULT_BOUNDARY};
-pub use craig_bampton::{CraigBamptonOptions, FixedInterfaceSolver, craig_bampton};
+pub use craig_bampton::{
+    CraigBamptonOptions, FixedInterfaceSolver, craig_bampton, interface_coupling,
+};
 pub use frame::{Frame, FrameOptions};
 pub use guyan::guyan;
 pub use reduced_model::ReducedModel;
@@ -51,7 +53,20 @@ use faer::linalg::matmul::matmul;
 use faer::{Accum, Par};
 use serde::{Deserialize, Serialize};
 
+use crate::eigen::LanczosOptions;
 use crate::error::{Error, Result};
+
+/// Lanczos options for the `count` lowest modes with a basis of `6 count` vectors (at least
+/// 32). The eigen module's default basis (`2 count + 8`) restarted without converging 20
+/// modes of the bare Enterprise frame (hub fixed, 5.4-19.4 Hz, many near-degenerate cyclic
+/// pairs) within its 1000 block steps; a basis of 120 converges them in about 100 steps.
+pub(crate) fn lanczos_options(count: usize, tolerance: Option<f64>) -> Result<LanczosOptions> {
+    let options = LanczosOptions::lowest(count)?.with_basis_size((6 * count).max(32))?;
+    match tolerance {
+        Some(t) => options.with_tolerance(t),
+        None => Ok(options),
+    }
+}
 
 /// The reduction method.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -59,10 +74,19 @@ use crate::error::{Error, Result};
 pub enum Method {
     /// Static condensation only (the paper's choice).
     Guyan,
-    /// Craig-Bampton with `modes` fixed-interface modes.
+    /// Craig-Bampton with the `modes` lowest fixed-interface modes.
     CraigBampton {
         /// Number of fixed-interface modes.
         modes: usize,
+    },
+    /// Craig-Bampton with the `modes` fixed-interface modes, out of the lowest `candidates`,
+    /// that couple most strongly to the boundary (largest effective interface mass, see
+    /// [`craig_bampton`](mod@craig_bampton)).
+    CraigBamptonCoupled {
+        /// Number of fixed-interface modes kept.
+        modes: usize,
+        /// Number of lowest fixed-interface modes they are chosen from.
+        candidates: usize,
     },
 }
 
@@ -71,7 +95,7 @@ impl Method {
     pub fn modal_dofs(self) -> usize {
         match self {
             Self::Guyan => 0,
-            Self::CraigBampton { modes } => modes,
+            Self::CraigBampton { modes } | Self::CraigBamptonCoupled { modes, .. } => modes,
         }
     }
 
@@ -79,15 +103,41 @@ impl Method {
     pub fn name(self) -> &'static str {
         match self {
             Self::Guyan => "guyan",
-            Self::CraigBampton { .. } => "craig-bampton",
+            Self::CraigBampton { .. } | Self::CraigBamptonCoupled { .. } => "craig-bampton",
         }
     }
 
-    /// Human label: `Guyan` or `Craig-Bampton (20 modes)`.
+    /// How the fixed-interface modes were chosen: `none`, `lowest` or
+    /// `interface_coupling`.
+    pub fn selection(self) -> &'static str {
+        match self {
+            Self::Guyan => "none",
+            Self::CraigBampton { .. } => "lowest",
+            Self::CraigBamptonCoupled { .. } => "interface_coupling",
+        }
+    }
+
+    /// The same method with `modes` fixed-interface modes (0 gives Guyan).
+    pub fn with_modes(self, modes: usize) -> Self {
+        match (self, modes) {
+            (_, 0) => Self::Guyan,
+            (Self::CraigBamptonCoupled { candidates, .. }, m) => Self::CraigBamptonCoupled {
+                modes: m,
+                candidates,
+            },
+            (_, m) => Self::CraigBampton { modes: m },
+        }
+    }
+
+    /// Human label: `Guyan`, `Craig-Bampton (20 modes)` or `Craig-Bampton (20 of 200 modes
+    /// by interface coupling)`.
     pub fn label(self) -> String {
         match self {
             Self::Guyan => "Guyan".into(),
             Self::CraigBampton { modes } => format!("Craig-Bampton ({modes} modes)"),
+            Self::CraigBamptonCoupled { modes, candidates } => {
+                format!("Craig-Bampton ({modes} of {candidates} modes by interface coupling)")
+            }
         }
     }
 }
@@ -151,9 +201,11 @@ impl Reduction {
             .collect()
     }
 
-    /// The same reduction with only the lowest `modes` fixed-interface modes (the leading
+    /// The same reduction with only the first `modes` fixed-interface modes (the leading
     /// principal blocks of `K_r`, `M_r` and the first columns of `T`: exactly the
-    /// Craig-Bampton reduction with `modes` modes; `0` gives Guyan).
+    /// Craig-Bampton reduction with those modes; `0` gives Guyan). The modal columns are in
+    /// priority order (ascending frequency, or descending interface coupling), so the
+    /// truncations are nested.
     pub fn truncated(&self, modes: usize) -> Result<Self> {
         if modes > self.modal_dofs() {
             return Err(Error::parameter(
@@ -164,20 +216,29 @@ impl Reduction {
                 ),
             ));
         }
-        let r = self.boundary_dofs() + modes;
-        Ok(Self {
-            method: if modes == 0 {
-                Method::Guyan
-            } else {
-                Method::CraigBampton { modes }
-            },
+        let keep: Vec<usize> = (0..modes).collect();
+        Ok(self.select_modes(&keep, self.method.with_modes(modes)))
+    }
+
+    /// The reduction with the modal columns `keep` (indices among the modal DOFs, in the
+    /// order given).
+    pub(crate) fn select_modes(&self, keep: &[usize], method: Method) -> Self {
+        let nb = self.boundary_dofs();
+        let columns: Vec<usize> = (0..nb).chain(keep.iter().map(|k| nb + k)).collect();
+        let r = columns.len();
+        let n = self.transformation.nrows();
+        Self {
+            method,
             boundary_equations: self.boundary_equations.clone(),
-            transformation: self.transformation.subcols(0, r).to_owned(),
-            stiffness: self.stiffness.submatrix(0, 0, r, r).to_owned(),
-            mass: self.mass.submatrix(0, 0, r, r).to_owned(),
-            fixed_interface_eigenvalues: self.fixed_interface_eigenvalues[..modes].to_vec(),
+            transformation: Mat::from_fn(n, r, |i, j| self.transformation[(i, columns[j])]),
+            stiffness: Mat::from_fn(r, r, |i, j| self.stiffness[(columns[i], columns[j])]),
+            mass: Mat::from_fn(r, r, |i, j| self.mass[(columns[i], columns[j])]),
+            fixed_interface_eigenvalues: keep
+                .iter()
+                .map(|&k| self.fixed_interface_eigenvalues[k])
+                .collect(),
             diagnostics: self.diagnostics.clone(),
-        })
+        }
     }
 
     /// The consistently reduced load `T^T f` for a load `f` on the source system's equations.

@@ -160,6 +160,7 @@ fn method_short(m: Method) -> String {
     match m {
         Method::Guyan => "Guyan".into(),
         Method::CraigBampton { modes } => format!("CB {modes}"),
+        Method::CraigBamptonCoupled { modes, .. } => format!("CBc {modes}"),
     }
 }
 
@@ -167,6 +168,7 @@ fn method_key(m: Method) -> String {
     match m {
         Method::Guyan => "guyan".into(),
         Method::CraigBampton { modes } => format!("cb{modes}"),
+        Method::CraigBamptonCoupled { modes, .. } => format!("cbc{modes}"),
     }
 }
 
