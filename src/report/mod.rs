@@ -1,7 +1,9 @@
 //! Reports: SVG figures (plotters) and machine-readable results (JSON, CSV), always written
 //! atomically.
 
+pub mod fe;
 pub mod matrix_market;
 pub mod output;
 pub mod plot;
 pub mod reduce;
+pub mod ride;
