@@ -197,7 +197,14 @@ pub fn frequency_study(
     let full = full_modes(&frame.system, 6 + options.compare_modes)?;
     cases.push(case(
         "free",
-        "free-floating frame (supports and gondola masses left out)".into(),
+        if frame.excluded_groups.is_empty() {
+            "free-floating structure".to_string()
+        } else {
+            format!(
+                "free-floating structure, groups left out: {}",
+                frame.excluded_groups.join(", ")
+            )
+        },
         frame.system.equation_count(),
         &full,
         options.compare_modes,
@@ -360,19 +367,19 @@ pub fn static_check(
     let reduced = ReducedModel::new(frame, reduction, None, None)?;
     let supported = reduced.with_fixed_nodes(fixed_nodes)?;
     let mut loads = vec![(
-        "self_weight",
-        "frame self-weight".to_string(),
+        "gravity",
+        "gravity on the reduced structure".to_string(),
         frame.gravity_load(false)?,
     )];
     if !frame.excluded_masses.is_empty() {
         loads.push((
-            "with_excluded_masses",
+            "gravity_with_left_out_masses",
             format!(
-                "frame self-weight plus the weight of the {} excluded point masses ({:.1} kg, \
-                 groups {})",
+                "gravity on the reduced structure plus the weight of the {} left-out point \
+                 masses ({:.1} kg, groups {})",
                 frame.excluded_masses.len(),
                 frame.excluded_mass_kg(),
-                frame.excluded_groups.join(", ")
+                mass_groups(frame).join(", ")
             ),
             frame.gravity_load(true)?,
         ));
@@ -398,6 +405,17 @@ pub fn static_check(
         ));
     }
     Ok(out)
+}
+
+fn mass_groups(frame: &Frame) -> Vec<String> {
+    let mut groups: Vec<String> = frame
+        .excluded_masses
+        .iter()
+        .filter_map(|m| m.group.clone())
+        .collect();
+    groups.sort();
+    groups.dedup();
+    groups
 }
 
 /// Restricts a load on `free`'s equations to `supported`'s (matched by node and component).

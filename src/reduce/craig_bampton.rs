@@ -281,19 +281,11 @@ pub fn craig_bampton(
     let mut order: Vec<usize> = (0..candidates).collect();
     order.sort_by(|&a, &b| coupling[b].total_cmp(&coupling[a]).then(a.cmp(&b)));
     order.truncate(options.modes);
-    let kept: f64 = order.iter().map(|&k| coupling[k]).sum();
-    let total: f64 = coupling.iter().sum();
     notes.push(format!(
-        "{} of the lowest {candidates} fixed-interface modes ({:.2}-{:.2} Hz) kept by effective \
-         interface mass: {:.1} % of the candidates' total",
-        options.modes,
+        "fixed-interface modes chosen by effective interface mass from the lowest {candidates} \
+         ({:.2}-{:.2} Hz); modal rows in decreasing coupling",
         hz(pool.eigenvalues[0]),
         hz(pool.eigenvalues[candidates - 1]),
-        if total > 0.0 {
-            100.0 * kept / total
-        } else {
-            0.0
-        }
     ));
     let mut reduction = all.select_modes(
         &order,

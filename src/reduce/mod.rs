@@ -57,11 +57,13 @@ use crate::eigen::LanczosOptions;
 use crate::error::{Error, Result};
 
 /// Lanczos options for the `count` lowest modes with a basis of `6 count` vectors (at least
-/// 32). The eigen module's default basis (`2 count + 8`) restarted without converging 20
-/// modes of the bare Enterprise frame (hub fixed, 5.4-19.4 Hz, many near-degenerate cyclic
-/// pairs) within its 1000 block steps; a basis of 120 converges them in about 100 steps.
+/// 32; for many modes `2 count + 200`, to bound the memory). The eigen module's default basis
+/// (`2 count + 8`) restarted without converging 20 modes of the bare Enterprise frame (hub
+/// fixed, 5.4-19.4 Hz, clusters of nearly equal local member modes) within its 1000 block
+/// steps; a basis of 120 converges them in about 100 steps.
 pub(crate) fn lanczos_options(count: usize, tolerance: Option<f64>) -> Result<LanczosOptions> {
-    let options = LanczosOptions::lowest(count)?.with_basis_size((6 * count).max(32))?;
+    let basis = (6 * count).min(2 * count + 200).max(32);
+    let options = LanczosOptions::lowest(count)?.with_basis_size(basis)?;
     match tolerance {
         Some(t) => options.with_tolerance(t),
         None => Ok(options),
