@@ -6,5 +6,6 @@ pub mod identify;
 pub mod matrix_market;
 pub mod output;
 pub mod plot;
+pub mod reduce;
 pub mod ride;
 pub mod update;
