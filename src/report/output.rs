@@ -11,6 +11,11 @@ use serde::Serialize;
 use crate::error::{Error, Result};
 
 /// Writes `bytes` to `path` atomically (temporary file in the same directory, then rename).
+///
+/// A reader sees either the old file or the complete new one, never a partial write: the
+/// rename is atomic on POSIX file systems. The data is not forced to disk (`fsync`): that costs
+/// about 10 ms per file, more than a whole `identify` run, and protects only against a power
+/// failure, after which a report is simply regenerated.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     let dir = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
@@ -27,7 +32,6 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     let result = (|| {
         let mut f = std::fs::File::create(&tmp)?;
         f.write_all(bytes)?;
-        f.sync_all()?;
         std::fs::rename(&tmp, path)
     })();
     if let Err(source) = result {
