@@ -876,7 +876,7 @@ impl FrameGeometry {
             let (charts, legend) = root.split_vertically(600);
             legend
                 .draw(&Text::new(
-                    "grey: undeformed; blue: beams; red: hinged bars; dots: interface points",
+                    "grey: undeformed; blue: beams; red: hinged bars; dots: interface points, coloured by the displacement normal to the view (red +, blue -, size ~ magnitude) when it matters",
                     (70, 8),
                     ("sans-serif", TICK_FONT_PX),
                 ))
@@ -894,6 +894,7 @@ impl FrameGeometry {
                 (cy - half, cy + half),
                 (0, 1),
                 &deformed,
+                displacement,
             )?;
             // Side view: the z range is widened to show the deflection.
             let zlo = deformed.iter().map(|x| x[2]).fold(lo[2], f64::min);
@@ -907,6 +908,7 @@ impl FrameGeometry {
                 (zlo - zpad, zhi + zpad),
                 (0, 2),
                 &deformed,
+                displacement,
             )?;
             root.present().map_err(draw_error)?;
         }
@@ -923,6 +925,7 @@ impl FrameGeometry {
         yr: (f64, f64),
         axes: (usize, usize),
         deformed: &[[f64; 3]],
+        displacement: &[[f64; 6]],
     ) -> Result<()> {
         let mut chart = ChartBuilder::on(area)
             .caption(caption, ("sans-serif", LABEL_FONT_PX))
@@ -962,16 +965,40 @@ impl FrameGeometry {
                     .map_err(draw_error)?;
             }
         }
+        // The view hides the displacement normal to it (an out-of-plane mode looks undeformed
+        // in plan), so the interface points show it: red along +normal, blue along -normal,
+        // the dot's area growing with the share of the largest normal displacement.
+        let normal = 3 - a - b;
+        let max_normal = self
+            .marks
+            .iter()
+            .map(|&i| displacement[i][normal].abs())
+            .fold(0.0, f64::max);
+        let max_u = displacement
+            .iter()
+            .map(|d| (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt())
+            .fold(0.0, f64::max);
+        let shows_normal = max_u > 0.0 && max_normal > 0.05 * max_u;
         chart
-            .draw_series(
-                self.marks.iter().map(|&i| {
-                    Circle::new((deformed[i][a], deformed[i][b]), 3, palette(3).filled())
-                }),
-            )
+            .draw_series(self.marks.iter().map(|&i| {
+                let (radius, colour) = if shows_normal {
+                    let share = displacement[i][normal] / max_normal;
+                    let colour = if share >= 0.0 { RED_UP } else { BLUE_DOWN };
+                    ((2.0 + 5.0 * share.abs().sqrt()).round() as i32, colour)
+                } else {
+                    (3, palette(3))
+                };
+                Circle::new((deformed[i][a], deformed[i][b]), radius, colour.filled())
+            }))
             .map_err(draw_error)?;
         Ok(())
     }
 }
+
+/// Colour of an interface point moving along +normal to a view.
+const RED_UP: RGBColor = RGBColor(214, 39, 40);
+/// Colour of an interface point moving along -normal to a view.
+const BLUE_DOWN: RGBColor = RGBColor(31, 119, 180);
 
 /// Decomposes the graph of `edges` on `n` nodes into trails (walks that use each edge once),
 /// starting from odd-degree nodes so that their number stays near the minimum.
