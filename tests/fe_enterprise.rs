@@ -190,6 +190,67 @@ fn main_beam_springs_split_the_one_nodal_diameter_pair() {
     assert_eq!(dk.val().iter().filter(|v| **v != 0.0).count(), 1);
 }
 
+/// The parked wheel's rest under the tip of boom 0 breaks the cyclic symmetry at the rim: by
+/// the mirror symmetry y -> -y that remains, modes antisymmetric about the arm's axis x
+/// (sin n theta, a node at the rest) keep their hub-only frequency exactly, their symmetric
+/// partners (cos n theta) are stiffened. So the rest splits the n = 2 pair, more the stiffer it
+/// is, and saturates when it becomes rigid.
+#[test]
+fn arm_rest_splits_the_saddle_pair_and_saturates() {
+    let sprung = |config: &EnterpriseConfig| {
+        let mut model = generate(config).unwrap();
+        model
+            .set_parameter(names::MAIN_BEAM_TORSION, 2.0e7)
+            .unwrap();
+        model
+            .set_parameter(names::MAIN_BEAM_BENDING, 5.0e7)
+            .unwrap();
+        let s = System::build(&model, &AssemblyOptions::default()).unwrap();
+        let modes = lanczos(&s, 8);
+        let k = kinds(&model, &s, &modes);
+        let f = modes.frequencies_hz();
+        let pick = |n: usize| -> Vec<f64> {
+            (0..8)
+                .filter(|&j| k[j] == (ModeKind::Bending, n))
+                .map(|j| f[j])
+                .collect()
+        };
+        (pick(1), pick(2), model)
+    };
+    let (n1_free, n2_free, _) = sprung(&coarse());
+    assert_eq!(n2_free.len(), 2);
+    assert!(rel(n2_free[1], n2_free[0]) < 1e-8, "{n2_free:?}");
+    let mut splits = Vec::new();
+    for k in [1.0e5, 1.0e6, 1.0e7, f64::INFINITY] {
+        let (n1, n2, model) = sprung(&EnterpriseConfig {
+            arm_rest_booms: vec![0],
+            arm_rest_stiffness_n_m: k,
+            ..coarse()
+        });
+        assert_eq!(model.springs.len(), 2);
+        assert_eq!(n2.len(), 2, "k = {k}: {n2:?}");
+        // The antisymmetric saddle mode has a node at the rest: unchanged.
+        assert!(
+            rel(n2[0], n2_free[0]) < 1e-7,
+            "k = {k}: {n2:?} vs {n2_free:?}"
+        );
+        assert!(n2[1] > n2[0]);
+        // Rocking about x (main-beam torsion) has a node line through the rest: unchanged;
+        // rocking about y lifts boom 0: stiffened.
+        assert!(
+            rel(n1[0], n1_free[0]) < 1e-7,
+            "k = {k}: {n1:?} vs {n1_free:?}"
+        );
+        assert!(n1[1] > n1_free[1]);
+        splits.push(n2[1] / n2[0] - 1.0);
+    }
+    println!("n = 2 split against the rest stiffness 1e5, 1e6, 1e7, inf N/m: {splits:?}");
+    assert!(splits.windows(2).all(|w| w[1] > w[0]), "{splits:?}");
+    // Saturation: from 1e7 N/m to rigid the split grows by less than a tenth.
+    assert!(splits[3] < 1.1 * splits[2], "{splits:?}");
+    assert!(splits[0] > 1e-3, "{splits:?}");
+}
+
 /// A free drive (zero stiffness about the axis) turns the torsion mode into a rigid rotation;
 /// without the bearing the frame floats freely with exactly six zero modes.
 #[test]

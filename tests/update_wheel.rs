@@ -45,28 +45,32 @@ fn shipped_job_converges_from_every_start() {
             assert!((got / f - 1.0).abs() < 1e-3, "run {i} target {t}: {got} Hz");
         }
     }
-    // Torsion is the softer spring (the expected shapes rule out the mirror solution).
-    assert!(out.parameters[0].final_value < out.parameters[1].final_value);
-    // The saddle pair: the symmetric model keeps it degenerate, so the best it can do is one
-    // frequency between 4.0 and 4.35 Hz, and the report must say the split is unreachable.
+    // The softer rocking (1.6 Hz) is about the arm's axis x, as the expected shapes say (not
+    // the mirror solution); the rest under boom 0 stiffens only the rocking about y.
+    assert!(
+        out.targets[0].after.mac.unwrap() > 0.99,
+        "{:?}",
+        out.targets[0]
+    );
+    assert!(
+        out.targets[1].after.mac.unwrap() > 0.9,
+        "{:?}",
+        out.targets[1]
+    );
+    // The saddle pair: the arm rest splits it; both within 3 % of 4.0 / 4.35 Hz.
     let f3 = out.targets[2].after.frequency_hz.unwrap();
     let f4 = out.targets[3].after.frequency_hz.unwrap();
-    assert!((f3 / f4 - 1.0).abs() < 1e-6, "{f3} {f4}");
-    assert!(f3 > 4.0 && f3 < 4.35, "{f3}");
-    let d = &out.degenerate_pairings;
-    assert_eq!(d.len(), 1, "{d:?}");
-    assert_eq!(d[0].targets, vec![2, 3]);
-    assert!(!d[0].splittable);
+    for (f, t) in [(f3, 4.0), (f4, 4.35)] {
+        assert!((f / t - 1.0).abs() < 0.03, "{f3} {f4}");
+    }
+    assert!(f4 / f3 - 1.0 > 0.03, "{f3} {f4}");
+    assert_ne!(out.targets[2].after.mode, out.targets[3].after.mode);
     assert!(
-        d[0].split_sensitivity.iter().all(|s| s.abs() < 1e-6),
+        out.degenerate_pairings.is_empty(),
         "{:?}",
-        d[0].split_sensitivity
+        out.degenerate_pairings
     );
-    assert!(
-        out.warnings.iter().any(|w| w.contains("not reachable")),
-        "{:?}",
-        out.warnings
-    );
+    assert!(out.warnings.is_empty(), "{:?}", out.warnings);
     assert!(out.identifiability_final.is_identifiable());
     for (i, run) in out.runs.iter().enumerate() {
         println!(
@@ -84,9 +88,60 @@ fn shipped_job_converges_from_every_start() {
         "singular values {:?}, condition {:.3}",
         out.identifiability_final.singular_values, out.identifiability_final.condition_number
     );
-    println!("split sensitivity {:?}", d[0].split_sensitivity);
-    println!("mean sensitivity {:?}", d[0].mean_sensitivity);
     println!("total {:.2} s, {} solves", out.wall_time_s, out.evaluations);
+}
+
+/// The evidence for the rest: the same job on the hub-only support (the generator's default,
+/// cyclically symmetric) keeps the saddle pair degenerate. No tuned parameter splits it (split
+/// sensitivity zero) and the report says the split is not reachable.
+#[test]
+#[ignore = "heavy: run with --release -- --ignored"]
+fn hub_only_support_cannot_split_the_saddle_pair() {
+    let text = std::fs::read_to_string(JOB).unwrap();
+    let line = text
+        .lines()
+        .find(|l| l.starts_with("generator = "))
+        .unwrap();
+    let text = text.replace(line, "generator = {}");
+    let mut job = parse_job(&text, Path::new(JOB)).unwrap();
+    job.starts.clear();
+    // Start near the hub-only optimum (found from three starts before the rest existed).
+    for (p, v) in job.parameters.iter_mut().zip([1.72e7, 3.86e7, 0.83]) {
+        p.start = v;
+    }
+    let out = run_job(&job, Box::new(|_| {})).unwrap();
+    assert!(out.runs[0].converged, "{}", out.runs[0].reason);
+    for (t, f) in [(0, 1.6), (1, 2.2)] {
+        let got = out.targets[t].after.frequency_hz.unwrap();
+        assert!((got / f - 1.0).abs() < 1e-3, "target {t}: {got} Hz");
+    }
+    let f3 = out.targets[2].after.frequency_hz.unwrap();
+    let f4 = out.targets[3].after.frequency_hz.unwrap();
+    assert!((f3 / f4 - 1.0).abs() < 1e-6, "{f3} {f4}");
+    assert!(f3 > 4.0 && f3 < 4.35, "{f3}");
+    // Best possible without a split: both errors about 4 %, outside the 3 %.
+    assert!((f3 / 4.0 - 1.0).abs() > 0.03 && (f4 / 4.35 - 1.0).abs() > 0.03);
+    let d = &out.degenerate_pairings;
+    assert_eq!(d.len(), 1, "{d:?}");
+    assert_eq!(d[0].targets, vec![2, 3]);
+    assert!(!d[0].splittable);
+    assert!(
+        d[0].split_sensitivity.iter().all(|s| s.abs() < 1e-6),
+        "{:?}",
+        d[0].split_sensitivity
+    );
+    assert!(
+        out.warnings.iter().any(|w| w.contains("not reachable")),
+        "{:?}",
+        out.warnings
+    );
+    println!(
+        "hub only: {:?} -> f {:?}, split sensitivity {:?}, {:.2} s",
+        out.runs[0].final_values,
+        out.runs[0].final_frequencies_hz,
+        d[0].split_sensitivity,
+        out.wall_time_s
+    );
 }
 
 fn sensor_specs() -> Vec<SensorSpec> {

@@ -67,7 +67,7 @@ pub struct Args {
     pub boundary: Vec<String>,
 
     /// Model groups left out of the reduction (supports and masses the simulator models
-    /// itself), comma separated [default: bearing,gondolas, those the model has]. Give
+    /// itself), comma separated [default: bearing,gondolas,arm_rest, those the model has]. Give
     /// `--exclude-groups bearing` to keep the gondola masses lumped in the frame.
     #[arg(long, value_delimiter = ',')]
     pub exclude_groups: Option<Vec<String>>,

@@ -27,7 +27,12 @@
 //! - both remote points are rigidly coupled to `main_beam_end` at the bearing centre, which is
 //!   tied to ground by springs (group `bearing`): translations rigid, rotation about x (the
 //!   lifting arm's axis: main-beam torsion), about y (main-beam bending) and about z (the drive)
-//!   set by named parameters, rigid by default (the paper's hub-fixed case).
+//!   set by named parameters, rigid by default (the paper's hub-fixed case);
+//! - optionally (`arm_rest_booms`, off by default) the parked wheel's rest on the lifting arm:
+//!   a vertical spring to ground at a lower-chord panel point of the booms above the arm
+//!   (group `arm_rest`, stiffness parameter `arm_rest_stiffness_n_m`). It is the only
+//!   feature here that breaks the 20-fold symmetry at the rim, and so the only one that can
+//!   split the n >= 2 pairs (a hub support only reaches n = 0 and n = 1 deflections).
 
 use serde::{Deserialize, Serialize};
 
@@ -57,6 +62,9 @@ pub mod names {
     pub const BRACING_STIFFNESS: &str = "bracing_stiffness_scale";
     /// Mass (density) scale of all frame members.
     pub const FRAME_MASS: &str = "frame_mass_scale";
+    /// Vertical stiffness of each contact of the parked wheel on the lifting arm's rest, N/m
+    /// (only with `arm_rest_booms`).
+    pub const ARM_REST_STIFFNESS: &str = "arm_rest_stiffness_n_m";
 }
 
 /// Group names the generator uses.
@@ -79,6 +87,8 @@ pub mod groups {
     pub const GONDOLAS: &str = "gondolas";
     /// The bearing: coupling of the remote points to the main beam and its springs.
     pub const BEARING: &str = "bearing";
+    /// The vertical springs of the parked wheel's rest on the lifting arm.
+    pub const ARM_REST: &str = "arm_rest";
 }
 
 /// Geometry and options of the generated wheel. All lengths in metres.
@@ -114,6 +124,38 @@ pub struct EnterpriseConfig {
     pub gondola_mass_kg: f64,
     /// Beam theory of the welded members.
     pub beam_theory: BeamTheory,
+    /// Booms (0-based; boom k lies at 360 k / booms degrees from x, the lifting arm's
+    /// direction) whose lower chord rests on the parked lifting arm through a vertical spring
+    /// to ground. Empty (the default): no rest, the hub-only support of the paper's FE model.
+    pub arm_rest_booms: Vec<usize>,
+    /// Lower-chord panel point (1..=panels, `panels` = the boom tip) where the rest touches.
+    pub arm_rest_panel_point: usize,
+    /// Initial value of the parameter `arm_rest_stiffness_n_m`: vertical stiffness of each
+    /// rest contact, N/m (> 0; `inf` = a rigid rest, which an update cannot tune).
+    pub arm_rest_stiffness_n_m: f64,
+}
+
+impl EnterpriseConfig {
+    /// The names of all configuration fields (the keys of a generator TOML table).
+    pub const FIELDS: &'static [&'static str] = &[
+        "booms",
+        "interface_radius_m",
+        "hub_radius_m",
+        "hub_depth_m",
+        "tip_depth_m",
+        "panels",
+        "lower_rings",
+        "upper_rings",
+        "lower_bracing_panels",
+        "upper_bracing_panels",
+        "mesh",
+        "gondolas",
+        "gondola_mass_kg",
+        "beam_theory",
+        "arm_rest_booms",
+        "arm_rest_panel_point",
+        "arm_rest_stiffness_n_m",
+    ];
 }
 
 impl Default for EnterpriseConfig {
@@ -136,6 +178,9 @@ impl Default for EnterpriseConfig {
             gondolas: true,
             gondola_mass_kg: 194.0,
             beam_theory: BeamTheory::Timoshenko,
+            arm_rest_booms: Vec::new(),
+            arm_rest_panel_point: 6,
+            arm_rest_stiffness_n_m: 3.0e5,
         }
     }
 }
@@ -206,6 +251,39 @@ impl EnterpriseConfig {
                 "gondola_mass_kg",
                 format!("must be >= 0, got {}", self.gondola_mass_kg),
             );
+        }
+        if !self.arm_rest_booms.is_empty() {
+            if let Some(k) = self.arm_rest_booms.iter().find(|&&k| k >= self.booms) {
+                return p(
+                    "arm_rest_booms",
+                    format!("booms must be in 0..{}, got {k}", self.booms),
+                );
+            }
+            let mut sorted = self.arm_rest_booms.clone();
+            sorted.sort_unstable();
+            sorted.dedup();
+            if sorted.len() != self.arm_rest_booms.len() {
+                return p("arm_rest_booms", "a boom is listed twice".to_string());
+            }
+            if !(1..=self.panels).contains(&self.arm_rest_panel_point) {
+                return p(
+                    "arm_rest_panel_point",
+                    format!(
+                        "must be in 1..={} (the panel points of the lower chord), got {}",
+                        self.panels, self.arm_rest_panel_point
+                    ),
+                );
+            }
+            // inf is a rigid rest (the DOF is eliminated; it cannot be tuned then).
+            if self.arm_rest_stiffness_n_m.is_nan() || self.arm_rest_stiffness_n_m <= 0.0 {
+                return p(
+                    "arm_rest_stiffness_n_m",
+                    format!(
+                        "must be > 0 N/m (inf = rigid), got {}",
+                        self.arm_rest_stiffness_n_m
+                    ),
+                );
+            }
         }
         Ok(())
     }
@@ -291,7 +369,7 @@ pub fn generate(config: &EnterpriseConfig) -> Result<Model> {
          {} m at the hub and {} m at the tip, {} panels, lower rings at panel points {:?}, upper rings at \
          {:?}, 38 mm bracing in lower panels {:?}, 16 mm bracing in upper panels {:?}, mesh {} elements \
          per panel, gondolas {} ({} kg each, half at each of the two tips it hangs from). Wheel axis = z, \
-         main beam (lifting arm) along x; gravity along -z is the horizontal-wheel (arm down) load case.",
+         main beam (lifting arm) along x; gravity along -z is the horizontal-wheel (arm down) load case.{}",
         c.booms,
         c.interface_radius_m,
         c.hub_radius_m,
@@ -304,7 +382,16 @@ pub fn generate(config: &EnterpriseConfig) -> Result<Model> {
         c.upper_bracing_panels,
         c.mesh,
         if c.gondolas { "included" } else { "excluded" },
-        c.gondola_mass_kg
+        c.gondola_mass_kg,
+        if c.arm_rest_booms.is_empty() {
+            String::new()
+        } else {
+            format!(
+                " The parked wheel rests on the lifting arm: a vertical spring to ground \
+                 (`arm_rest_stiffness_n_m` each) at lower-chord panel point {} of booms {:?}.",
+                c.arm_rest_panel_point, c.arm_rest_booms
+            )
+        }
     );
     model.beam_theory = c.beam_theory;
     model.materials.push(Material::steel("steel"));
@@ -367,6 +454,17 @@ pub fn generate(config: &EnterpriseConfig) -> Result<Model> {
             "density scale of all frame members (1 = 7850 kg/m^3)",
         ),
     ];
+    if !c.arm_rest_booms.is_empty() {
+        model.parameters.push(Parameter {
+            min: Some(0.0),
+            ..Parameter::value(
+                names::ARM_REST_STIFFNESS,
+                c.arm_rest_stiffness_n_m,
+                "N/m",
+                "vertical stiffness of each contact of the parked wheel on the lifting arm's rest",
+            )
+        });
+    }
     // Drop a bracing scale parameter if the layout has no bracing at all.
     model
         .parameters
@@ -520,6 +618,18 @@ pub fn generate(config: &EnterpriseConfig) -> Result<Model> {
         rz: Some(Value::Parameter(names::DRIVE.into())),
         group: Some(groups::BEARING.into()),
     }];
+    for &k in &c.arm_rest_booms {
+        model.springs.push(Spring {
+            nodes: vec![lower[k][c.arm_rest_panel_point]],
+            ux: None,
+            uy: None,
+            uz: Some(Value::Parameter(names::ARM_REST_STIFFNESS.into())),
+            rx: None,
+            ry: None,
+            rz: None,
+            group: Some(groups::ARM_REST.into()),
+        });
+    }
     model.node_sets = vec![
         NodeSet {
             name: "interface".into(),
@@ -609,6 +719,97 @@ mod tests {
         assert_eq!(c.hub_depth_m, 0.5);
         assert_eq!(c.panels, EnterpriseConfig::default().panels);
         assert!(toml::from_str::<EnterpriseConfig>("meshh = 2").is_err());
+    }
+
+    #[test]
+    fn arm_rest_is_off_by_default_and_adds_one_spring_per_boom() {
+        let m = generate(&EnterpriseConfig::default()).unwrap();
+        assert_eq!(m.springs.len(), 1);
+        assert!(m.parameter(names::ARM_REST_STIFFNESS).is_none());
+        assert!(!m.description.contains("rest"));
+        let c = EnterpriseConfig {
+            arm_rest_booms: vec![0, 10],
+            arm_rest_panel_point: 3,
+            arm_rest_stiffness_n_m: 2.0e6,
+            mesh: 1,
+            ..EnterpriseConfig::default()
+        };
+        let m = generate(&c).unwrap();
+        assert_eq!(m.springs.len(), 3);
+        assert_eq!(m.parameter(names::ARM_REST_STIFFNESS).unwrap().value, 2.0e6);
+        for (spring, x) in m.springs[1..].iter().zip([1.0, -1.0]) {
+            assert_eq!(spring.group.as_deref(), Some(groups::ARM_REST));
+            assert!(spring.ux.is_none() && spring.rx.is_none());
+            assert_eq!(
+                spring.uz,
+                Some(Value::Parameter(names::ARM_REST_STIFFNESS.into()))
+            );
+            // Panel point 3 of the lower chord: radius 0.8 + 3 (7.3 - 0.8) / 6, z = 0.
+            let node = m.nodes.iter().find(|n| n.id == spring.nodes[0]).unwrap();
+            assert!((node.xyz_m[0] - x * 4.05).abs() < 1e-9, "{:?}", node.xyz_m);
+            assert!(node.xyz_m[1].abs() < 1e-9 && node.xyz_m[2] == 0.0);
+        }
+        // A rigid rest is allowed (a support), the stiffness is then fixed.
+        generate(&EnterpriseConfig {
+            arm_rest_stiffness_n_m: f64::INFINITY,
+            ..c.clone()
+        })
+        .unwrap();
+        for (bad, field) in [
+            (
+                EnterpriseConfig {
+                    arm_rest_booms: vec![20],
+                    ..c.clone()
+                },
+                "arm_rest_booms",
+            ),
+            (
+                EnterpriseConfig {
+                    arm_rest_booms: vec![3, 3],
+                    ..c.clone()
+                },
+                "arm_rest_booms",
+            ),
+            (
+                EnterpriseConfig {
+                    arm_rest_panel_point: 0,
+                    ..c.clone()
+                },
+                "arm_rest_panel_point",
+            ),
+            (
+                EnterpriseConfig {
+                    arm_rest_stiffness_n_m: 0.0,
+                    ..c.clone()
+                },
+                "arm_rest_stiffness_n_m",
+            ),
+        ] {
+            let e = generate(&bad).unwrap_err().to_string();
+            assert!(e.contains(field), "{e}");
+        }
+        // Without rest booms the other rest fields are not checked (the default panel point
+        // need not exist in a coarser girder).
+        generate(&EnterpriseConfig {
+            panels: 4,
+            lower_rings: vec![1, 2, 3, 4],
+            upper_rings: vec![2, 4],
+            upper_bracing_panels: vec![1, 2],
+            mesh: 1,
+            ..EnterpriseConfig::default()
+        })
+        .unwrap();
+    }
+
+    #[test]
+    fn config_fields_list_every_field() {
+        let t = toml::Table::try_from(EnterpriseConfig::default()).unwrap();
+        let keys: Vec<&str> = t.keys().map(String::as_str).collect();
+        let mut fields = EnterpriseConfig::FIELDS.to_vec();
+        fields.sort_unstable();
+        let mut keys = keys;
+        keys.sort_unstable();
+        assert_eq!(keys, fields);
     }
 
     #[test]

@@ -9,7 +9,10 @@
 //! - group `gondolas`: the gondolas are rigid bodies on hinges in the simulator, so their mass
 //!   must not also be lumped into the frame. Their weight is still available as a static
 //!   load case ([`Frame::gravity_load`] with the excluded point masses), so the static check
-//!   reproduces the loaded frame (the paper's 11.2 mm).
+//!   reproduces the loaded frame (the paper's 11.2 mm);
+//! - group `arm_rest`: the parked wheel's rest on the lifting arm (a test condition of the
+//!   update job `models/update-main-beam.toml`), which does not act once the arm lifts the
+//!   wheel.
 //!
 //! Other excluded items are converted to [`Support`]s when they act on boundary nodes only
 //! (supports, springs to ground, remote points whose slaves are boundary nodes); anything
@@ -29,9 +32,10 @@ use super::craig_bampton::{CraigBamptonOptions, craig_bampton};
 use super::supports::{Stiffness, Support, SupportSpring};
 use super::{Method, Reduction};
 
-/// Groups left out by default when the model has them: the supports (`bearing`) and the
-/// gondola masses (`gondolas`).
-pub const DEFAULT_EXCLUDED_GROUPS: [&str; 2] = ["bearing", "gondolas"];
+/// Groups left out by default when the model has them: the supports (`bearing`, and the
+/// parked wheel's `arm_rest`, which the ride lifts the wheel off) and the gondola masses
+/// (`gondolas`).
+pub const DEFAULT_EXCLUDED_GROUPS: [&str; 3] = ["bearing", "gondolas", "arm_rest"];
 
 /// Options of [`Frame::prepare`].
 #[derive(Debug, Clone, Default, PartialEq)]

@@ -329,10 +329,10 @@ pub fn read_job(path: &Path) -> Result<UpdateJob> {
 fn generator_config(table: &toml::Table) -> std::result::Result<EnterpriseConfig, String> {
     let mut base = toml::Table::try_from(EnterpriseConfig::default()).map_err(|e| e.to_string())?;
     for (k, v) in table {
-        if !base.contains_key(k) {
+        if !EnterpriseConfig::FIELDS.contains(&k.as_str()) {
             return Err(format!(
                 "unknown generator field `{k}`; known: {}",
-                base.keys().cloned().collect::<Vec<_>>().join(", ")
+                EnterpriseConfig::FIELDS.join(", ")
             ));
         }
         base.insert(k.clone(), v.clone());
