@@ -58,10 +58,14 @@ fn update_command_writes_a_model_that_reads_back() {
     let (_, truth) = small_modes(&TRUE, 12);
     let mut modes = bending_modes(&truth, 1, 2);
     modes.extend(bending_modes(&truth, 2, 2));
-    std::fs::write(dir.path().join("modes.json"), identify_json(&truth, &modes)).unwrap();
+    // The identify result lives elsewhere: `--modes-json` replaces the job's `modes_json`
+    // (which names a file that does not exist, so the override must be what is read).
+    std::fs::create_dir(dir.path().join("id")).unwrap();
+    let modes_json = dir.path().join("id").join("modes.json");
+    std::fs::write(&modes_json, identify_json(&truth, &modes)).unwrap();
     let model = generate(&small_config()).unwrap();
     std::fs::write(dir.path().join("small-wheel.toml"), model_to_toml(&model)).unwrap();
-    let job = small_job("modes_json = \"modes.json\"\n", &[1.0e7, 1.0e8, 1.1], "[pairing]\nmodes = 12\nshift_hz = 0.3\n\n[[starts]]\nmain_beam_torsion_n_m_per_rad = 4.0e7\n")
+    let job = small_job("modes_json = \"not-there/modes.json\"\n", &[1.0e7, 1.0e8, 1.1], "[pairing]\nmodes = 12\nshift_hz = 0.3\n\n[[starts]]\nmain_beam_torsion_n_m_per_rad = 4.0e7\n")
         .replace(
             &format!("generator = {SMALL_GENERATOR}"),
             "file = \"small-wheel.toml\"",
@@ -73,6 +77,8 @@ fn update_command_writes_a_model_that_reads_back() {
         .args([
             "update",
             job_path.to_str().unwrap(),
+            "--modes-json",
+            modes_json.to_str().unwrap(),
             "--out",
             out.to_str().unwrap(),
         ])
@@ -150,6 +156,8 @@ fn update_command_writes_a_model_that_reads_back() {
             "--single-start",
             "--method",
             "lbfgs",
+            "--modes-json",
+            modes_json.to_str().unwrap(),
         ])
         .output()
         .unwrap();
@@ -162,6 +170,18 @@ fn update_command_writes_a_model_that_reads_back() {
         quiet.stdout.is_empty(),
         "{}",
         String::from_utf8_lossy(&quiet.stdout)
+    );
+    // Without the override the job's own path is read, relative to the job file.
+    let missing = Command::new(env!("CARGO_BIN_EXE_enterprise-modal"))
+        .args(["update", job_path.to_str().unwrap(), "--out"])
+        .arg(dir.path().join("out3"))
+        .output()
+        .unwrap();
+    assert_eq!(missing.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&missing.stderr);
+    assert!(
+        err.contains(&dir.path().join("not-there").display().to_string()),
+        "{err}"
     );
 }
 

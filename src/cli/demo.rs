@@ -9,6 +9,7 @@ use std::time::Instant;
 
 use clap::Parser;
 
+use enterprise_modal::report::update::UPDATED_MODEL_FILE;
 use enterprise_modal::{Error, Result};
 
 use super::{Cli, Context};
@@ -55,10 +56,12 @@ pub fn run(args: &Args, ctx: Context) -> Result<()> {
             ],
         ),
         (
-            "update the main-beam stiffnesses against the measured modes",
+            "update the main-beam stiffnesses against the identified modes",
             vec![
                 "update".into(),
-                data("models/update-main-beam.toml"),
+                data("models/update-synthetic.toml"),
+                "--modes-json".into(),
+                out("identify/modes.json"),
                 "--out".into(),
                 out("update"),
             ],
@@ -67,7 +70,7 @@ pub fn run(args: &Args, ctx: Context) -> Result<()> {
             "reduce the updated model onto its 22 boundary nodes (Craig-Bampton)",
             vec![
                 "reduce".into(),
-                out("update/updated-model.toml"),
+                out(&format!("update/{UPDATED_MODEL_FILE}")),
                 "--out".into(),
                 out("reduced"),
             ],

@@ -5,7 +5,7 @@
 use std::path::PathBuf;
 
 use enterprise_modal::report::update::write_update_report;
-use enterprise_modal::update::{Method, Progress, read_job, run_job};
+use enterprise_modal::update::{JobOverrides, Method, Progress, read_job_with, run_job};
 use enterprise_modal::{Error, Result};
 
 use super::Context;
@@ -39,6 +39,11 @@ pub struct Args {
     /// Run from the job's own start values only (skip its [[starts]]).
     #[arg(long)]
     pub single_start: bool,
+
+    /// Use this `identify` result (modes.json) instead of the job's `targets.modes_json`
+    /// (relative to the working directory; the job's `targets.select` still applies).
+    #[arg(long, value_name = "FILE")]
+    pub modes_json: Option<PathBuf>,
 }
 
 /// Optimiser names on the command line.
@@ -72,7 +77,12 @@ fn fmt_opt(v: Option<f64>, f: impl Fn(f64) -> String) -> String {
 
 /// Runs `update`.
 pub fn run(args: &Args, ctx: Context) -> Result<()> {
-    let mut job = read_job(&args.job)?;
+    let mut job = read_job_with(
+        &args.job,
+        &JobOverrides {
+            modes_json: args.modes_json.clone(),
+        },
+    )?;
     for (name, value) in &args.start {
         let Some(p) = job.parameters.iter_mut().find(|p| &p.name == name) else {
             return Err(Error::parameter(

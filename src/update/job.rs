@@ -322,8 +322,21 @@ fn resolve_path(job: &Path, rel: &str) -> PathBuf {
 
 /// Reads and resolves a job file (reads the model and any `modes_json` it names).
 pub fn read_job(path: &Path) -> Result<UpdateJob> {
+    read_job_with(path, &JobOverrides::default())
+}
+
+/// Values given outside the job file (the command line) that replace the file's own.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct JobOverrides {
+    /// An `identify` result to use instead of `targets.modes_json` (as given: relative to the
+    /// working directory, not to the job file). `targets.select` still applies.
+    pub modes_json: Option<PathBuf>,
+}
+
+/// [`read_job`] with `overrides` applied.
+pub fn read_job_with(path: &Path, overrides: &JobOverrides) -> Result<UpdateJob> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-    parse_job(&text, path)
+    parse_job_with(&text, path, overrides)
 }
 
 fn generator_config(table: &toml::Table) -> std::result::Result<EnterpriseConfig, String> {
@@ -344,6 +357,11 @@ fn generator_config(table: &toml::Table) -> std::result::Result<EnterpriseConfig
 
 /// Parses job-file text; `path` locates relative paths and names the file in errors.
 pub fn parse_job(text: &str, path: &Path) -> Result<UpdateJob> {
+    parse_job_with(text, path, &JobOverrides::default())
+}
+
+/// [`parse_job`] with `overrides` applied.
+pub fn parse_job_with(text: &str, path: &Path, overrides: &JobOverrides) -> Result<UpdateJob> {
     let loc = Locator::new(path, text);
     let file: JobFile = toml::from_str(text).map_err(|e| {
         let mut l = Location::file(path);
@@ -562,8 +580,12 @@ pub fn parse_job(text: &str, path: &Path) -> Result<UpdateJob> {
     let ts = file.targets.into_inner();
     let mut notes = notes;
     let mut targets = Vec::new();
-    if let Some(rel) = &ts.modes_json {
-        let p = resolve_path(path, rel);
+    let modes_json = match (&overrides.modes_json, &ts.modes_json) {
+        (Some(p), _) => Some(p.clone()),
+        (None, Some(rel)) => Some(resolve_path(path, rel)),
+        (None, None) => None,
+    };
+    if let Some(p) = modes_json {
         let measured = read_identify_modes(&p)?;
         let indices: Vec<usize> = if ts.select.is_empty() {
             (1..=measured.len()).collect()

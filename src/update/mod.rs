@@ -44,6 +44,6 @@ pub mod sensors;
 pub mod targets;
 
 pub use driver::{UpdateOutcome, run_job};
-pub use job::{UpdateJob, parse_job, read_job};
+pub use job::{JobOverrides, UpdateJob, parse_job, parse_job_with, read_job, read_job_with};
 pub use optimiser::{Method, OptimiserOptions};
 pub use problem::Progress;
