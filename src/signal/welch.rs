@@ -145,11 +145,20 @@ pub fn welch_csd(
 }
 
 /// Streaming Welch estimator: feed blocks of any length with [`WelchAccumulator::push`],
-/// then [`WelchAccumulator::finish`]. Memory: one segment per channel plus the matrix.
+/// then [`WelchAccumulator::finish`]. Memory: one segment per channel, a batch of up to
+/// [`MAX_BATCH`] segment spectra and the upper triangle of the matrix.
+///
+/// The cross products are the cost for many channels (`n (n + 1) / 2` pairs x lines per
+/// segment). They are laid out for SIMD: each channel's spectrum is stored as separate real
+/// and imaginary arrays, the accumulator pair by pair with the lines contiguous, and the
+/// kernel runs pair-outer, segment-middle, line-inner over tiles of [`TILE`] lines, so the
+/// innermost loop is a plain multiply-add over contiguous slices (vectorised, with AVX2
+/// where the CPU has it) and an accumulator tile stays in L1 while a batch is added to it.
 pub struct WelchAccumulator {
     options: WelchOptions,
     sample_rate_hz: f64,
     channels: usize,
+    lines: usize,
     window: Vec<f64>,
     fft: Arc<dyn RealToComplex<f64>>,
     /// Per channel, samples not yet consumed by a segment (at most one segment long
@@ -157,28 +166,30 @@ pub struct WelchAccumulator {
     pending: Vec<Vec<f64>>,
     input: Vec<f64>,
     scratch: Vec<Complex64>,
-    /// Per channel, the spectrum of the current segment.
-    spectra: Vec<Vec<Complex64>>,
-    /// Upper triangle accumulated as separate real and imaginary parts, line-major:
-    /// index `k * pairs + p` for pair `p` of `(i, j)`, `i <= j`.
+    /// The spectrum of the current segment and channel.
+    spectrum: Vec<Complex64>,
+    /// Upper triangle, pair-major: index `p * lines + k` for pair `p` of `(i, j)`, `i <= j`,
+    /// real and imaginary parts of `sum X_i conj(X_j)` apart.
     acc_re: Vec<f64>,
     acc_im: Vec<f64>,
-    /// Spectra of up to [`BATCH`] segments, `(k * channels + ch) * BATCH + b`: the cross
-    /// products of a batch are summed before touching the accumulator, so the accumulator
-    /// (megabytes for 16 channels) streams through the cache once per batch, not per segment.
+    /// Spectra of up to `batch` segments, `(ch * batch + b) * lines + k`.
     batch_re: Vec<f64>,
     batch_im: Vec<f64>,
+    batch: usize,
     in_batch: usize,
     segments: usize,
 }
 
-/// Segments per batch of cross products.
-const BATCH: usize = 8;
+/// Most segments per batch of cross products.
+pub const MAX_BATCH: usize = 8;
 
-#[inline(always)]
-fn pairwise_sum(v: &[f64; BATCH]) -> f64 {
-    ((v[0] + v[1]) + (v[2] + v[3])) + ((v[4] + v[5]) + (v[6] + v[7]))
-}
+/// Bytes the batch of segment spectra may take (fewer segments per batch for long
+/// segments and many channels).
+const BATCH_BYTES: usize = 8 << 20;
+
+/// Lines per tile of the cross-product kernel: two accumulator rows and four spectrum rows
+/// of this length fit in L1 together.
+pub const TILE: usize = 256;
 
 impl std::fmt::Debug for WelchAccumulator {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -188,6 +199,97 @@ impl std::fmt::Debug for WelchAccumulator {
             .field("segments", &self.segments)
             .finish()
     }
+}
+
+/// Adds `sum_b X_i,b conj(X_j,b)` over the upper-triangle pairs to the accumulator.
+/// `batch_*` hold `used` segments per channel at stride `batch * lines`.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn cross_products_body(
+    acc_re: &mut [f64],
+    acc_im: &mut [f64],
+    batch_re: &[f64],
+    batch_im: &[f64],
+    channels: usize,
+    lines: usize,
+    batch: usize,
+    used: usize,
+) {
+    let row = |ch: usize, b: usize| (ch * batch + b) * lines;
+    let mut start = 0;
+    while start < lines {
+        let len = TILE.min(lines - start);
+        let mut p = 0;
+        for i in 0..channels {
+            for j in i..channels {
+                let a_re = &mut acc_re[p * lines + start..][..len];
+                let a_im = &mut acc_im[p * lines + start..][..len];
+                for b in 0..used {
+                    let ri = &batch_re[row(i, b) + start..][..len];
+                    let ii = &batch_im[row(i, b) + start..][..len];
+                    let rj = &batch_re[row(j, b) + start..][..len];
+                    let ij = &batch_im[row(j, b) + start..][..len];
+                    // X_i conj(X_j) = (ri rj + ii ij) + i (ii rj - ri ij).
+                    for k in 0..len {
+                        a_re[k] += ri[k] * rj[k] + ii[k] * ij[k];
+                        a_im[k] += ii[k] * rj[k] - ri[k] * ij[k];
+                    }
+                }
+                p += 1;
+            }
+        }
+        start += len;
+    }
+}
+
+/// [`cross_products_body`] compiled for AVX2 (4 doubles per instruction).
+///
+/// # Safety
+/// The CPU must support AVX2 (checked by the caller at run time).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn cross_products_avx2(
+    acc_re: &mut [f64],
+    acc_im: &mut [f64],
+    batch_re: &[f64],
+    batch_im: &[f64],
+    channels: usize,
+    lines: usize,
+    batch: usize,
+    used: usize,
+) {
+    cross_products_body(
+        acc_re, acc_im, batch_re, batch_im, channels, lines, batch, used,
+    );
+}
+
+/// Dispatches to the widest kernel the CPU runs. Every kernel performs the same operations
+/// in the same order (no fused multiply-add), so results do not depend on the CPU.
+#[allow(clippy::too_many_arguments)]
+fn cross_products(
+    acc_re: &mut [f64],
+    acc_im: &mut [f64],
+    batch_re: &[f64],
+    batch_im: &[f64],
+    channels: usize,
+    lines: usize,
+    batch: usize,
+    used: usize,
+) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: AVX2 support was just checked.
+        unsafe {
+            cross_products_avx2(
+                acc_re, acc_im, batch_re, batch_im, channels, lines, batch, used,
+            );
+        }
+        return;
+    }
+    cross_products_body(
+        acc_re, acc_im, batch_re, batch_im, channels, lines, batch, used,
+    );
 }
 
 impl WelchAccumulator {
@@ -207,19 +309,22 @@ impl WelchAccumulator {
         let fft = RealFftPlanner::<f64>::new().plan_fft_forward(n);
         let lines = n / 2 + 1;
         let pairs = channels * (channels + 1) / 2;
+        let batch = (BATCH_BYTES / (16 * channels * lines)).clamp(1, MAX_BATCH);
         Ok(Self {
             window: options.window.coefficients(n),
             scratch: fft.make_scratch_vec(),
             input: fft.make_input_vec(),
+            spectrum: fft.make_output_vec(),
             fft,
-            pending: vec![Vec::with_capacity(2 * n); channels],
-            spectra: vec![vec![Complex64::new(0.0, 0.0); lines]; channels],
+            pending: vec![Vec::with_capacity(n); channels],
             acc_re: vec![0.0; lines * pairs],
             acc_im: vec![0.0; lines * pairs],
-            batch_re: vec![0.0; lines * channels * BATCH],
-            batch_im: vec![0.0; lines * channels * BATCH],
+            batch_re: vec![0.0; lines * channels * batch],
+            batch_im: vec![0.0; lines * channels * batch],
+            batch,
             in_batch: 0,
             segments: 0,
+            lines,
             channels,
             sample_rate_hz,
             options,
@@ -229,6 +334,18 @@ impl WelchAccumulator {
     /// Number of segments averaged so far.
     pub fn segments(&self) -> usize {
         self.segments
+    }
+
+    /// Bytes held by the accumulator's buffers (segments, batch, matrix), for memory reports.
+    pub fn buffer_bytes(&self) -> usize {
+        8 * (self.pending.iter().map(|p| p.capacity()).sum::<usize>()
+            + self.acc_re.len()
+            + self.acc_im.len()
+            + self.batch_re.len()
+            + self.batch_im.len()
+            + self.window.len()
+            + self.input.len())
+            + 16 * (self.spectrum.len() + self.scratch.len())
     }
 
     /// Appends a block: one slice per channel, all of the same length.
@@ -266,7 +383,8 @@ impl WelchAccumulator {
 
     fn process_segment(&mut self) -> Result<()> {
         let n = self.options.segment_len;
-        for (ch, spectrum) in self.spectra.iter_mut().enumerate() {
+        let (lines, b, batch) = (self.lines, self.in_batch, self.batch);
+        for ch in 0..self.channels {
             let seg = &self.pending[ch][..n];
             let mean = if self.options.remove_segment_mean {
                 seg.iter().sum::<f64>() / n as f64
@@ -277,22 +395,19 @@ impl WelchAccumulator {
                 *dst = (x - mean) * w;
             }
             self.fft
-                .process_with_scratch(&mut self.input, spectrum, &mut self.scratch)
+                .process_with_scratch(&mut self.input, &mut self.spectrum, &mut self.scratch)
                 .map_err(|e| Error::analysis(format!("FFT failed: {e}")))?;
-        }
-        let lines = n / 2 + 1;
-        let c = self.channels;
-        let b = self.in_batch;
-        for (ch, spectrum) in self.spectra.iter().enumerate() {
-            for (k, x) in spectrum.iter().enumerate().take(lines) {
-                let idx = (k * c + ch) * BATCH + b;
-                self.batch_re[idx] = x.re;
-                self.batch_im[idx] = x.im;
+            let row = (ch * batch + b) * lines;
+            let re = &mut self.batch_re[row..row + lines];
+            let im = &mut self.batch_im[row..row + lines];
+            for ((r, i), x) in re.iter_mut().zip(im.iter_mut()).zip(&self.spectrum) {
+                *r = x.re;
+                *i = x.im;
             }
         }
         self.in_batch += 1;
         self.segments += 1;
-        if self.in_batch == BATCH {
+        if self.in_batch == self.batch {
             self.flush_batch();
         }
         Ok(())
@@ -300,52 +415,19 @@ impl WelchAccumulator {
 
     /// Adds `sum_b X_i conj(X_j)` of the batched segments to the accumulator.
     fn flush_batch(&mut self) {
-        let used = self.in_batch;
-        if used == 0 {
+        if self.in_batch == 0 {
             return;
         }
-        // Unused slots of a partial batch must not contribute.
-        if used < BATCH {
-            for chunk in self.batch_re.chunks_mut(BATCH) {
-                chunk[used..].fill(0.0);
-            }
-            for chunk in self.batch_im.chunks_mut(BATCH) {
-                chunk[used..].fill(0.0);
-            }
-        }
-        let c = self.channels;
-        let lines = self.options.segment_len / 2 + 1;
-        let pairs = c * (c + 1) / 2;
-        for k in 0..lines {
-            let base = k * pairs;
-            let line_re = &self.batch_re[k * c * BATCH..(k + 1) * c * BATCH];
-            let line_im = &self.batch_im[k * c * BATCH..(k + 1) * c * BATCH];
-            let mut p = 0;
-            for i in 0..c {
-                let (ri, ii) = (
-                    &line_re[i * BATCH..(i + 1) * BATCH],
-                    &line_im[i * BATCH..(i + 1) * BATCH],
-                );
-                for j in i..c {
-                    let (rj, ij) = (
-                        &line_re[j * BATCH..(j + 1) * BATCH],
-                        &line_im[j * BATCH..(j + 1) * BATCH],
-                    );
-                    // X_i conj(X_j) = (ri rj + ii ij) + i (ii rj - ri ij). Element-wise
-                    // products first (vectorised; a running sum would be one long chain of
-                    // dependent adds), then a pairwise sum.
-                    let mut pr = [0.0; BATCH];
-                    let mut pi = [0.0; BATCH];
-                    for s in 0..BATCH {
-                        pr[s] = ri[s] * rj[s] + ii[s] * ij[s];
-                        pi[s] = ii[s] * rj[s] - ri[s] * ij[s];
-                    }
-                    self.acc_re[base + p] += pairwise_sum(&pr);
-                    self.acc_im[base + p] += pairwise_sum(&pi);
-                    p += 1;
-                }
-            }
-        }
+        cross_products(
+            &mut self.acc_re,
+            &mut self.acc_im,
+            &self.batch_re,
+            &self.batch_im,
+            self.channels,
+            self.lines,
+            self.batch,
+            self.in_batch,
+        );
         self.in_batch = 0;
     }
 
@@ -364,7 +446,9 @@ impl WelchAccumulator {
         let n = self.options.segment_len;
         let lines = n / 2 + 1;
         let c = self.channels;
-        let pairs = c * (c + 1) / 2;
+        // The batch is no longer needed; free it before the matrix is built.
+        self.batch_re = Vec::new();
+        self.batch_im = Vec::new();
         let w2: f64 = self.window.iter().map(|w| w * w).sum();
         let base_scale = 1.0 / (self.sample_rate_hz * w2 * self.segments as f64);
         let mut values = vec![Complex64::new(0.0, 0.0); lines * c * c];
@@ -379,8 +463,8 @@ impl WelchAccumulator {
             for i in 0..c {
                 for j in i..c {
                     let v = Complex64::new(
-                        self.acc_re[k * pairs + p] * scale,
-                        self.acc_im[k * pairs + p] * scale,
+                        self.acc_re[p * lines + k] * scale,
+                        self.acc_im[p * lines + k] * scale,
                     );
                     values[(k * c + i) * c + j] = v;
                     values[(k * c + j) * c + i] = v.conj();
