@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 use enterprise_modal::identify::{
     Excitation, IdentifyOptions, IdentifyResult, ModeGuide, PreprocessOptions, SsiOptions,
-    WelchSettings, identify,
+    WelchSettings, identify, identify_file_streaming, should_stream,
 };
 use enterprise_modal::ingest::sensors::SensorLayout;
 use enterprise_modal::ingest::{IngestOptions, Unit, read_recording};
@@ -123,6 +123,13 @@ pub struct Options {
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(2..=1000))]
     pub ssi_block_rows: Option<u32>,
 
+    /// Stream the file in two passes with bounded memory instead of loading it (automatic
+    /// for files of 64 MiB or more). Causal preprocessing filters; mode shapes from a
+    /// buffer of at most 2^20 channel-samples around the strongest event (see modes.json
+    /// `analysis.streaming`).
+    #[arg(long)]
+    pub stream: bool,
+
     /// Output directory (created if absent; default `reports/<file stem>`).
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
@@ -236,8 +243,17 @@ pub fn run(args: &Args, ctx: Context) -> Result<()> {
         .transpose()?;
     let ingest = args.ingest_options();
     ingest.validate()?;
-    let recording = read_recording(&args.file, &ingest)?;
-    let result = identify(&recording, layout.as_ref(), &args.identify_options())?;
+    let result = if should_stream(&args.file, args.stream) {
+        identify_file_streaming(
+            &args.file,
+            &ingest,
+            layout.as_ref(),
+            &args.identify_options(),
+        )?
+    } else {
+        let recording = read_recording(&args.file, &ingest)?;
+        identify(&recording, layout.as_ref(), &args.identify_options())?
+    };
     let out = args.out.clone().unwrap_or_else(|| {
         let stem = args
             .file
@@ -289,6 +305,22 @@ fn print_summary(r: &IdentifyResult, ctx: Context) {
             .as_ref()
             .map_or(String::new(), |f| format!(", force {f}"))
     ));
+    if let Some(s) = &r.streaming {
+        ctx.say(format!(
+            "streamed in {} passes; shape buffer {:.1} s at {} Hz{}",
+            s.passes,
+            s.buffer.duration_s,
+            s.buffer.sample_rate_hz,
+            if s.buffer.whole_record {
+                " (whole record)".to_string()
+            } else {
+                format!(
+                    " from {:.1} s (cap {:.1} s)",
+                    s.buffer.start_s, s.buffer.cap_s
+                )
+            }
+        ));
+    }
     ctx.say(format!(
         "{:>3} {:>10} {:>9} {:>10} {:>9} {:>5} {:>3}  shape: channel amplitude/phase (deg) vs {}",
         "#", "f FDD Hz", "zeta FDD", "f SSI Hz", "zeta SSI", "MPC", "n", r.reference

@@ -6,8 +6,11 @@
 //! preprocessing ([`pipeline`]), Welch spectra, FDD peak picking ([`peaks`]), eFDD damping
 //! ([`efdd`]), SSI-cov ([`ssi_cov`]) side by side with FDD, phase-based shapes
 //! ([`phase_shapes`]) and, with a sensor layout, nodal diameters ([`nodal`]).
+//! [`identify_file_streaming`] does the same for records too large for memory, in two passes
+//! over the file with bounded memory ([`streaming`]).
 
 pub mod efdd;
+pub mod energy_profile;
 pub mod fdd;
 pub mod hermitian;
 pub mod mac;
@@ -16,6 +19,7 @@ pub mod peaks;
 pub mod phase_shapes;
 pub mod pipeline;
 pub mod ssi_cov;
+pub mod streaming;
 
 pub use efdd::{DampingEstimate, DampingMethod, EfddOptions};
 pub use fdd::{SingularValueSpectrum, singular_value_spectrum};
@@ -28,3 +32,6 @@ pub use pipeline::{
     ShapeComponent, SsiComparison, WelchSettings, identify,
 };
 pub use ssi_cov::{Pole, PoleStatus, SsiMode, SsiOptions, SsiResult, ssi_cov};
+pub use streaming::{
+    BufferReport, StreamingReport, identify_file_streaming, identify_stream, should_stream,
+};

@@ -15,7 +15,7 @@
 //!    Toeplitz matrix, same poles), stabilisation diagram and clusters; each FDD mode is
 //!    paired with the nearest SSI cluster and disagreement beyond the tolerances is flagged.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use realfft::num_complex::Complex64;
 use serde::Serialize;
@@ -24,8 +24,9 @@ use crate::error::{Error, Result};
 use crate::ingest::sensors::SensorLayout;
 use crate::ingest::{Recording, Unit};
 use crate::signal::{
-    CorrelationEstimator, Detrend, FilterBand, FrfEstimate, SpectralMatrix, WelchOptions, Window,
-    butterworth, correlation_functions, decimate, decimate_many, frf_estimates, welch_csd,
+    CorrelationEstimator, Detrend, FilterBand, FrfEstimate, SosFilter, SpectralMatrix,
+    WelchOptions, Window, butterworth, correlation_functions, decimate, decimate_many,
+    frf_estimates, welch_csd,
 };
 
 use super::efdd::{DampingEstimate, DampingMethod, EfddOptions, efdd_damping};
@@ -315,34 +316,41 @@ pub struct IdentifyResult {
     pub excitation: Excitation,
     /// The options used.
     pub options: IdentifyOptions,
+    /// How a streamed record was analysed (`None`: the record was held in memory).
+    pub streaming: Option<super::streaming::StreamingReport>,
 }
 
-/// Runs the whole identification.
-pub fn identify(
-    recording: &Recording,
+/// Which channels are responses, which is the force and which the reference.
+#[derive(Debug, Clone)]
+pub(crate) struct ChannelPlan {
+    pub(crate) force_index: Option<usize>,
+    pub(crate) outputs: Vec<usize>,
+    pub(crate) names: Vec<String>,
+    pub(crate) reference: usize,
+}
+
+/// Checks `--force`, `--reference` and the layout against the channels of the record.
+pub(crate) fn plan_channels(
+    channel_names: &[String],
+    channel_units: &[Unit],
     layout: Option<&SensorLayout>,
     options: &IdentifyOptions,
-) -> Result<IdentifyResult> {
-    let mut warnings = recording.warnings.clone();
-    if recording.channels.is_empty() || recording.is_empty() {
-        return Err(Error::input(
-            crate::error::Location::file(&recording.source),
-            "the recording has no samples",
-        ));
-    }
+    warnings: &mut Vec<String>,
+) -> Result<ChannelPlan> {
+    let index_of = |name: &str| channel_names.iter().position(|n| n == name);
     let force_index = match &options.force {
-        Some(name) => Some(recording.channel_index(name).map_err(|_| {
+        Some(name) => Some(index_of(name).ok_or_else(|| {
             Error::parameter(
                 "--force",
                 format!(
                     "no channel `{name}`; channels are: {}",
-                    recording.channel_names().join(", ")
+                    channel_names.join(", ")
                 ),
             )
         })?),
         None => None,
     };
-    let outputs: Vec<usize> = (0..recording.channels.len())
+    let outputs: Vec<usize> = (0..channel_names.len())
         .filter(|i| Some(*i) != force_index)
         .collect();
     if outputs.is_empty() {
@@ -351,10 +359,7 @@ pub fn identify(
             "the force channel is the only channel; need at least one response",
         ));
     }
-    let names: Vec<String> = outputs
-        .iter()
-        .map(|&i| recording.channels[i].name.clone())
-        .collect();
+    let names: Vec<String> = outputs.iter().map(|&i| channel_names[i].clone()).collect();
     let reference = match &options.reference {
         Some(r) => names.iter().position(|n| n == r).ok_or_else(|| {
             Error::parameter(
@@ -369,7 +374,7 @@ pub fn identify(
     };
     if let Some(layout) = layout {
         for s in &layout.sensors {
-            if recording.channel_index(&s.channel).is_err() {
+            if index_of(&s.channel).is_none() {
                 warnings.push(format!(
                     "the sensor layout lists channel `{}`, which the recording does not have",
                     s.channel
@@ -385,7 +390,7 @@ pub fn identify(
 
     let mut units: Vec<String> = outputs
         .iter()
-        .map(|&i| recording.channels[i].unit.symbol().to_string())
+        .map(|&i| channel_units[i].symbol().to_string())
         .collect();
     units.sort();
     units.dedup();
@@ -397,12 +402,22 @@ pub fn identify(
         ));
     }
 
-    // 1. Preprocessing.
-    let fs0 = recording.sample_rate_hz;
-    let pre = &options.preprocess;
+    Ok(ChannelPlan {
+        force_index,
+        outputs,
+        names,
+        reference,
+    })
+}
+
+/// The high-pass filter and decimation factor asked for, validated.
+pub(crate) fn preprocess_design(
+    pre: &PreprocessOptions,
+    sample_rate_hz: f64,
+) -> Result<(Option<SosFilter>, usize)> {
     let highpass = match pre.highpass_hz {
         Some(f) => Some(
-            butterworth(4, FilterBand::HighPass { cutoff_hz: f }, fs0)
+            butterworth(4, FilterBand::HighPass { cutoff_hz: f }, sample_rate_hz)
                 .map_err(|e| Error::parameter("--highpass-hz", e.to_string()))?,
         ),
         None => None,
@@ -414,25 +429,17 @@ pub fn identify(
             "the factor must be at least 1",
         ));
     }
-    let prepare = |x: &[f64]| -> Result<Vec<f64>> {
-        let mut y = x.to_vec();
-        pre.detrend.apply(&mut y);
-        if let Some(h) = &highpass {
-            y = h.filtfilt(&y);
-        }
-        decimate(&y, factor, fs0).map_err(|e| Error::parameter("--decimate", e.to_string()))
-    };
-    let samples: Vec<Vec<f64>> = outputs
-        .iter()
-        .map(|&i| prepare(&recording.channels[i].samples))
-        .collect::<Result<_>>()?;
-    let force_samples = force_index
-        .map(|i| prepare(&recording.channels[i].samples))
-        .transpose()?;
-    let fs = fs0 / factor as f64;
-    let n = samples[0].len();
+    Ok((highpass, factor))
+}
 
-    // 2. Welch.
+/// Welch options for `n` analysed samples at `fs` Hz (segment length from `--segment-s`
+/// or the default).
+pub(crate) fn welch_options_for(
+    options: &IdentifyOptions,
+    fs: f64,
+    n: usize,
+    source: &Path,
+) -> Result<WelchOptions> {
     let segment_len = match options.welch.segment_s {
         Some(s) => {
             let len = (s * fs).round();
@@ -457,7 +464,7 @@ pub fn identify(
     };
     if segment_len < 8 || segment_len > n {
         return Err(Error::input(
-            crate::error::Location::file(&recording.source),
+            crate::error::Location::file(source),
             format!("the record ({n} samples after preprocessing) is too short for spectra"),
         ));
     }
@@ -476,13 +483,33 @@ pub fn identify(
             ),
         ));
     }
-    let mut all: Vec<&[f64]> = samples.iter().map(|c| c.as_slice()).collect();
-    if let Some(f) = &force_samples {
-        all.insert(0, f.as_slice());
-    }
-    let full = welch_csd(&all, fs, &welch)?;
-    let (spectra, frf) = if force_samples.is_some() {
-        let responses: Vec<usize> = (1..all.len()).collect();
+    Ok(welch)
+}
+
+/// Steps 2-3 from the Welch matrix: FRFs, band, FDD singular values and peaks.
+pub(crate) struct SpectralStage {
+    pub(crate) spectra: SpectralMatrix,
+    pub(crate) frf: Option<FrfEstimate>,
+    pub(crate) band: (f64, f64),
+    pub(crate) lo_line: usize,
+    pub(crate) hi_line: usize,
+    pub(crate) sv: SingularValueSpectrum,
+    pub(crate) floor_log10: Vec<f64>,
+    pub(crate) peaks: Vec<Peak>,
+}
+
+/// FRFs (with a force, channel 0 of `full`), band, FDD and peak picking on the Welch matrix
+/// of `n` samples at `fs` Hz.
+pub(crate) fn spectral_stage(
+    full: SpectralMatrix,
+    has_force: bool,
+    fs: f64,
+    n: usize,
+    options: &IdentifyOptions,
+    warnings: &mut Vec<String>,
+) -> Result<SpectralStage> {
+    let (spectra, frf) = if has_force {
+        let responses: Vec<usize> = (1..full.channels).collect();
         let frf = frf_estimates(&full, 0, &responses)?;
         (submatrix(&full, &responses), Some(frf))
     } else {
@@ -490,7 +517,6 @@ pub fn identify(
     };
     let df = spectra.resolution_hz();
 
-    // 3. FDD peaks in the band.
     let nyquist = fs / 2.0;
     let band = match options.band_hz {
         Some((lo, hi)) => {
@@ -561,16 +587,48 @@ pub fn identify(
         ));
     }
 
-    // 4.-5. Per mode: damping, shapes, nodal diameters.
-    let chans: Vec<&[f64]> = samples.iter().map(|c| c.as_slice()).collect();
-    let excitation = match options.excitation {
-        Excitation::Auto if is_free_decay(&chans) => Excitation::Impulse,
-        Excitation::Auto => Excitation::Ambient,
-        e => e,
-    };
+    Ok(SpectralStage {
+        spectra,
+        frf,
+        band,
+        lo_line,
+        hi_line,
+        sv,
+        floor_log10: picking.floor_log10,
+        peaks,
+    })
+}
+
+/// Steps 4-5 per picked peak: damping (eFDD), frequency, phase-based shape, nodal diameter.
+/// `chans` are the analysed responses (the whole record, or the streaming buffer).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn modal_stage(
+    stage: &SpectralStage,
+    chans: &[&[f64]],
+    fs: f64,
+    excitation: Excitation,
+    names: &[String],
+    reference: usize,
+    layout: Option<&SensorLayout>,
+    options: &IdentifyOptions,
+    warnings: &mut Vec<String>,
+) -> Result<Vec<IdentifiedMode>> {
+    let SpectralStage {
+        sv,
+        peaks,
+        frf,
+        lo_line,
+        hi_line,
+        spectra,
+        ..
+    } = stage;
+    let (lo_line, hi_line) = (*lo_line, *hi_line);
+    let df = spectra.resolution_hz();
+    let segment_len = spectra.options.segment_len;
+    let welch = &spectra.options;
     // For a free decay the damping comes from the whole-record spectrum (see efdd).
     let decay_spectrum =
-        (excitation == Excitation::Impulse).then(|| super::fdd::rank_one_spectrum(&chans, fs));
+        (excitation == Excitation::Impulse).then(|| super::fdd::rank_one_spectrum(chans, fs));
     let s1 = sv.singular_value(0);
     let valley = |a: usize, b: usize| -> usize {
         (a..=b)
@@ -616,7 +674,7 @@ pub fn identify(
                 )
             }
             None => efdd_damping(
-                &sv,
+                sv,
                 peak.line,
                 peak.frequency_hz,
                 (lo, hi),
@@ -637,7 +695,7 @@ pub fn identify(
         let mut frequency = peak.frequency_hz;
         if let Some(f) = fine_peak_hz {
             let welch_bell = efdd_damping(
-                &sv,
+                sv,
                 peak.line,
                 peak.frequency_hz,
                 (lo, hi),
@@ -676,7 +734,7 @@ pub fn identify(
             .map(|p| p.frequency_hz)
             .collect();
         let shape_band_hz = shape_band(frequency, damping.damping_ratio, &others, df);
-        let phase = phase_shape(&chans, fs, reference, shape_band_hz, frequency)?;
+        let phase = phase_shape(chans, fs, reference, shape_band_hz, frequency)?;
         let max_amp = phase.shape.iter().map(|z| z.norm()).fold(0.0, f64::max);
         if max_amp > 5.0 {
             flags.push("reference_near_node".to_string());
@@ -712,7 +770,7 @@ pub fn identify(
         };
         let mac_fdd_phase = mac(&fdd_shape, &phase.shape);
         let nodal =
-            layout.and_then(|l| classify_nodal_diameter(&names, &phase.shape, l, &options.nodal));
+            layout.and_then(|l| classify_nodal_diameter(names, &phase.shape, l, &options.nodal));
         let frf_at = frf
             .as_ref()
             .map(|f| {
@@ -745,28 +803,100 @@ pub fn identify(
         });
     }
 
-    // 6. SSI-cov.
-    let mut ssi_unmatched = Vec::new();
-    let ssi = match &options.ssi {
-        Some(ssi_options) => {
-            let estimator = if excitation == Excitation::Impulse {
-                CorrelationEstimator::Biased
-            } else {
-                CorrelationEstimator::Unbiased
-            };
-            match run_ssi(&chans, fs, band, &peaks, ssi_options, estimator) {
-                Ok(res) => {
-                    ssi_unmatched = pair_ssi(&mut modes, &res, &options.agreement, &mut warnings);
-                    Some(res)
-                }
-                Err(e) => {
-                    warnings.push(format!("SSI-cov did not run: {e}"));
-                    None
-                }
-            }
+    Ok(modes)
+}
+
+/// Runs the whole identification on a recording held in memory (see
+/// [`super::streaming::identify_stream`] for records too large for that).
+pub fn identify(
+    recording: &Recording,
+    layout: Option<&SensorLayout>,
+    options: &IdentifyOptions,
+) -> Result<IdentifyResult> {
+    let mut warnings = recording.warnings.clone();
+    if recording.channels.is_empty() || recording.is_empty() {
+        return Err(Error::input(
+            crate::error::Location::file(&recording.source),
+            "the recording has no samples",
+        ));
+    }
+    let all_units: Vec<Unit> = recording.channels.iter().map(|c| c.unit.clone()).collect();
+    let ChannelPlan {
+        force_index,
+        outputs,
+        names,
+        reference,
+    } = plan_channels(
+        &recording.channel_names(),
+        &all_units,
+        layout,
+        options,
+        &mut warnings,
+    )?;
+
+    // 1. Preprocessing.
+    let fs0 = recording.sample_rate_hz;
+    let pre = &options.preprocess;
+    let (highpass, factor) = preprocess_design(pre, fs0)?;
+    let prepare = |x: &[f64]| -> Result<Vec<f64>> {
+        let mut y = x.to_vec();
+        pre.detrend.apply(&mut y);
+        if let Some(h) = &highpass {
+            y = h.filtfilt(&y);
         }
-        None => None,
+        decimate(&y, factor, fs0).map_err(|e| Error::parameter("--decimate", e.to_string()))
     };
+    let samples: Vec<Vec<f64>> = outputs
+        .iter()
+        .map(|&i| prepare(&recording.channels[i].samples))
+        .collect::<Result<_>>()?;
+    let force_samples = force_index
+        .map(|i| prepare(&recording.channels[i].samples))
+        .transpose()?;
+    let fs = fs0 / factor as f64;
+    let n = samples[0].len();
+
+    // 2.-3. Welch, FDD, peaks.
+    let welch = welch_options_for(options, fs, n, &recording.source)?;
+    let mut all: Vec<&[f64]> = samples.iter().map(|c| c.as_slice()).collect();
+    if let Some(f) = &force_samples {
+        all.insert(0, f.as_slice());
+    }
+    let full = welch_csd(&all, fs, &welch)?;
+    let stage = spectral_stage(full, force_samples.is_some(), fs, n, options, &mut warnings)?;
+
+    // 4.-5. Per mode: damping, shapes, nodal diameters.
+    let chans: Vec<&[f64]> = samples.iter().map(|c| c.as_slice()).collect();
+    let excitation = match options.excitation {
+        Excitation::Auto if is_free_decay(&chans) => Excitation::Impulse,
+        Excitation::Auto => Excitation::Ambient,
+        e => e,
+    };
+    let mut modes = modal_stage(
+        &stage,
+        &chans,
+        fs,
+        excitation,
+        &names,
+        reference,
+        layout,
+        options,
+        &mut warnings,
+    )?;
+
+    // 6. SSI-cov.
+    let ssi_result = options.ssi.as_ref().map(|ssi_options| {
+        let plan = ssi_plan(fs, stage.band, &stage.peaks, chans.len(), ssi_options);
+        run_ssi(
+            &chans,
+            fs,
+            &plan,
+            ssi_options,
+            correlation_estimator(excitation),
+        )
+    });
+    let (ssi, ssi_unmatched) =
+        finish_ssi(ssi_result, &mut modes, &options.agreement, &mut warnings);
 
     Ok(IdentifyResult {
         source: recording.source.clone(),
@@ -786,18 +916,48 @@ pub fn identify(
             samples,
             force: force_samples,
         },
-        band_hz: band,
-        spectra,
-        singular_values: sv,
-        floor_log10: picking.floor_log10,
+        band_hz: stage.band,
+        spectra: stage.spectra,
+        singular_values: stage.sv,
+        floor_log10: stage.floor_log10,
         modes,
         ssi,
         ssi_unmatched,
-        frf,
+        frf: stage.frf,
         warnings,
         excitation,
         options: options.clone(),
+        streaming: None,
     })
+}
+
+/// The correlation estimator SSI uses for this kind of test (see [`CorrelationEstimator`]).
+pub(crate) fn correlation_estimator(excitation: Excitation) -> CorrelationEstimator {
+    if excitation == Excitation::Impulse {
+        CorrelationEstimator::Biased
+    } else {
+        CorrelationEstimator::Unbiased
+    }
+}
+
+/// Pairs SSI's modes with FDD's, or records why SSI did not run.
+pub(crate) fn finish_ssi(
+    result: Option<Result<SsiResult>>,
+    modes: &mut [IdentifiedMode],
+    agreement: &Agreement,
+    warnings: &mut Vec<String>,
+) -> (Option<SsiResult>, Vec<SsiMode>) {
+    match result {
+        Some(Ok(res)) => {
+            let unmatched = pair_ssi(modes, &res, agreement, warnings);
+            (Some(res), unmatched)
+        }
+        Some(Err(e)) => {
+            warnings.push(format!("SSI-cov did not run: {e}"));
+            (None, Vec::new())
+        }
+        None => (None, Vec::new()),
+    }
 }
 
 /// Parabolic interpolation of `log10 s` around its local maximum at `k`.
@@ -834,23 +994,40 @@ fn submatrix(g: &SpectralMatrix, channels: &[usize]) -> SpectralMatrix {
     }
 }
 
-/// SSI-cov on the responses decimated to about 5x the highest frequency of interest.
-fn run_ssi(
-    chans: &[&[f64]],
+/// How SSI-cov runs: the responses decimated to about 5x the highest frequency of interest,
+/// the block rows and the model orders.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct SsiPlan {
+    /// Decimation factor from the analysed rate.
+    pub(crate) factor: usize,
+    /// Sample rate SSI works at, Hz.
+    pub(crate) sample_rate_hz: f64,
+    pub(crate) block_rows: usize,
+    pub(crate) max_order: usize,
+    pub(crate) band: (f64, f64),
+}
+
+impl SsiPlan {
+    /// Largest correlation lag SSI needs.
+    pub(crate) fn max_lag(&self) -> usize {
+        2 * self.block_rows - 1
+    }
+}
+
+/// The SSI plan for `l` responses at `fs` Hz with these picks.
+pub(crate) fn ssi_plan(
     fs: f64,
     band: (f64, f64),
     peaks: &[Peak],
+    l: usize,
     options: &SsiOptions,
-    estimator: CorrelationEstimator,
-) -> Result<SsiResult> {
-    let l = chans.len();
+) -> SsiPlan {
     let top = peaks
         .iter()
         .map(|p| p.frequency_hz)
         .fold(f64::NEG_INFINITY, f64::max);
     let top = if top.is_finite() { 1.25 * top } else { band.1 };
     let q = ((fs / (5.0 * top)).floor() as usize).max(1);
-    let decimated = decimate_many(chans, q, fs)?;
     let fs_ssi = fs / q as f64;
     let f_low = peaks
         .iter()
@@ -882,16 +1059,55 @@ fn run_ssi(
         let by_order = max_order.div_ceil(l) + 1;
         by_period.clamp(by_order.max(4), (240 / l).max(by_order).max(4))
     });
-    let n = decimated[0].len();
-    if n <= 2 * block_rows {
+    SsiPlan {
+        factor: q,
+        sample_rate_hz: fs_ssi,
+        block_rows,
+        max_order,
+        band: (band.0, band.1.min(0.8 * fs_ssi / 2.0)),
+    }
+}
+
+/// SSI-cov on responses held in memory, decimated (zero-phase) as the plan says.
+fn run_ssi(
+    chans: &[&[f64]],
+    fs: f64,
+    plan: &SsiPlan,
+    options: &SsiOptions,
+    estimator: CorrelationEstimator,
+) -> Result<SsiResult> {
+    let decimated = decimate_many(chans, plan.factor, fs)?;
+    check_ssi_length(decimated[0].len(), plan)?;
+    let refs: Vec<&[f64]> = decimated.iter().map(|c| c.as_slice()).collect();
+    let r = correlation_functions(&refs, plan.max_lag(), estimator)?;
+    ssi_from_correlations(&r, plan, options)
+}
+
+/// SSI-cov from correlations at the plan's rate.
+pub(crate) fn ssi_from_correlations(
+    r: &crate::signal::CorrelationMatrix,
+    plan: &SsiPlan,
+    options: &SsiOptions,
+) -> Result<SsiResult> {
+    ssi_cov(
+        r,
+        plan.sample_rate_hz,
+        plan.block_rows,
+        plan.max_order,
+        plan.band,
+        options,
+    )
+}
+
+/// Whether `n` decimated samples are enough for the plan's block rows.
+pub(crate) fn check_ssi_length(n: usize, plan: &SsiPlan) -> Result<()> {
+    if n <= 2 * plan.block_rows {
         return Err(Error::analysis(format!(
-            "the record ({n} samples at {fs_ssi} Hz) is too short for {block_rows} block rows"
+            "the record ({n} samples at {} Hz) is too short for {} block rows",
+            plan.sample_rate_hz, plan.block_rows
         )));
     }
-    let refs: Vec<&[f64]> = decimated.iter().map(|c| c.as_slice()).collect();
-    let r = correlation_functions(&refs, 2 * block_rows - 1, estimator)?;
-    let ssi_band = (band.0, band.1.min(0.8 * fs_ssi / 2.0));
-    ssi_cov(&r, fs_ssi, block_rows, max_order, ssi_band, options)
+    Ok(())
 }
 
 /// Pairs each FDD mode with the nearest unclaimed SSI mode; returns the unclaimed ones.

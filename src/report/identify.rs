@@ -13,7 +13,7 @@ use plotters::prelude::*;
 use serde::Serialize;
 
 use crate::error::Result;
-use crate::identify::{IdentifiedMode, IdentifyResult, PoleStatus, SsiMode};
+use crate::identify::{IdentifiedMode, IdentifyResult, PoleStatus, SsiMode, StreamingReport};
 use crate::ingest::Unit;
 use crate::ingest::sensors::SensorLayout;
 
@@ -109,6 +109,9 @@ pub struct AnalysisSection {
     pub ssi_max_order: Option<usize>,
     /// Sample rate SSI ran at, Hz.
     pub ssi_sample_rate_hz: Option<f64>,
+    /// How a streamed record was analysed (absent when it was held in memory).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub streaming: Option<StreamingReport>,
 }
 
 /// One mode in `modes.json`.
@@ -179,11 +182,11 @@ pub fn modes_document(r: &IdentifyResult) -> ModesDocument {
             units: r.signals.units.iter().map(unit_label).collect(),
         },
         analysis: AnalysisSection {
-            analysed_sample_rate_hz: r.signals.sample_rate_hz,
+            analysed_sample_rate_hz: r.spectra.sample_rate_hz,
             excitation: r.excitation,
             band_hz: r.band_hz,
             welch_segment_samples: o.segment_len,
-            welch_segment_s: o.segment_len as f64 / r.signals.sample_rate_hz,
+            welch_segment_s: o.segment_len as f64 / r.spectra.sample_rate_hz,
             welch_overlap: o.overlap,
             welch_window: o.window.name(),
             welch_segments: r.spectra.segments,
@@ -194,6 +197,7 @@ pub fn modes_document(r: &IdentifyResult) -> ModesDocument {
             ssi_block_rows: r.ssi.as_ref().map(|s| s.block_rows),
             ssi_max_order: r.ssi.as_ref().and_then(|s| s.orders.last().copied()),
             ssi_sample_rate_hz: r.ssi.as_ref().map(|s| s.sample_rate_hz),
+            streaming: r.streaming.clone(),
         },
         modes: r.modes.iter().map(|m| mode_entry(r, m)).collect(),
         ssi_unmatched: r.ssi_unmatched.clone(),

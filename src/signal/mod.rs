@@ -7,19 +7,23 @@
 //! phase of channel `i` relative to channel `j`.
 
 pub mod butterworth;
+pub mod causal;
 pub mod correlation;
 pub mod decimate;
 pub mod detrend;
 pub mod frf;
+pub mod lag_correlation;
 pub mod welch;
 pub mod window;
 
 pub use butterworth::{Biquad, FilterBand, SosFilter, butterworth};
+pub use causal::{CausalDecimator, CausalFilter};
 pub use correlation::{
     CorrelationAccumulator, CorrelationEstimator, CorrelationMatrix, correlation_functions,
 };
 pub use decimate::{decimate, decimate_many};
 pub use detrend::{Detrend, detrend_linear, detrend_mean};
 pub use frf::{FrfEstimate, frf_estimates};
+pub use lag_correlation::LagCorrelationAccumulator;
 pub use welch::{SpectralMatrix, WelchAccumulator, WelchOptions, welch_csd};
 pub use window::Window;
