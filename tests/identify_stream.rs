@@ -172,7 +172,7 @@ impl Read for GeneratedCsv {
 #[ignore = "heavy: run with --release -- --ignored"]
 fn a_long_record_streams_with_the_shape_buffer_capped_around_the_event() {
     // 16 channels, 64 Hz, 1 h: 3.7 million values, far more than the buffer holds even at
-    // the SSI rate (32 Hz here: 2048 s cap).
+    // the SSI rate (32 Hz here: 1024 s cap).
     let (channels, fs, seconds, onset) = (16, 64.0, 3600.0, 2500.0);
     let ingest = IngestOptions {
         min_channels: 2,

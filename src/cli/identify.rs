@@ -125,10 +125,14 @@ pub struct Options {
 
     /// Stream the file in two passes with bounded memory instead of loading it (automatic
     /// for files of 64 MiB or more). Causal preprocessing filters; mode shapes from a
-    /// buffer of at most 2^20 channel-samples around the strongest event (see modes.json
+    /// buffer of at most 2^19 channel-samples around the strongest event (see modes.json
     /// `analysis.streaming`).
     #[arg(long)]
     pub stream: bool,
+
+    /// Load the whole file into memory even when it is 64 MiB or more.
+    #[arg(long, conflicts_with = "stream")]
+    pub no_stream: bool,
 
     /// Output directory (created if absent; default `reports/<file stem>`).
     #[arg(long, value_name = "DIR")]
@@ -243,7 +247,7 @@ pub fn run(args: &Args, ctx: Context) -> Result<()> {
         .transpose()?;
     let ingest = args.ingest_options();
     ingest.validate()?;
-    let result = if should_stream(&args.file, args.stream) {
+    let result = if !args.no_stream && should_stream(&args.file, args.stream) {
         identify_file_streaming(
             &args.file,
             &ingest,

@@ -53,8 +53,8 @@ use super::ssi_cov::SsiOptions;
 /// 64 MiB of CSV is about 6 million values, 50 MB as `f64` in memory plus copies.
 pub const STREAM_THRESHOLD_BYTES: u64 = 64 << 20;
 
-/// Most channel-samples the shape buffer holds (8 MiB of `f64`).
-pub const BUFFER_SAMPLES: usize = 1 << 20;
+/// Most channel-samples the shape buffer holds (4 MiB of `f64`).
+pub const BUFFER_SAMPLES: usize = 1 << 19;
 
 /// Rows read from the CSV per block.
 pub const BLOCK_ROWS: usize = 8192;
@@ -387,7 +387,7 @@ pub fn identify_stream<R: Read, F: FnMut() -> Result<CsvStream<R>>>(
     }
     if buffer_factor > 1 {
         differences.push(format!(
-            "mode shapes from the signals decimated by {buffer_factor} (causal)"
+            "mode shapes from the signals decimated by {buffer_factor} (anti-alias filter run twice forward)"
         ));
     }
     let duration_s = rows as f64 / fs0;

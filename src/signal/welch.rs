@@ -168,10 +168,11 @@ pub struct WelchAccumulator {
     scratch: Vec<Complex64>,
     /// The spectrum of the current segment and channel.
     spectrum: Vec<Complex64>,
-    /// Upper triangle, pair-major: index `p * lines + k` for pair `p` of `(i, j)`, `i <= j`,
+    /// Upper triangle, one vector of lines per pair `p` of `(i, j)`, `i <= j` (so that
+    /// [`WelchAccumulator::finish`] can free each pair once it is copied into the matrix),
     /// real and imaginary parts of `sum X_i conj(X_j)` apart.
-    acc_re: Vec<f64>,
-    acc_im: Vec<f64>,
+    acc_re: Vec<Vec<f64>>,
+    acc_im: Vec<Vec<f64>>,
     /// Spectra of up to `batch` segments, `(ch * batch + b) * lines + k`.
     batch_re: Vec<f64>,
     batch_im: Vec<f64>,
@@ -185,7 +186,7 @@ pub const MAX_BATCH: usize = 8;
 
 /// Bytes the batch of segment spectra may take (fewer segments per batch for long
 /// segments and many channels).
-const BATCH_BYTES: usize = 8 << 20;
+const BATCH_BYTES: usize = 4 << 20;
 
 /// Lines per tile of the cross-product kernel: two accumulator rows and four spectrum rows
 /// of this length fit in L1 together.
@@ -206,8 +207,8 @@ impl std::fmt::Debug for WelchAccumulator {
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn cross_products_body(
-    acc_re: &mut [f64],
-    acc_im: &mut [f64],
+    acc_re: &mut [Vec<f64>],
+    acc_im: &mut [Vec<f64>],
     batch_re: &[f64],
     batch_im: &[f64],
     channels: usize,
@@ -222,8 +223,8 @@ fn cross_products_body(
         let mut p = 0;
         for i in 0..channels {
             for j in i..channels {
-                let a_re = &mut acc_re[p * lines + start..][..len];
-                let a_im = &mut acc_im[p * lines + start..][..len];
+                let a_re = &mut acc_re[p][start..start + len];
+                let a_im = &mut acc_im[p][start..start + len];
                 for b in 0..used {
                     let ri = &batch_re[row(i, b) + start..][..len];
                     let ii = &batch_im[row(i, b) + start..][..len];
@@ -250,8 +251,8 @@ fn cross_products_body(
 #[target_feature(enable = "avx2")]
 #[allow(clippy::too_many_arguments)]
 unsafe fn cross_products_avx2(
-    acc_re: &mut [f64],
-    acc_im: &mut [f64],
+    acc_re: &mut [Vec<f64>],
+    acc_im: &mut [Vec<f64>],
     batch_re: &[f64],
     batch_im: &[f64],
     channels: usize,
@@ -268,8 +269,8 @@ unsafe fn cross_products_avx2(
 /// in the same order (no fused multiply-add), so results do not depend on the CPU.
 #[allow(clippy::too_many_arguments)]
 fn cross_products(
-    acc_re: &mut [f64],
-    acc_im: &mut [f64],
+    acc_re: &mut [Vec<f64>],
+    acc_im: &mut [Vec<f64>],
     batch_re: &[f64],
     batch_im: &[f64],
     channels: usize,
@@ -317,8 +318,8 @@ impl WelchAccumulator {
             spectrum: fft.make_output_vec(),
             fft,
             pending: vec![Vec::with_capacity(n); channels],
-            acc_re: vec![0.0; lines * pairs],
-            acc_im: vec![0.0; lines * pairs],
+            acc_re: vec![vec![0.0; lines]; pairs],
+            acc_im: vec![vec![0.0; lines]; pairs],
             batch_re: vec![0.0; lines * channels * batch],
             batch_im: vec![0.0; lines * channels * batch],
             batch,
@@ -339,8 +340,8 @@ impl WelchAccumulator {
     /// Bytes held by the accumulator's buffers (segments, batch, matrix), for memory reports.
     pub fn buffer_bytes(&self) -> usize {
         8 * (self.pending.iter().map(|p| p.capacity()).sum::<usize>()
-            + self.acc_re.len()
-            + self.acc_im.len()
+            + self.acc_re.iter().map(Vec::len).sum::<usize>()
+            + self.acc_im.iter().map(Vec::len).sum::<usize>()
             + self.batch_re.len()
             + self.batch_im.len()
             + self.window.len()
@@ -452,25 +453,32 @@ impl WelchAccumulator {
         let w2: f64 = self.window.iter().map(|w| w * w).sum();
         let base_scale = 1.0 / (self.sample_rate_hz * w2 * self.segments as f64);
         let mut values = vec![Complex64::new(0.0, 0.0); lines * c * c];
-        for k in 0..lines {
+        let scale = |k: usize| {
             let one_sided = if k == 0 || (n.is_multiple_of(2) && k == n / 2) {
                 1.0
             } else {
                 2.0
             };
-            let scale = one_sided * base_scale;
-            let mut p = 0;
-            for i in 0..c {
-                for j in i..c {
-                    let v = Complex64::new(
-                        self.acc_re[p * lines + k] * scale,
-                        self.acc_im[p * lines + k] * scale,
-                    );
+            one_sided * base_scale
+        };
+        // Pair by pair, freeing each pair's sums once copied: the peak memory is the matrix
+        // plus one pair, not the matrix plus the accumulator.
+        let mut p = 0;
+        for i in 0..c {
+            for j in i..c {
+                let re = std::mem::take(&mut self.acc_re[p]);
+                let im = std::mem::take(&mut self.acc_im[p]);
+                for k in 0..lines {
+                    let sk = scale(k);
+                    let v = if i == j {
+                        Complex64::new(re[k] * sk, 0.0)
+                    } else {
+                        Complex64::new(re[k] * sk, im[k] * sk)
+                    };
                     values[(k * c + i) * c + j] = v;
                     values[(k * c + j) * c + i] = v.conj();
-                    p += 1;
                 }
-                values[(k * c + i) * c + i].im = 0.0;
+                p += 1;
             }
         }
         Ok(SpectralMatrix {
