@@ -178,3 +178,46 @@ fn equal_amplitude_saddle_pair_fdd_within_one_percent_ssi_within_half() {
         100.0 * ef
     );
 }
+
+#[test]
+fn the_gondola_swing_of_the_shipped_record_is_flagged_as_no_standing_mode() {
+    use enterprise_modal::ingest::sensors::SensorLayout;
+    use enterprise_modal::ingest::{IngestOptions, read_recording};
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("measurements");
+    let rec = read_recording(
+        &root.join("enterprise-synthetic-jump.csv"),
+        &IngestOptions::default(),
+    )
+    .unwrap();
+    let layout = SensorLayout::read(&root.join("enterprise-sensors.toml")).unwrap();
+    let res = identify(&rec, Some(&layout), &IdentifyOptions::new()).unwrap();
+    // The generator's swing leaks in at 0.5 Hz with the spin phase of each boom: a pattern
+    // that travels around the wheel. The four structural modes are standing modes.
+    let swing: Vec<_> = res
+        .modes
+        .iter()
+        .filter(|m| (m.frequency_hz - 0.5).abs() < 0.02)
+        .collect();
+    assert_eq!(
+        swing.len(),
+        1,
+        "{:?}",
+        res.modes.iter().map(|m| m.frequency_hz).collect::<Vec<_>>()
+    );
+    assert!(
+        swing[0].flags.iter().any(|f| f == "complex_shape"),
+        "{:?}",
+        swing[0].flags
+    );
+    assert_eq!(swing[0].nodal.as_ref().and_then(|n| n.nodal_diameter), None);
+    let structural: Vec<_> = res.modes.iter().filter(|m| m.frequency_hz > 1.0).collect();
+    assert_eq!(structural.len(), 4);
+    for m in structural {
+        assert!(
+            !m.flags.iter().any(|f| f == "complex_shape"),
+            "{} Hz: {:?}",
+            m.frequency_hz,
+            m.flags
+        );
+    }
+}

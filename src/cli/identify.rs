@@ -293,12 +293,27 @@ pub fn run(args: &Args, ctx: Context) -> Result<()> {
     Ok(())
 }
 
+/// `x` with at most `digits` significant digits and no trailing zeros (a rate estimated from
+/// time stamps, 425.0796211146227, prints as 425.0796; 128 stays 128). JSON keeps full precision.
+fn significant(x: f64, digits: usize) -> String {
+    if x == 0.0 || !x.is_finite() {
+        return format!("{x}");
+    }
+    let decimals = (digits as i32 - 1 - x.abs().log10().floor() as i32).max(0) as usize;
+    let s = format!("{x:.decimals$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
+
 fn print_summary(r: &IdentifyResult, ctx: Context) {
     ctx.say(format!(
         "identify {}: {} channels, {} Hz, {:.1} s, {} test, reference {}{}",
         r.source.display(),
         r.channels.len(),
-        r.recording_sample_rate_hz,
+        significant(r.recording_sample_rate_hz, 7),
         r.duration_s,
         match r.excitation {
             Excitation::Impulse => "impulse",
@@ -314,7 +329,7 @@ fn print_summary(r: &IdentifyResult, ctx: Context) {
             "streamed in {} passes; shape buffer {:.1} s at {} Hz{}",
             s.passes,
             s.buffer.duration_s,
-            s.buffer.sample_rate_hz,
+            significant(s.buffer.sample_rate_hz, 7),
             if s.buffer.whole_record {
                 " (whole record)".to_string()
             } else {

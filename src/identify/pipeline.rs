@@ -37,6 +37,10 @@ use super::peaks::{ModeGuide, Peak, PeakRule, pick_peaks};
 use super::phase_shapes::{PhaseRelation, PhaseShape, phase_shape, shape_band};
 use super::ssi_cov::{SsiMode, SsiOptions, SsiResult, ssi_cov};
 
+/// Modal phase collinearity below which a shape is flagged `complex_shape` (not a standing
+/// mode). Measured standing modes of the shipped examples have MPC >= 0.98; the gondola swing
+/// in the synthetic record has 0.01.
+pub const COMPLEX_SHAPE_MPC: f64 = 0.5;
 /// Preprocessing applied to every channel before analysis.
 #[derive(Debug, Clone, PartialEq, Default, Serialize)]
 pub struct PreprocessOptions {
@@ -743,6 +747,18 @@ pub(crate) fn modal_stage(
                  than the largest channel; relative amplitudes are uncertain (choose another \
                  --reference)",
                 names[reference], max_amp
+            ));
+        }
+        // A standing (normal) mode has every channel in or against phase (MPC near 1); a
+        // shape far from that is a travelling pattern (on the Enterprise the gondolas' swing,
+        // which passes around the wheel with the spin phase) or two modes in one band.
+        if names.len() > 1 && phase.mpc < COMPLEX_SHAPE_MPC {
+            flags.push("complex_shape".to_string());
+            warnings.push(format!(
+                "mode at {frequency:.3} Hz: MPC {:.2}, the channels are neither in phase nor in \
+                 anti-phase (a travelling pattern such as the gondolas' swing, or close modes); \
+                 not a standing mode shape",
+                phase.mpc
             ));
         }
         let shape: Vec<ShapeComponent> = names
