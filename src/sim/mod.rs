@@ -14,6 +14,7 @@
 //!   equilibrium g-force (eq. 13), with robust root isolation ([`roots`]);
 //! - [`model`]: the [`RideModel`] seam; [`point_mass`]: the analytical model behind it;
 //! - [`ode`], [`dopri5`], [`rk4`]: the integrators and dense output;
+//! - [`frame_deflection`]: quasi-static frame deflection from a reduced model of the frame;
 //! - [`ride`]: integration through the sequence (restarting at every discontinuity) and
 //!   sampling; [`extremes`]: extremes over the ride and over the upright phase.
 
@@ -21,6 +22,7 @@ pub mod closed_form;
 pub mod dopri5;
 pub mod equilibrium;
 pub mod extremes;
+pub mod frame_deflection;
 pub mod kinematics;
 pub mod model;
 pub mod ode;
