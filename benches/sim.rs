@@ -198,6 +198,7 @@ fn main() {
         )),
         equilibrium_times: &times,
         equilibrium: &eq,
+        frame: None,
     };
     let t = measure(5, || {
         write_ride_report(dir.path(), &report).expect("report")
@@ -292,6 +293,7 @@ fn main() {
                 upright_extremes: Some(upright),
                 equilibrium_times: &eq_times,
                 equilibrium: &eq,
+                frame: None,
             };
             write_ride_summary(dir.path(), &report).expect("summary");
             (csv.join().expect("thread"), cpu() - c)

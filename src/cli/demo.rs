@@ -76,11 +76,13 @@ pub fn run(args: &Args, ctx: Context) -> Result<()> {
             ],
         ),
         (
-            "simulate the ride (consistent sequence)",
+            "simulate the ride (consistent sequence) with the frame deflection of the reduced model",
             vec![
                 "simulate".into(),
                 "--sequence".into(),
                 "consistent".into(),
+                "--frame".into(),
+                out("reduced/reduced.json"),
                 "--out".into(),
                 out("ride"),
             ],

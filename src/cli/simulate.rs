@@ -1,12 +1,17 @@
 //! `enterprise-modal simulate`: the ride sequence through the analytical gondola model, with
-//! passenger g-forces, written as `ride.csv`, `ride.json` and figures 4, 14 and 15.
+//! passenger g-forces, written as `ride.csv`, `ride.json` and figures 4, 14 and 15; with
+//! `--frame`, the quasi-static frame deflection from a reduced model (`frame.csv`,
+//! `frame-deflection.svg`).
 
 use std::path::PathBuf;
 use std::time::Instant;
 
+use enterprise_modal::report::reduce::read_reduced_model;
 use enterprise_modal::report::ride::{RideReport, SolverInfo, write_ride_csv, write_ride_summary};
+use enterprise_modal::report::ride_frame::{FrameSummary, write_frame_files};
 use enterprise_modal::sim::dopri5::Dopri5;
 use enterprise_modal::sim::extremes::window_extremes;
+use enterprise_modal::sim::frame_deflection::FrameDeflection;
 use enterprise_modal::sim::ode::Integrator;
 use enterprise_modal::sim::ride::{equilibrium_along_ride, sample_times, simulate};
 use enterprise_modal::sim::rk4::Rk4;
@@ -81,9 +86,58 @@ pub struct Args {
     #[arg(long, value_enum, default_value_t = Equation::ClosedForm)]
     pub equation: Equation,
 
+    /// Reduced frame model (`reduced.json` written by `reduce`, or its directory): adds the
+    /// quasi-static frame deflection at the gondola interface points, in mm (`frame.csv`,
+    /// `frame-deflection.svg`, `frame` in ride.json).
+    #[arg(long, value_name = "REDUCED.json")]
+    pub frame: Option<PathBuf>,
+
     /// Output directory.
     #[arg(long, default_value = "reports/ride", value_name = "DIR")]
     pub out: PathBuf,
+}
+
+/// The reduced frame model of `--frame`, ready for the deflection solve.
+struct FrameInput {
+    file: String,
+    reduction: String,
+    model: FrameDeflection,
+    notes: Vec<String>,
+}
+
+fn read_frame(path: &std::path::Path, params: &RideParameters) -> Result<FrameInput> {
+    let reduced = read_reduced_model(path)?;
+    let file = path.display().to_string();
+    let model = FrameDeflection::new(&reduced, params.gondola_count, &file)?;
+    let mut notes = Vec::new();
+    let gondola_kg: f64 = reduced
+        .excluded_masses
+        .iter()
+        .filter(|m| m.group.as_deref() == Some("gondolas"))
+        .map(|m| m.mass_kg)
+        .sum();
+    let ride_kg = params.m_kg * params.gondola_count as f64;
+    if gondola_kg > 0.0 && (gondola_kg - ride_kg).abs() > 1e-9 * ride_kg {
+        notes.push(format!(
+            "the reduced model's source lumps {gondola_kg:.3} kg of gondolas, the ride \
+             parameters {ride_kg:.3} kg; the hinge forces use the ride parameters"
+        ));
+    }
+    let g = reduced.gravity_m_s2;
+    let g_model = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
+    if (g_model - params.g_m_s2).abs() > 1e-9 * params.g_m_s2 {
+        notes.push(format!(
+            "the reduced model's source uses g = {g_model} m/s^2, the ride {} m/s^2; the \
+             loads use the ride's",
+            params.g_m_s2
+        ));
+    }
+    Ok(FrameInput {
+        file,
+        reduction: reduced.method.label(),
+        model,
+        notes,
+    })
 }
 
 /// Runs `simulate`.
@@ -118,6 +172,12 @@ pub fn run(args: &Args, ctx: Context) -> Result<()> {
         Equation::ClosedForm => EquationForm::ClosedForm,
     };
     let model = PointMassGondolas::new(&params, form)?;
+    // Read the frame model before integrating, so that a bad file fails fast.
+    let frame = args
+        .frame
+        .as_deref()
+        .map(|p| read_frame(p, &params))
+        .transpose()?;
     let times = sample_times(sequence.duration_s(), args.output_rate_hz, MAX_SAMPLES)
         .map_err(|_| rate_error(args.output_rate_hz))?;
 
@@ -154,6 +214,20 @@ pub fn run(args: &Args, ctx: Context) -> Result<()> {
     let solve_time = start.elapsed();
     // Sampling is independent per time: use the machine's second core.
     let samples = solution.sample_parallel(&model, &sequence, &times, 2);
+    let frame_result = match &frame {
+        Some(f) => {
+            let series = f.model.along_ride(&params, &samples)?;
+            let summary = FrameSummary::new(
+                &f.model,
+                f.reduction.clone(),
+                f.file.clone(),
+                &series,
+                f.notes.clone(),
+            );
+            Some((series, summary))
+        }
+        None => None,
+    };
 
     // ride.csv is most of the output: format and write it on a second thread while the
     // extremes, the equilibrium curve, ride.json and the figures are computed here.
@@ -191,8 +265,17 @@ pub fn run(args: &Args, ctx: Context) -> Result<()> {
                 upright_extremes,
                 equilibrium_times: &equilibrium_times,
                 equilibrium: &equilibrium,
+                frame: frame_result.as_ref().map(|(_, s)| s),
             };
-            let written = write_ride_summary(&args.out, &report)?;
+            let mut written = write_ride_summary(&args.out, &report)?;
+            if let (Some(f), Some((series, _))) = (&frame, &frame_result) {
+                written.extend(write_frame_files(
+                    &args.out,
+                    &f.model,
+                    series,
+                    sequence.name(),
+                )?);
+            }
             Ok::<_, Error>((written, ride_extremes, upright_extremes, solver))
         })();
         let csv = csv
@@ -273,6 +356,32 @@ pub fn run(args: &Args, ctx: Context) -> Result<()> {
     ctx.say(line("whole ride", &ride_extremes));
     if let Some(u) = &upright_extremes {
         ctx.say(line("upright   ", u));
+    }
+    if let (Some(f), Some((_, s))) = (&frame, &frame_result) {
+        ctx.say(format!(
+            "frame: {} ({}, {} supported DOF)",
+            f.file,
+            f.reduction,
+            f.model.supported_dofs()
+        ));
+        if let (Some(m), Some(lo), Some(hi)) = (&s.max_deflection, &s.min_axial, &s.max_axial) {
+            ctx.say(format!(
+                "  max deflection {:.3} mm at {} (t = {:.2} s); along the axis {:.3} mm ({}, \
+                 t = {:.2} s) to {:.3} mm ({}, t = {:.2} s)",
+                m.value_mm,
+                m.point,
+                m.time_s,
+                lo.value_mm,
+                lo.point,
+                lo.time_s,
+                hi.value_mm,
+                hi.point,
+                hi.time_s
+            ));
+        }
+        for n in &s.notes {
+            ctx.say(format!("  note: {n}"));
+        }
     }
     ctx.say(format!(
         "wrote {} files to {} ({} samples at {} Hz) in {:.1} ms",

@@ -8,4 +8,5 @@ pub mod output;
 pub mod plot;
 pub mod reduce;
 pub mod ride;
+pub mod ride_frame;
 pub mod update;

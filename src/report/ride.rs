@@ -84,6 +84,8 @@ pub struct RideReport<'a> {
     pub equilibrium_times: &'a [f64],
     /// Instantaneous equilibrium of gondola 0 at `equilibrium_times` (for fig. 14 and 15).
     pub equilibrium: &'a [Option<EquilibriumState>],
+    /// Frame deflection summary (`simulate --frame`), written as the `frame` object.
+    pub frame: Option<&'a super::ride_frame::FrameSummary>,
 }
 
 #[derive(Serialize)]
@@ -155,6 +157,8 @@ struct RideJson<'a> {
     solver: &'a SolverInfo,
     output: OutputJson,
     extremes: ExtremesJson,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    frame: Option<&'a super::ride_frame::FrameSummary>,
 }
 
 #[derive(Serialize)]
@@ -345,7 +349,7 @@ pub fn decimate_min_max(points: &[(f64, f64)], buckets: usize) -> Vec<(f64, f64)
     out
 }
 
-fn series(label: &str, x: &[f64], y: impl Iterator<Item = f64>) -> Series {
+pub(crate) fn series(label: &str, x: &[f64], y: impl Iterator<Item = f64>) -> Series {
     series_with(label, x, y, PLOT_BUCKETS)
 }
 
@@ -413,6 +417,7 @@ pub fn write_ride_summary(dir: &Path, r: &RideReport<'_>) -> Result<Vec<PathBuf>
             ride: r.ride_extremes,
             upright: r.upright_extremes,
         },
+        frame: r.frame,
     };
     let json_path = dir.join("ride.json");
     write_json(&json_path, &json)?;
