@@ -8,12 +8,17 @@
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
+use enterprise_modal::fe::enterprise::{EnterpriseConfig, generate};
+use enterprise_modal::reduce::{Frame, FrameOptions, Method, ReducedModel};
+use enterprise_modal::report::reduce::{read_reduced_model, write_reduced_model};
 use enterprise_modal::report::ride::{
     RideReport, SolverInfo, ride_csv, write_ride_csv, write_ride_report, write_ride_summary,
 };
+use enterprise_modal::report::ride_frame::write_frame_files;
 use enterprise_modal::sim::dopri5::Dopri5;
 use enterprise_modal::sim::equilibrium::equilibrium_sweep;
 use enterprise_modal::sim::extremes::window_extremes;
+use enterprise_modal::sim::frame_deflection::FrameDeflection;
 use enterprise_modal::sim::ode::Integrator;
 use enterprise_modal::sim::ride::{equilibrium_along_ride, sample_times, simulate};
 use enterprise_modal::sim::rk4::Rk4;
@@ -325,4 +330,43 @@ fn main() {
         equilibrium_sweep(&params, &lifts, 360).expect("sweep")
     });
     println!("equilibrium sweep (5 lifts x 361 spin angles): {t}");
+
+    // simulate --frame: the default wheel reduced (Craig-Bampton, 20 modes) as `reduce` writes
+    // it, then read, factored and solved at every output sample of the paper's ride.
+    let model = generate(&EnterpriseConfig::default()).expect("wheel");
+    let frame = Frame::prepare(&model, &FrameOptions::default()).expect("frame");
+    let reduction = frame
+        .reduce(Method::CraigBampton { modes: 20 })
+        .expect("reduce");
+    let reduced = ReducedModel::new(&frame, &reduction, None, None).expect("reduced");
+    let red_dir = tempfile::tempdir().expect("tempdir");
+    write_reduced_model(red_dir.path(), &reduced).expect("write reduced");
+    let t = measure(5, || read_reduced_model(red_dir.path()).expect("read"));
+    println!(
+        "frame: read reduced.json + matrices ({} DOF): {t}",
+        reduced.dim()
+    );
+    let t = measure(5, || {
+        FrameDeflection::new(&reduced, 20, "bench").expect("frame model")
+    });
+    println!("frame: supports, Cholesky, 72 influence solves: {t}");
+    let fd = FrameDeflection::new(&reduced, 20, "bench").expect("frame model");
+    let t = measure(5, || fd.along_ride(&params, &samples).expect("along ride"));
+    println!(
+        "frame: loads + deflection at {} samples: {t}",
+        samples.time_s.len()
+    );
+    let series = fd.along_ride(&params, &samples).expect("along ride");
+    let out = tempfile::tempdir().expect("tempdir");
+    let t = measure(5, || {
+        write_frame_files(out.path(), &fd, &series, "paper").expect("frame files")
+    });
+    println!("frame: frame.csv + frame-deflection.svg: {t}");
+    let t = measure(5, || {
+        let r = read_reduced_model(red_dir.path()).expect("read");
+        let fd = FrameDeflection::new(&r, 20, "bench").expect("frame model");
+        let s = fd.along_ride(&params, &samples).expect("along ride");
+        write_frame_files(out.path(), &fd, &s, "paper").expect("frame files")
+    });
+    println!("frame: added by --frame in total (serial): {t}");
 }

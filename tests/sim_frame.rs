@@ -79,7 +79,7 @@ fn full_static_deflection(model: &Model) -> Vec<[f64; 3]> {
             free_load[free.dofs().equation(node, c).unwrap()]
         })
         .collect();
-    let u = system.expand(&static_solve(&system.stiffness(), &load).unwrap());
+    let u = system.expand(&static_solve(system.stiffness(), &load).unwrap());
     model
         .node_set("interface")
         .unwrap()
