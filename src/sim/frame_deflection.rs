@@ -91,8 +91,11 @@ pub struct FrameDeflection {
     hangs_from: Vec<[usize; 2]>,
     /// `R_z(beta)`: model components from wheel-frame components.
     wheel_to_model: Matrix3<f64>,
-    /// `3 n_points x (3 n_gondolas + 12)`: displacements (m) per unit load parameter.
-    influence: Mat<f64>,
+    /// `3 n_points x (3 n_gondolas + 12)`, row-major: displacements (m) per unit load
+    /// parameter (row-major so each output is one contiguous dot product).
+    influence: Vec<f64>,
+    /// Columns of `influence`.
+    parameters: usize,
     supported_dofs: usize,
     description: String,
 }
@@ -288,11 +291,11 @@ impl FrameDeflection {
         let fs = g.transpose() * &loads;
         let us = llt.solve(&fs);
         let ur = g * &us;
-        let influence = Mat::from_fn(3 * n, cols, |i, j| ur[(rows[i], j)]);
-        if influence
-            .col_iter()
-            .any(|c| c.iter().any(|v| !v.is_finite()))
-        {
+        let influence: Vec<f64> = (0..3 * n)
+            .flat_map(|i| (0..cols).map(move |j| (i, j)))
+            .map(|(i, j)| ur[(rows[i], j)])
+            .collect();
+        if influence.iter().any(|v| !v.is_finite()) {
             return Err(bad(
                 "the supported stiffness gave non-finite deflections (ill-conditioned supports)"
                     .into(),
@@ -303,6 +306,7 @@ impl FrameDeflection {
             hangs_from,
             wheel_to_model,
             influence,
+            parameters: cols,
             supported_dofs: supported.dofs.len(),
             description: format!(
                 "quasi-static: {} reduced model ({} DOF, {} on its supports), hinge forces of \
@@ -375,13 +379,13 @@ impl FrameDeflection {
     }
 
     fn apply(&self, p: &[f64]) -> Vec<[f64; 3]> {
-        let a = &self.influence;
+        let mut rows = self.influence.chunks_exact(self.parameters);
         (0..self.points.len())
-            .map(|i| {
+            .map(|_| {
                 let mut u = [0.0; 3];
-                for (c, uc) in u.iter_mut().enumerate() {
-                    let row = 3 * i + c;
-                    *uc = (0..p.len()).map(|j| a[(row, j)] * p[j]).sum();
+                for uc in &mut u {
+                    let row = rows.next().unwrap_or(&[]);
+                    *uc = row.iter().zip(p).map(|(a, b)| a * b).sum();
                 }
                 u
             })
@@ -444,9 +448,22 @@ impl FrameDeflection {
             ));
         }
         let chain = EnterpriseChain::new(params);
-        let displacement_m = (0..samples.time_s.len())
-            .map(|i| self.deflection(&self.loads_at(&chain, params, samples, i)))
-            .collect::<Result<Vec<_>>>()?;
+        // Samples are independent: split them over two threads (the kinematics of 20
+        // gondolas per sample is most of the cost).
+        let m = samples.time_s.len();
+        let half = m.div_ceil(2);
+        let range = |r: std::ops::Range<usize>| -> Result<Vec<Vec<[f64; 3]>>> {
+            r.map(|i| self.deflection(&self.loads_at(&chain, params, samples, i)))
+                .collect()
+        };
+        let (first, second) = std::thread::scope(|scope| {
+            let h = scope.spawn(|| range(half..m));
+            let first = range(0..half);
+            let second = h.join().unwrap_or_else(|e| std::panic::resume_unwind(e));
+            (first, second)
+        });
+        let mut displacement_m = first?;
+        displacement_m.extend(second?);
         Ok(FrameSeries {
             time_s: samples.time_s.clone(),
             displacement_m,
