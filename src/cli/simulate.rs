@@ -11,7 +11,7 @@ use enterprise_modal::report::ride::{RideReport, SolverInfo, write_ride_csv, wri
 use enterprise_modal::report::ride_frame::{FrameSummary, write_frame_files};
 use enterprise_modal::sim::dopri5::Dopri5;
 use enterprise_modal::sim::extremes::window_extremes;
-use enterprise_modal::sim::frame_deflection::FrameDeflection;
+use enterprise_modal::sim::frame_deflection::{FrameDeflection, select_supports};
 use enterprise_modal::sim::ode::Integrator;
 use enterprise_modal::sim::ride::{equilibrium_along_ride, sample_times, simulate};
 use enterprise_modal::sim::rk4::Rk4;
@@ -92,6 +92,17 @@ pub struct Args {
     #[arg(long, value_name = "REDUCED.json")]
     pub frame: Option<PathBuf>,
 
+    /// Supports of the --frame file that hold the frame during the ride, by name, comma
+    /// separated (a spring support of group G is named `G_<node>`). The default leaves out
+    /// test conditions such as the parked wheel's `arm_rest`.
+    #[arg(
+        long,
+        value_name = "NAMES",
+        value_delimiter = ',',
+        default_value = "bearing"
+    )]
+    pub frame_supports: Vec<String>,
+
     /// Output directory.
     #[arg(long, default_value = "reports/ride", value_name = "DIR")]
     pub out: PathBuf,
@@ -105,11 +116,19 @@ struct FrameInput {
     notes: Vec<String>,
 }
 
-fn read_frame(path: &std::path::Path, params: &RideParameters) -> Result<FrameInput> {
+fn read_frame(
+    path: &std::path::Path,
+    support_names: &[String],
+    params: &RideParameters,
+) -> Result<FrameInput> {
     let reduced = read_reduced_model(path)?;
     let file = path.display().to_string();
-    let model = FrameDeflection::new(&reduced, params.gondola_count, &file)?;
-    let mut notes = Vec::new();
+    let supports = select_supports(&reduced.supports, support_names, &file)?;
+    let model = FrameDeflection::on_supports(&reduced, &supports, params.gondola_count, &file)?;
+    let mut notes = vec![format!(
+        "frame held by the supports {} of {file}",
+        support_names.join(", ")
+    )];
     let gondola_kg: f64 = reduced
         .excluded_masses
         .iter()
@@ -176,7 +195,7 @@ pub fn run(args: &Args, ctx: Context) -> Result<()> {
     let frame = args
         .frame
         .as_deref()
-        .map(|p| read_frame(p, &params))
+        .map(|p| read_frame(p, &args.frame_supports, &params))
         .transpose()?;
     let times = sample_times(sequence.duration_s(), args.output_rate_hz, MAX_SAMPLES)
         .map_err(|_| rate_error(args.output_rate_hz))?;

@@ -293,7 +293,8 @@ fn excluded_supports(
             return Err(not_on_boundary("spring", node));
         }
         out.push(Support::RigidCoupling {
-            name: format!("spring_{node}"),
+            // Named after its group, so a simulator can pick the supports it wants by name.
+            name: format!("{}_{node}", s.group.as_deref().unwrap_or("spring")),
             nodes: vec![node],
             point_m: position.get(&node).copied().unwrap_or([f64::NAN; 3]),
             springs: spring_components(model, s)?,

@@ -51,7 +51,7 @@ use super::params::RideParameters;
 use super::ride::RideSamples;
 use crate::error::{Error, Result};
 use crate::fe::{Component, NodeId};
-use crate::reduce::ReducedModel;
+use crate::reduce::{ReducedModel, Support};
 
 /// Field parameters after the hinge forces: `a_O - g` (3), `alpha` (3), `S` (6).
 const FIELD_PARAMETERS: usize = 12;
@@ -122,6 +122,52 @@ impl FrameSeries {
     }
 }
 
+/// The supports of a reduced model's file that hold the frame during the ride: those named in
+/// `names` (a support named `NAME` or `NAME_<node>`, the form `reduce` gives springs of a group).
+///
+/// The file lists every support of the source model's left-out groups, and some of them are
+/// test conditions, not ride conditions: the Enterprise update model's `arm_rest` (the parked
+/// wheel resting on its lifting arm) must not hold the wheel in the air. Hence the ride picks
+/// its supports by name, `bearing` by default.
+pub fn select_supports(
+    supports: &[Support],
+    names: &[String],
+    context: &str,
+) -> Result<Vec<Support>> {
+    let name_of = |s: &Support| match s {
+        Support::RigidCoupling { name, .. } => name.clone(),
+        Support::Fixed { node, .. } => format!("fixed_{node}"),
+    };
+    let matches = |s: &Support, n: &str| {
+        let name = name_of(s);
+        name == n
+            || name
+                .strip_prefix(n)
+                .and_then(|rest| rest.strip_prefix('_'))
+                .is_some_and(|id| !id.is_empty() && id.bytes().all(|b| b.is_ascii_digit()))
+    };
+    let mut out = Vec::new();
+    for n in names {
+        let picked: Vec<&Support> = supports.iter().filter(|s| matches(s, n)).collect();
+        if picked.is_empty() {
+            let available: Vec<String> = supports.iter().map(name_of).collect();
+            return Err(Error::parameter(
+                "frame-supports",
+                format!(
+                    "{context} lists no support named `{n}` (it has: {})",
+                    if available.is_empty() {
+                        "none".to_string()
+                    } else {
+                        available.join(", ")
+                    }
+                ),
+            ));
+        }
+        out.extend(picked.into_iter().cloned());
+    }
+    Ok(out)
+}
+
 impl FrameDeflection {
     /// Builds the model from `reduced` for a ride with `gondola_count` gondolas; `context`
     /// (the reduced model's file) names the source in error messages.
@@ -129,6 +175,17 @@ impl FrameDeflection {
     /// The interface points are the boundary nodes off the wheel axis: there must be exactly
     /// `gondola_count` of them, at one radius in the plane z = 0, spaced 2 pi / n apart.
     pub fn new(reduced: &ReducedModel, gondola_count: usize, context: &str) -> Result<Self> {
+        Self::on_supports(reduced, &reduced.supports, gondola_count, context)
+    }
+
+    /// As [`Self::new`], with the frame held by `supports` (a selection of the file's, see
+    /// [`select_supports`]) instead of every support the file lists.
+    pub fn on_supports(
+        reduced: &ReducedModel,
+        supports: &[Support],
+        gondola_count: usize,
+        context: &str,
+    ) -> Result<Self> {
         let bad = |msg: String| Error::parameter(context, msg);
         let n = gondola_count;
         // Interface points: boundary nodes off the axis, sorted by angle from +x.
@@ -220,7 +277,7 @@ impl FrameDeflection {
             }
         }
 
-        let supported = reduced.with_supports(&reduced.supports).map_err(|e| {
+        let supported = reduced.with_supports(supports).map_err(|e| {
             bad(format!(
                 "cannot attach the supports listed in the file: {e}"
             ))
@@ -534,6 +591,37 @@ impl FrameSeries {
 
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn the_ride_picks_its_supports_by_name_and_leaves_test_conditions_out() {
+        let bearing = Support::RigidCoupling {
+            name: "bearing".into(),
+            nodes: vec![1, 2],
+            point_m: [0.0; 3],
+            springs: vec![],
+        };
+        let rest = Support::RigidCoupling {
+            name: "arm_rest_13".into(),
+            nodes: vec![13],
+            point_m: [7.3, 0.0, 0.0],
+            springs: vec![],
+        };
+        let all = [bearing.clone(), rest.clone()];
+        let picked = select_supports(&all, &["bearing".into()], "r.json").unwrap();
+        assert_eq!(picked, vec![bearing.clone()]);
+        let picked =
+            select_supports(&all, &["bearing".into(), "arm_rest".into()], "r.json").unwrap();
+        assert_eq!(picked, vec![bearing, rest]);
+        // `arm` is not a name prefix followed by `_<node>` of anything.
+        let e = select_supports(&all, &["arm".into()], "r.json")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("r.json") && e.contains("`arm`") && e.contains("bearing, arm_rest_13"),
+            "{e}"
+        );
+    }
+
     use super::*;
     use crate::reduce::reduced_model::SourceInfo;
     use crate::reduce::{BoundaryDof, BoundaryNode, Method};
