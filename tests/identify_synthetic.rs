@@ -221,3 +221,38 @@ fn the_gondola_swing_of_the_shipped_record_is_flagged_as_no_standing_mode() {
         );
     }
 }
+
+#[test]
+fn hard_record_modes_get_their_nodal_diameters_with_the_fdd_fallback_named() {
+    use enterprise_modal::ingest::sensors::SensorLayout;
+    use enterprise_modal::ingest::{IngestOptions, read_recording};
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("measurements");
+    let rec = read_recording(
+        &root.join("enterprise-synthetic-hard.csv"),
+        &IngestOptions::default(),
+    )
+    .unwrap();
+    let layout = SensorLayout::read(&root.join("enterprise-sensors-hard.toml")).unwrap();
+    let res = identify(&rec, Some(&layout), &IdentifyOptions::new()).unwrap();
+    let structural: Vec<_> = res.modes.iter().filter(|m| m.frequency_hz > 1.0).collect();
+    let truth = [(1.6, 1), (2.2, 1), (4.0, 2), (4.35, 2)];
+    assert_eq!(structural.len(), truth.len());
+    for (m, (f, n)) in structural.iter().zip(truth) {
+        assert!(
+            (m.frequency_hz / f - 1.0).abs() < 0.005,
+            "{} vs {f}",
+            m.frequency_hz
+        );
+        let got = m.nodal.as_ref().and_then(|c| c.nodal_diameter);
+        assert_eq!(got, Some(n), "{} Hz: {:?}", m.frequency_hz, m.nodal);
+        // The fallback is used only where the band-passed shape is not real, and says so.
+        let fallback = m.flags.iter().any(|f| f == "nodal_from_fdd_shape");
+        assert_eq!(
+            fallback,
+            m.phase.mpc < 0.9,
+            "{} Hz: {:?}",
+            m.frequency_hz,
+            m.flags
+        );
+    }
+}

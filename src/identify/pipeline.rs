@@ -41,6 +41,10 @@ use super::ssi_cov::{SsiMode, SsiOptions, SsiResult, ssi_cov};
 /// mode). Measured standing modes of the shipped examples have MPC >= 0.98; the gondola swing
 /// in the synthetic record has 0.01.
 pub const COMPLEX_SHAPE_MPC: f64 = 0.5;
+
+/// Below this MPC of the band-passed shape, and at or above it for the FDD singular vector, a
+/// mode that the band-passed shape cannot classify is classified by the FDD vector.
+pub const FDD_FALLBACK_PHASE_MPC: f64 = 0.9;
 /// Preprocessing applied to every channel before analysis.
 #[derive(Debug, Clone, PartialEq, Default, Serialize)]
 pub struct PreprocessOptions {
@@ -785,8 +789,33 @@ pub(crate) fn modal_stage(
             u.to_vec()
         };
         let mac_fdd_phase = mac(&fdd_shape, &phase.shape);
-        let nodal =
+        let mut nodal =
             layout.and_then(|l| classify_nodal_diameter(names, &phase.shape, l, &options.nodal));
+        // The band-passed shape of a weakly excited mode next to a strong one carries the
+        // neighbour's resonance tail (see `phase_shapes`); the FDD singular vector at the peak
+        // separates the two by orthogonality. When the phase-based shape fits no nodal
+        // diameter because it is not real (MPC low) while the FDD vector is, classify that.
+        let fdd_mpc = super::mac::mpc(&fdd_shape);
+        if let (Some(l), Some(n)) = (layout, &nodal)
+            && n.nodal_diameter.is_none()
+            && phase.mpc < FDD_FALLBACK_PHASE_MPC
+            && fdd_mpc >= FDD_FALLBACK_PHASE_MPC
+            && let Some(mut from_fdd) =
+                classify_nodal_diameter(names, &fdd_shape, l, &options.nodal)
+            && from_fdd.nodal_diameter.is_some()
+        {
+            from_fdd.note = Some(format!(
+                "from the FDD singular vector (MPC {fdd_mpc:.2}): the band-passed shape (MPC \
+                 {:.2}) fits no nodal diameter, it is mixed with a neighbouring mode{}",
+                phase.mpc,
+                from_fdd
+                    .note
+                    .as_ref()
+                    .map_or(String::new(), |n| format!("; {n}"))
+            ));
+            flags.push("nodal_from_fdd_shape".to_string());
+            nodal = Some(from_fdd);
+        }
         let frf_at = frf
             .as_ref()
             .map(|f| {
