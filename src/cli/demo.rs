@@ -45,12 +45,13 @@ pub fn run(args: &Args, ctx: Context) -> Result<()> {
             ],
         ),
         (
-            "natural modes of the hub-fixed wheel-frame model",
+            "natural modes and static gravity deflection of the hub-fixed wheel-frame model",
             vec![
                 "modes".into(),
                 data("models/enterprise-wheel.toml"),
                 "--count".into(),
                 "20".into(),
+                "--static".into(),
                 "--out".into(),
                 out("fe-modes"),
             ],
