@@ -910,36 +910,50 @@ pub fn identify(
     let full = welch_csd(&all, fs, &welch)?;
     let stage = spectral_stage(full, force_samples.is_some(), fs, n, options, &mut warnings)?;
 
-    // 4.-5. Per mode: damping, shapes, nodal diameters.
+    // The analysed channels and the kind of test.
     let chans: Vec<&[f64]> = samples.iter().map(|c| c.as_slice()).collect();
     let excitation = match options.excitation {
         Excitation::Auto if is_free_decay(&chans) => Excitation::Impulse,
         Excitation::Auto => Excitation::Ambient,
         e => e,
     };
-    let mut modes = modal_stage(
-        &stage,
-        &chans,
-        fs,
-        excitation,
-        &names,
-        reference,
-        layout,
-        options,
-        &mut warnings,
-    )?;
-
-    // 6. SSI-cov.
-    let ssi_result = options.ssi.as_ref().map(|ssi_options| {
-        let plan = ssi_plan(fs, stage.band, &stage.peaks, chans.len(), ssi_options);
-        run_ssi(
-            &chans,
-            fs,
-            &plan,
+    // 4.-6. Per mode (damping, shapes, nodal diameters) and SSI-cov (which needs only the band, the peaks and the
+    // excitation) are independent: SSI runs on a second thread, about halving the wall time
+    // of a whole `identify` on a two-core machine.
+    let ssi_plan_options = options.ssi.as_ref().map(|ssi_options| {
+        (
+            ssi_plan(fs, stage.band, &stage.peaks, chans.len(), ssi_options),
             ssi_options,
-            correlation_estimator(excitation),
         )
     });
+    let (modes, ssi_result) = std::thread::scope(|scope| {
+        let chans = &chans;
+        let ssi = ssi_plan_options.map(|(plan, ssi_options)| {
+            scope.spawn(move || {
+                run_ssi(
+                    chans,
+                    fs,
+                    &plan,
+                    ssi_options,
+                    correlation_estimator(excitation),
+                )
+            })
+        });
+        let modes = modal_stage(
+            &stage,
+            chans,
+            fs,
+            excitation,
+            &names,
+            reference,
+            layout,
+            options,
+            &mut warnings,
+        );
+        let ssi_result = ssi.map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)));
+        (modes, ssi_result)
+    });
+    let mut modes = modes?;
     let (ssi, ssi_unmatched) =
         finish_ssi(ssi_result, &mut modes, &options.agreement, &mut warnings);
 
