@@ -175,21 +175,47 @@ pub fn write_frame_files(
             line(&labels[p], t, (0..t.len()).map(|i| axial(i, p) * 1e3)).with_color(c + 2),
         );
     }
+    let (axial_min, axial_max) = (fold(&axial, false), fold(&axial, true));
+    let (lo, hi) = legend_room(&axial_min, &axial_max);
     uz = uz
-        .with_series(line("envelope (min)", t, fold(&axial, false).into_iter()).with_color(0))
-        .with_series(line("envelope (max)", t, fold(&axial, true).into_iter()).with_color(0));
+        .with_series(line("envelope (min)", t, axial_min.into_iter()).with_color(0))
+        .with_series(line("envelope (max)", t, axial_max.into_iter()).with_color(0))
+        .with_y_range(lo, hi);
     let mut mag = Chart::new("frame deflection magnitude |u|", "time (s)", "|u| (mm)");
     for (c, &p) in shown.iter().enumerate() {
         mag = mag.with_series(
             line(&labels[p], t, (0..t.len()).map(|i| magnitude(i, p) * 1e3)).with_color(c + 2),
         );
     }
+    let magnitude_max = fold(&magnitude, true);
+    let (lo, hi) = legend_room(&[0.0], &magnitude_max);
     mag = mag
-        .with_series(line("envelope (max)", t, fold(&magnitude, true).into_iter()).with_color(0));
-    let svg = render_grid(&[uz, mag], 1, 1200, 600)?;
+        .with_series(line("envelope (max)", t, magnitude_max.into_iter()).with_color(0))
+        .with_y_range(lo, hi);
+    let svg = render_grid(&[uz, mag], 1, 1200, 760)?;
     let fig_path = dir.join(FRAME_FIGURE);
     write_atomic(&fig_path, svg.as_bytes())?;
     Ok(vec![csv_path, fig_path])
+}
+
+/// A y range over `lo..hi` values with room above the curves for the legend, which the
+/// chart draws in the upper right corner.
+fn legend_room(lo: &[f64], hi: &[f64]) -> (f64, f64) {
+    let min = lo
+        .iter()
+        .copied()
+        .filter(|v| v.is_finite())
+        .fold(f64::INFINITY, f64::min);
+    let max = hi
+        .iter()
+        .copied()
+        .filter(|v| v.is_finite())
+        .fold(f64::NEG_INFINITY, f64::max);
+    if !(min.is_finite() && max.is_finite()) {
+        return (-1.0, 1.0);
+    }
+    let span = (max - min).max(1e-3 * max.abs().max(1.0));
+    (min - 0.05 * span, max + 1.0 * span)
 }
 
 #[cfg(test)]
