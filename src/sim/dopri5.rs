@@ -12,7 +12,7 @@
 //! propagated (local extrapolation). The last step of an interval is shortened to end exactly
 //! on `t1`: integrate piecewise between discontinuities and the method never steps over one.
 
-use super::ode::{IntegrationStats, Integrator, OdeSystem, Trajectory};
+use super::ode::{IntegrationStats, Integrator, OdeSystem, Trajectory, check_interval};
 use crate::error::{Error, Result};
 
 const C2: f64 = 1.0 / 5.0;
@@ -180,19 +180,7 @@ impl Integrator for Dopri5 {
         traj: &mut Trajectory,
         stats: &mut IntegrationStats,
     ) -> Result<Vec<f64>> {
-        let n = sys.dim();
-        if y0.len() != n || traj.dim() != n {
-            return Err(Error::analysis(format!(
-                "state has {} values, trajectory {}, the system {n}",
-                y0.len(),
-                traj.dim()
-            )));
-        }
-        if t0.is_nan() || t1.is_nan() || t1 <= t0 {
-            return Err(Error::analysis(format!(
-                "integration interval [{t0}, {t1}] is empty"
-            )));
-        }
+        let n = check_interval(sys, t0, t1, y0, traj)?;
         let mut y = y0.to_vec();
         let mut k1 = vec![0.0; n];
         sys.rhs(t0, &y, &mut k1);

@@ -13,7 +13,7 @@
 //! cubic Hermite interpolant through (y0, f0) and (y1, f1), which the fixed-step RK4 uses. One
 //! storage format thus serves both methods.
 
-use crate::error::Result;
+use crate::error::{Error, Result};
 
 /// A first-order system y' = f(t, y).
 pub trait OdeSystem {
@@ -172,4 +172,29 @@ impl Trajectory {
                 + s * (c[n + k] + s1 * (c[2 * n + k] + s * (c[3 * n + k] + s1 * c[4 * n + k])));
         }
     }
+}
+
+/// Checks the arguments every [`Integrator::integrate`] receives: state, trajectory and system
+/// of one dimension (returned) and a non-empty interval `t0 < t1`.
+pub fn check_interval(
+    sys: &dyn OdeSystem,
+    t0: f64,
+    t1: f64,
+    y0: &[f64],
+    traj: &Trajectory,
+) -> Result<usize> {
+    let n = sys.dim();
+    if y0.len() != n || traj.dim() != n {
+        return Err(Error::analysis(format!(
+            "state has {} values, trajectory {}, the system {n}",
+            y0.len(),
+            traj.dim()
+        )));
+    }
+    if t0.is_nan() || t1.is_nan() || t1 <= t0 {
+        return Err(Error::analysis(format!(
+            "integration interval [{t0}, {t1}] is empty"
+        )));
+    }
+    Ok(n)
 }

@@ -6,7 +6,7 @@
 //! step ends, which is fourth-order like the method (Hairer, Norsett & Wanner, *Solving
 //! Ordinary Differential Equations I*, sec. II.1 and II.6).
 
-use super::ode::{IntegrationStats, Integrator, OdeSystem, Trajectory};
+use super::ode::{IntegrationStats, Integrator, OdeSystem, Trajectory, check_interval};
 use crate::error::{Error, Result};
 
 /// Fixed-step RK4.
@@ -47,19 +47,7 @@ impl Integrator for Rk4 {
         traj: &mut Trajectory,
         stats: &mut IntegrationStats,
     ) -> Result<Vec<f64>> {
-        let n = sys.dim();
-        if y0.len() != n || traj.dim() != n {
-            return Err(Error::analysis(format!(
-                "state has {} values, trajectory {}, the system {n}",
-                y0.len(),
-                traj.dim()
-            )));
-        }
-        if t0.is_nan() || t1.is_nan() || t1 <= t0 {
-            return Err(Error::analysis(format!(
-                "integration interval [{t0}, {t1}] is empty"
-            )));
-        }
+        let n = check_interval(sys, t0, t1, y0, traj)?;
         let steps = ((t1 - t0) / self.step_s * (1.0 - 1e-12)).ceil().max(1.0);
         if steps > 1e8 {
             return Err(Error::parameter(
