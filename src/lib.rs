@@ -16,11 +16,13 @@
 //! 9. [`sim`]: the ride simulator;
 //! 10. [`report`]: SVG figures and JSON/CSV results.
 //!
-//! [`error`] holds the error type shared by all of them.
+//! [`error`] holds the error type shared by all of them, [`files`] the bounded reading of
+//! input files and the record of what a command run read and wrote.
 
 pub mod eigen;
 pub mod error;
 pub mod fe;
+pub mod files;
 pub mod identify;
 pub mod ingest;
 pub mod reduce;

@@ -117,7 +117,7 @@ pub fn run(args: &Args, ctx: Context) -> Result<()> {
         let cli = Cli::try_parse_from(&full).map_err(|e| {
             Error::analysis(format!("demo step {} has invalid arguments: {e}", i + 1))
         })?;
-        super::run(cli)?;
+        super::run_recorded(cli, full)?;
         ctx.say(format!("   ({:.2} s)", start.elapsed().as_secs_f64()));
     }
     ctx.say(format!(

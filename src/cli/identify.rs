@@ -35,7 +35,7 @@ pub enum UnitsArg {
 )]
 pub struct Args {
     #[command(flatten)]
-    options: Box<Options>,
+    pub options: Box<Options>,
 }
 
 /// The options of `identify`.
@@ -69,6 +69,16 @@ pub struct Options {
     /// Resample irregular time stamps onto a uniform grid instead of rejecting them.
     #[arg(long)]
     pub resample: bool,
+
+    /// Largest plausible |sample| in each channel's SI unit (m/s^2 for accelerations),
+    /// replacing the physical range (1e6 m/s^2, 1e3 m/s, 1e9 N); larger samples are outliers.
+    #[arg(long, value_name = "VALUE", value_parser = positive_hz)]
+    pub max_abs: Option<f64>,
+
+    /// Out-of-range samples and isolated spikes: refuse (an error naming the line) or mask
+    /// (replaced by the mean of their neighbours, each listed in the warnings).
+    #[arg(long, default_value = "refuse", value_name = "refuse|mask")]
+    pub spikes: enterprise_modal::ingest::SpikePolicy,
 
     /// Number of modes to pick (the most prominent peaks in the band).
     #[arg(long, value_name = "N", conflicts_with = "freqs",
@@ -194,6 +204,8 @@ impl Options {
                 UnitsArg::Ms2 => Unit::MetersPerSecond2,
             }),
             resample: self.resample,
+            max_abs: self.max_abs,
+            spikes: self.spikes,
             min_channels: 2,
             lowest_frequency_hz: self.band.map(|b| b.0).filter(|f| *f > 0.0).or_else(|| {
                 self.freqs
@@ -237,6 +249,18 @@ impl Options {
     }
 }
 
+/// The output directory: `--out`, or `reports/<file stem>`.
+pub fn out_dir(args: &Options) -> PathBuf {
+    args.out.clone().unwrap_or_else(|| {
+        let stem = args
+            .file
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "identify".to_string());
+        PathBuf::from("reports").join(stem)
+    })
+}
+
 /// Runs `identify`.
 pub fn run(args: &Args, ctx: Context) -> Result<()> {
     let args: &Options = &args.options;
@@ -258,14 +282,7 @@ pub fn run(args: &Args, ctx: Context) -> Result<()> {
         let recording = read_recording(&args.file, &ingest)?;
         identify(&recording, layout.as_ref(), &args.identify_options())?
     };
-    let out = args.out.clone().unwrap_or_else(|| {
-        let stem = args
-            .file
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "identify".to_string());
-        PathBuf::from("reports").join(stem)
-    });
+    let out = out_dir(args);
     let written = write_identify_report(&result, layout.as_ref(), &out)?;
     for w in &result.warnings {
         eprintln!("warning: {w}");

@@ -1,6 +1,11 @@
 //! Argument parsing and dispatch. Each subcommand lives in its own file with its clap `Args`
 //! and a `run` function that calls the library and prints a human summary on stdout;
 //! diagnostics go to stderr.
+//!
+//! Around every command that writes files, [`run`] opens the run's outputs
+//! ([`RunOutputs`]): before the command starts, its output locations are checked (writable,
+//! of the right kind) and its inputs must not be among the files it would write; after it,
+//! the run manifest `run.json` is written last. The commands themselves know nothing of it.
 
 mod demo;
 mod equilibrium;
@@ -12,9 +17,12 @@ mod simulate;
 mod synth;
 mod update;
 
+use std::path::PathBuf;
+
 use clap::{Parser, Subcommand};
 
 use enterprise_modal::Result;
+use enterprise_modal::report::output::{OutputTarget, RunOutputs};
 
 /// Experimental modal analysis, FE model updating and ride simulation for the Huss
 /// Enterprise amusement ride. All quantities are SI unless a flag says otherwise.
@@ -71,8 +79,148 @@ impl Context {
     }
 }
 
-/// Runs the parsed command line.
+/// Runs the parsed command line (`std::env::args` recorded as the command).
 pub fn run(cli: Cli) -> Result<()> {
+    run_recorded(cli, std::env::args().collect())
+}
+
+/// Runs the parsed command line `cli`, recording `argv` (program first) as its command in the
+/// run manifest.
+pub fn run_recorded(cli: Cli, argv: Vec<String>) -> Result<()> {
+    let Some(plan) = plan(&cli.command) else {
+        return dispatch(&cli);
+    };
+    let outputs = RunOutputs::begin(argv, &plan.targets, &plan.inputs)?;
+    match dispatch(&cli) {
+        Ok(()) => {
+            outputs.finish()?;
+            Ok(())
+        }
+        Err(e) => {
+            outputs.fail(&e);
+            Err(e)
+        }
+    }
+}
+
+/// What a command writes and which inputs it names on the command line.
+struct Plan {
+    targets: Vec<OutputTarget>,
+    inputs: Vec<PathBuf>,
+}
+
+/// Names every command writes into its `--out` directory (beside `run.json`).
+const IDENTIFY_FILES: &[&str] = &["modes.json", "spectra.csv", "frf.csv", "*.svg"];
+const MODES_FILES: &[&str] = &[
+    "modes.json",
+    "modes.csv",
+    "dof_map.csv",
+    "stiffness.mtx",
+    "mass.mtx",
+    "*.svg",
+];
+const UPDATE_FILES: &[&str] = &["updated-model.toml", "update.json", "*.svg"];
+const REDUCE_FILES: &[&str] = &[
+    "stiffness.mtx",
+    "mass.mtx",
+    "damping.mtx",
+    "reduced.json",
+    "reduction.json",
+    "frequencies_*.csv",
+    "static.csv",
+    "*.svg",
+];
+const SIMULATE_FILES: &[&str] = &["ride.csv", "ride.json", "frame.csv", "*.svg"];
+const EQUILIBRIUM_FILES: &[&str] = &["equilibrium.csv", "equilibrium.json", "*.svg"];
+
+fn dir(path: &std::path::Path, names: &'static [&'static str]) -> OutputTarget {
+    OutputTarget::Dir {
+        path: path.to_path_buf(),
+        flag: "--out",
+        names,
+    }
+}
+
+/// The plan of `command`; `None` for one that writes no files itself (`demo` runs other
+/// commands, `synth --print-config` prints).
+fn plan(command: &Command) -> Option<Plan> {
+    let (targets, inputs) = match command {
+        Command::Identify(args) => {
+            let o = &args.options;
+            let out = identify::out_dir(o);
+            let inputs = std::iter::once(o.file.clone())
+                .chain(o.sensors.clone())
+                .collect();
+            (vec![dir(&out, IDENTIFY_FILES)], inputs)
+        }
+        Command::Synth(args) => {
+            let out = args.out.as_ref().filter(|_| !args.print_config)?;
+            let mut targets = vec![OutputTarget::File {
+                path: out.clone(),
+                flag: "--out",
+            }];
+            targets.push(OutputTarget::File {
+                path: synth::params_out(args, out),
+                flag: "--params-out",
+            });
+            if let Some(p) = &args.sensors_out {
+                targets.push(OutputTarget::File {
+                    path: p.clone(),
+                    flag: "--sensors-out",
+                });
+            }
+            let inputs = args.config.iter().chain(&args.sensors).cloned().collect();
+            (targets, inputs)
+        }
+        Command::Generate(args) => (
+            vec![OutputTarget::File {
+                path: args.out.clone(),
+                flag: "--out",
+            }],
+            args.config.iter().cloned().collect(),
+        ),
+        Command::Modes(args) => (vec![dir(&args.out, MODES_FILES)], vec![args.model.clone()]),
+        Command::Update(args) => (
+            vec![dir(&args.out, UPDATE_FILES)],
+            std::iter::once(args.job.clone())
+                .chain(args.modes_json.clone())
+                .collect(),
+        ),
+        Command::Reduce(args) => {
+            let mut targets = vec![dir(&args.out, REDUCE_FILES)];
+            if let Some(r) = &args.report_dir {
+                targets.push(OutputTarget::Dir {
+                    path: r.clone(),
+                    flag: "--report-dir",
+                    names: REDUCE_FILES,
+                });
+            }
+            (targets, vec![args.model.clone()])
+        }
+        Command::Simulate(args) => {
+            let mut inputs: Vec<PathBuf> = args.params.iter().cloned().collect();
+            if !matches!(args.sequence.as_str(), "paper" | "consistent") {
+                inputs.push(PathBuf::from(&args.sequence));
+            }
+            if let Some(frame) = &args.frame {
+                inputs.push(if frame.is_dir() {
+                    frame.join(enterprise_modal::report::reduce::SIDECAR_FILE)
+                } else {
+                    frame.clone()
+                });
+            }
+            (vec![dir(&args.out, SIMULATE_FILES)], inputs)
+        }
+        Command::Equilibrium(args) => (
+            vec![dir(&args.out, EQUILIBRIUM_FILES)],
+            args.params.iter().cloned().collect(),
+        ),
+        Command::Demo(_) => return None,
+    };
+    Some(Plan { targets, inputs })
+}
+
+fn dispatch(cli: &Cli) -> Result<()> {
     let ctx = Context { quiet: cli.quiet };
     match &cli.command {
         Command::Identify(args) => identify::run(args, ctx),

@@ -184,6 +184,13 @@ fn ensure_parent(path: &Path) -> Result<()> {
     }
 }
 
+/// The parameter sidecar path: `--params-out`, or the `--out` path with `.synth.json`.
+pub fn params_out(args: &Args, out: &Path) -> PathBuf {
+    args.params_out
+        .clone()
+        .unwrap_or_else(|| out.with_extension("synth.json"))
+}
+
 /// Runs `synth`.
 pub fn run(args: &Args, ctx: Context) -> Result<()> {
     let test = resolve(args)?;
@@ -198,10 +205,7 @@ pub fn run(args: &Args, ctx: Context) -> Result<()> {
         .out
         .as_ref()
         .ok_or_else(|| Error::parameter("--out", "an output CSV path is required"))?;
-    let params_out = args
-        .params_out
-        .clone()
-        .unwrap_or_else(|| out.with_extension("synth.json"));
+    let params_out = params_out(args, out);
     for other in [Some(&params_out), args.sensors_out.as_ref()]
         .into_iter()
         .flatten()

@@ -147,8 +147,32 @@ pub fn parse_header(
         ));
     }
 
+    if let Some((i, c)) = labels
+        .iter()
+        .enumerate()
+        .find_map(|(i, l)| l.chars().find(|c| c.is_control()).map(|c| (i, c)))
+    {
+        return Err(Error::input(
+            at(Some(format!("{}", i + 1))),
+            format!(
+                "the column name holds a control character (U+{:04X}{}): column names must be \
+                 printable text on one line",
+                c as u32,
+                if c == '\n' || c == '\r' {
+                    ", a line end"
+                } else {
+                    ""
+                }
+            ),
+        ));
+    }
+
     let mut warnings = Vec::new();
     let mut roles = Vec::with_capacity(labels.len());
+    // Channel name -> column index, so that duplicates are found in linear time (10^5
+    // columns took 70 s with a search per column).
+    let mut seen: std::collections::HashMap<String, usize> =
+        std::collections::HashMap::with_capacity(labels.len());
     let mut time: Option<TimeColumn> = None;
     let mut channels: Vec<ChannelColumn> = Vec::new();
     for (index, label) in labels.iter().enumerate() {
@@ -187,13 +211,13 @@ pub fn parse_header(
             // A time unit on a channel (`delay (s)`): not converted.
             Some(ParsedUnit::Time { .. }) => (Unit::Other(field.unit.unwrap_or_default()), 1.0),
         };
-        if let Some(previous) = channels.iter().find(|c| c.name == field.name) {
+        if let Some(previous) = seen.insert(field.name.clone(), index) {
             return Err(Error::input(
                 at(Some(format!("{} ({label})", index + 1))),
                 format!(
                     "duplicate channel name `{}` (also column {}); channel names must be unique",
                     field.name,
-                    previous.index + 1
+                    previous + 1
                 ),
             ));
         }

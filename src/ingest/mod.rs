@@ -18,7 +18,9 @@
 //! 4. [`cell`]: numbers, and what is wrong with a cell that is none;
 //! 5. [`timing`]: nominal step, jitter, irregular steps (default tolerance 1 %, justified
 //!    there); [`resample`]: linear interpolation onto a uniform grid with `--resample`;
-//! 6. [`checks`]: flat channels, clipping, short records, unexpected sample rate.
+//! 6. [`outliers`]: non-finite, out-of-range samples and isolated spikes, refused or masked
+//!    (`--max-abs`, `--spikes refuse|mask`);
+//! 7. [`checks`]: flat channels, clipping, short records, unexpected sample rate.
 //!
 //! # File format
 //! A header row, then one row per sample. The time column (`time`, `t`, `Time (s)`,
@@ -31,6 +33,7 @@ pub mod cell;
 pub mod checks;
 pub mod dialect;
 pub mod header;
+pub mod outliers;
 pub mod resample;
 pub mod sensors;
 pub mod stream;
@@ -46,6 +49,7 @@ use serde::Serialize;
 use crate::error::{Error, Result};
 
 pub use dialect::Dialect;
+pub use outliers::SpikePolicy;
 pub use stream::{ChannelInfo, CsvStream, FIRST_BLOCK_ROWS, SampleBlock, StreamSummary};
 
 /// Standard gravity in m/s^2, used to convert channels recorded in g.
@@ -140,6 +144,11 @@ pub struct IngestOptions {
     /// The lowest frequency of interest in Hz; a record shorter than 10 of its periods gives
     /// a warning.
     pub lowest_frequency_hz: Option<f64>,
+    /// Largest plausible |sample| in each channel's SI unit (`--max-abs`), replacing the
+    /// physical range of [`outliers::physical_limit`]; samples beyond are outliers.
+    pub max_abs: Option<f64>,
+    /// What to do with out-of-range samples and isolated spikes (`--spikes`).
+    pub spikes: SpikePolicy,
 }
 
 impl Default for IngestOptions {
@@ -152,6 +161,8 @@ impl Default for IngestOptions {
             expected_sample_rate_hz: None,
             min_channels: 1,
             lowest_frequency_hz: None,
+            max_abs: None,
+            spikes: SpikePolicy::Refuse,
         }
     }
 }
@@ -170,6 +181,14 @@ impl IngestOptions {
         positive("--sample-rate", self.sample_rate_hz)?;
         positive("expected_sample_rate_hz", self.expected_sample_rate_hz)?;
         positive("lowest_frequency_hz", self.lowest_frequency_hz)?;
+        if let Some(v) = self.max_abs
+            && !(v.is_finite() && v > 0.0)
+        {
+            return Err(Error::parameter(
+                "--max-abs",
+                format!("must be a positive number (in the channels' SI unit), got {v}"),
+            ));
+        }
         let tol = self.jitter_tolerance;
         if !(tol.is_finite() && tol > 0.0 && tol < 0.5) {
             return Err(Error::parameter(

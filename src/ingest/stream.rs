@@ -25,9 +25,10 @@ use std::path::{Path, PathBuf};
 use super::checks::{self, ChannelStats};
 use super::dialect::{self, Dialect, SNIFF_BYTES};
 use super::header::{self, ColumnLayout, ColumnRole};
+use super::outliers::{self, Outlier, OutlierKind, Screen};
 use super::resample::LinearResampler;
 use super::timing::{self, TimingChecker, TimingMode, sig};
-use super::tokenizer::Tokenizer;
+use super::tokenizer::{TokenError, Tokenizer};
 use super::{IngestOptions, TimingReport, Unit, cell};
 use crate::error::{Error, Location, Result};
 
@@ -119,6 +120,7 @@ pub struct CsvStream<R> {
     row_time: RowTime,
     row_line: usize,
     stats: Vec<ChannelStats>,
+    screen: Screen<RowTime>,
     samples_out: usize,
     pending_empty_line: Option<usize>,
     done: bool,
@@ -147,9 +149,14 @@ impl<R: Read> CsvStream<R> {
         let dialect = dialect::sniff(sample, complete);
         tokenizer.set_delimiter(dialect.delimiter);
         if dialect.separator_line {
-            tokenizer.next_record().map_err(|e| Error::io(source, e))?;
+            tokenizer
+                .next_record()
+                .map_err(|e| token_error(source, e))?;
         }
-        let Some(header_line) = tokenizer.next_record().map_err(|e| Error::io(source, e))? else {
+        let Some(header_line) = tokenizer
+            .next_record()
+            .map_err(|e| token_error(source, e))?
+        else {
             return Err(Error::input(
                 Location::file(source),
                 "the file is empty: expected a header row with column names and rows of numbers",
@@ -179,6 +186,23 @@ impl<R: Read> CsvStream<R> {
             }
         });
         let channels = layout.channels.len();
+        let screen = Screen::new(
+            options.spikes,
+            layout
+                .channels
+                .iter()
+                .map(|c| {
+                    options
+                        .max_abs
+                        .unwrap_or_else(|| outliers::physical_limit(&c.unit))
+                })
+                .collect(),
+            &layout
+                .channels
+                .iter()
+                .map(|c| c.unit != Unit::Newton)
+                .collect::<Vec<_>>(),
+        );
         let mut stream = Self {
             source: source.to_path_buf(),
             options: options.clone(),
@@ -198,6 +222,7 @@ impl<R: Read> CsvStream<R> {
             row_time: RowTime::default(),
             row_line: header_line,
             stats: vec![ChannelStats::default(); channels],
+            screen,
             samples_out: 0,
             pending_empty_line: None,
             done: false,
@@ -275,8 +300,51 @@ impl<R: Read> CsvStream<R> {
                 None => self.timing = None,
             }
         }
+        self.screen.set_scales(&block.values, block.lines.len());
         self.first_block = block;
         Ok(())
+    }
+
+    /// The next row through the outlier screen (one row behind [`CsvStream::next_raw_row`]).
+    fn next_screened_row(&mut self) -> Result<bool> {
+        loop {
+            let got = self.next_raw_row()?;
+            let step = if got {
+                self.screen.push(&self.row, self.row_time, self.row_line)
+            } else {
+                self.screen.flush()
+            };
+            match step.map_err(|o| self.outlier_error(&o))? {
+                Some((time, line)) => {
+                    self.row.copy_from_slice(self.screen.ready());
+                    self.row_time = time;
+                    self.row_line = line;
+                    return Ok(true);
+                }
+                None if got => continue,
+                None => return Ok(false),
+            }
+        }
+    }
+
+    fn outlier_error(&self, o: &Outlier) -> Error {
+        let column = &self.layout.channels[o.channel];
+        let hint = match o.kind {
+            OutlierKind::OutOfRange { .. } => {
+                "an overload or error value of the logger? `--spikes mask` replaces isolated \
+                 ones by the mean of their neighbours; `--max-abs` sets the limit"
+            }
+            OutlierKind::Spike { .. } => {
+                "`--spikes mask` replaces isolated spikes by the mean of their neighbours"
+            }
+            OutlierKind::LongRun { .. } => "repair the recording or leave that part out",
+        };
+        Error::input(
+            Location::file(&self.source)
+                .line(o.line)
+                .column(self.layout.column_label(column.index)),
+            format!("sample {}; {hint}", outliers::describe(o, &column.unit)),
+        )
     }
 
     /// The next raw row into `row`/`row_time`/`row_line`: from the first block, then the file.
@@ -307,7 +375,7 @@ impl<R: Read> CsvStream<R> {
             let Some(line) = self
                 .tokenizer
                 .next_record()
-                .map_err(|e| Error::io(&self.source, e))?
+                .map_err(|e| token_error(&self.source, e))?
             else {
                 return Ok(false);
             };
@@ -509,7 +577,7 @@ impl<R: Read> CsvStream<R> {
                 self.samples_out += emitted;
                 continue;
             }
-            if self.done || !self.next_raw_row()? {
+            if self.done || !self.next_screened_row()? {
                 if !self.done {
                     self.finish_checks()?;
                     self.done = true;
@@ -560,6 +628,9 @@ impl<R: Read> CsvStream<R> {
             }
         }
         let mut warnings = std::mem::take(&mut self.warnings);
+        let names = self.channel_names();
+        let units: Vec<Unit> = self.info.iter().map(|c| c.unit.clone()).collect();
+        warnings.extend(self.screen.warnings(&names, &units));
         for (stats, info) in self.stats.iter().zip(&self.info) {
             warnings.extend(stats.clipping_warning(&info.name, &info.unit));
         }
@@ -649,6 +720,18 @@ impl<R: Read> CsvStream<R> {
 }
 
 /// Rejects binary files and UTF-16 text with a message saying what to do.
+/// The error for a tokenizer failure in `source`.
+fn token_error(source: &Path, e: TokenError) -> Error {
+    match e {
+        TokenError::Io(e) => Error::io(source, e),
+        TokenError::UnclosedQuote { line, column } => Error::input(
+            Location::file(source).line(line).column(column),
+            "this quote is not closed on its line: a quoted field cannot span lines (a stray \
+             `\"`? remove it, or close the quote before the line ends)",
+        ),
+    }
+}
+
 fn check_text_file(sample: &[u8], source: &Path) -> Result<()> {
     let at = || Location::file(source);
     if sample.starts_with(b"PK\x03\x04") {
@@ -847,11 +930,17 @@ mod tests {
     }
 
     #[test]
-    fn line_numbers_count_crlf_blank_lines_and_quoted_newlines() {
+    fn line_numbers_count_crlf_blank_lines_and_quotes() {
         let e = err("time,s1\r\n0,1\r\n\r\n0.01,x\r\n");
         assert!(e.contains("line 4, column 2 (s1)"), "{e}");
+        let e = err("time,\"s1\"\n0,1\n\"1\",x\n");
+        assert!(e.contains("line 3, column 2"), "{e}");
+        // A quoted header name spanning lines is refused where its quote opened.
         let e = err("time,\"s1\nmore\"\n0,1\n\"1\",x\n");
-        assert!(e.contains("line 4, column 2"), "{e}");
+        assert!(
+            e.starts_with("run.csv, line 1, column 6: this quote is not closed on its line"),
+            "{e}"
+        );
         let e = err("\u{feff}time,s1\n0,1\n0.01,x\n");
         assert!(e.contains("line 3,"), "{e}");
     }

@@ -6,8 +6,12 @@
 //! plus what real exports do:
 //! - any single-byte delimiter (the dialect sniffer picks it);
 //! - `\n`, `\r\n` and a lone `\r` all end a line;
-//! - a field that starts with `"` is quoted: it may contain delimiters, line ends and `""`
-//!   for a literal quote; bytes after the closing quote are kept (lenient, like most readers);
+//! - a field that starts with `"` is quoted: it may contain delimiters and `""` for a literal
+//!   quote; bytes after the closing quote are kept (lenient, like most readers). A quoted field
+//!   may NOT span lines: in a recording no value or channel name holds a line end, and a stray
+//!   quote (a header `time,a,"b`) would otherwise swallow every row up to the next quote
+//!   without a word. A quote still open at the end of its line is an error naming the line and
+//!   column where it opened ([`TokenError::UnclosedQuote`]);
 //! - empty lines are skipped (but still counted);
 //! - a UTF-8 byte-order mark at the very start is dropped.
 //!
@@ -22,6 +26,22 @@ const BUFFER_BYTES: usize = 256 * 1024;
 /// The UTF-8 byte-order mark.
 const UTF8_BOM: &[u8] = b"\xEF\xBB\xBF";
 
+/// What can go wrong while splitting records.
+#[derive(Debug)]
+pub(crate) enum TokenError {
+    /// Reading the input failed.
+    Io(io::Error),
+    /// A quoted field opened at this 1-based line and column (in characters) is not closed
+    /// on its line.
+    UnclosedQuote { line: usize, column: usize },
+}
+
+impl From<io::Error> for TokenError {
+    fn from(e: io::Error) -> Self {
+        Self::Io(e)
+    }
+}
+
 /// Outcome of scanning the buffered bytes for one record.
 enum Scan {
     /// A record ends `consumed` bytes after the buffer start and spans `newlines` line ends.
@@ -34,6 +54,8 @@ enum Scan {
     NeedMore,
     /// No input left.
     End,
+    /// A quote opened at byte `at` of the record is still open at the line end.
+    UnclosedQuote { at: usize },
 }
 
 /// A streaming CSV tokenizer over any [`Read`].
@@ -99,7 +121,7 @@ impl<R: Read> Tokenizer<R> {
 
     /// Reads the next non-blank record. Returns its first line (1-based), or `None` at the
     /// end of the input. Its fields are then available through [`Tokenizer::field`].
-    pub(crate) fn next_record(&mut self) -> io::Result<Option<usize>> {
+    pub(crate) fn next_record(&mut self) -> Result<Option<usize>, TokenError> {
         loop {
             let scan = match self.scan_plain() {
                 Some(scan) => scan,
@@ -122,6 +144,14 @@ impl<R: Read> Tokenizer<R> {
                 }
                 Scan::NeedMore => self.fill()?,
                 Scan::End => return Ok(None),
+                Scan::UnclosedQuote { at } => {
+                    let record = &self.buf[self.start..self.start + at];
+                    let column = 1 + record.iter().filter(|&&b| (b & 0xC0) != 0x80).count();
+                    return Err(TokenError::UnclosedQuote {
+                        line: self.line,
+                        column,
+                    });
+                }
             }
         }
     }
@@ -251,20 +281,22 @@ impl<R: Read> Tokenizer<R> {
         self.copied = true;
         let d = self.delimiter;
         let mut i = 0;
-        let mut newlines = 0;
         let mut field_start = 0;
         let mut at_field_start = true;
         let mut in_quotes = false;
+        let mut quote_at = 0;
         loop {
             if i >= data.len() {
                 if !at_eof {
                     return Scan::NeedMore;
                 }
-                // The end of the input ends the record (an unclosed quote too: lenient).
+                if in_quotes {
+                    return Scan::UnclosedQuote { at: quote_at };
+                }
                 spans.push((field_start, fields.len()));
                 return Scan::Complete {
                     consumed: i,
-                    newlines,
+                    newlines: 0,
                     blank: false,
                 };
             }
@@ -283,21 +315,7 @@ impl<R: Read> Tokenizer<R> {
                             i += 1;
                         }
                     }
-                    b'\n' => {
-                        newlines += 1;
-                        fields.push(b);
-                        i += 1;
-                    }
-                    b'\r' => {
-                        if i + 1 >= data.len() && !at_eof {
-                            return Scan::NeedMore;
-                        }
-                        if data.get(i + 1) != Some(&b'\n') {
-                            newlines += 1;
-                        }
-                        fields.push(b);
-                        i += 1;
-                    }
+                    b'\n' | b'\r' => return Scan::UnclosedQuote { at: quote_at },
                     _ => {
                         fields.push(b);
                         i += 1;
@@ -326,11 +344,12 @@ impl<R: Read> Tokenizer<R> {
                 spans.push((field_start, fields.len()));
                 return Scan::Complete {
                     consumed,
-                    newlines: newlines + 1,
+                    newlines: 1,
                     blank: false,
                 };
             } else if b == b'"' && at_field_start {
                 in_quotes = true;
+                quote_at = i;
                 at_field_start = false;
                 i += 1;
             } else {
@@ -393,16 +412,46 @@ mod tests {
     }
 
     #[test]
-    fn quoted_fields_hold_delimiters_quotes_and_newlines() {
-        let r = records(b"\"a,1\",\"say \"\"hi\"\"\"\n\"two\nlines\",x\n3,4\n", b',');
+    fn quoted_fields_hold_delimiters_and_quotes() {
+        let r = records(b"\"a,1\",\"say \"\"hi\"\"\"\n\"two\",x\n3,4\n", b',');
         assert_eq!(
             r,
             vec![
                 row(1, &["a,1", "say \"hi\""]),
-                row(2, &["two\nlines", "x"]),
-                row(4, &["3", "4"])
+                row(2, &["two", "x"]),
+                row(3, &["3", "4"])
             ]
         );
+    }
+
+    /// The error of the first record that fails, as (line, column).
+    fn unclosed(text: &[u8]) -> (usize, usize) {
+        let mut t = Tokenizer::new(text, b',');
+        loop {
+            match t.next_record() {
+                Ok(Some(_)) => continue,
+                Ok(None) => panic!("no error in {:?}", String::from_utf8_lossy(text)),
+                Err(TokenError::UnclosedQuote { line, column }) => return (line, column),
+                Err(TokenError::Io(e)) => panic!("{e}"),
+            }
+        }
+    }
+
+    #[test]
+    fn a_quote_open_at_the_line_end_is_an_error_where_it_opened() {
+        // The header `time,a,"b` with a stray quote 3000 rows later used to swallow every row
+        // in between into one channel name.
+        let mut text = b"time,a,\"b\n".to_vec();
+        for k in 0..3000 {
+            text.extend_from_slice(format!("{k},1,2\n").as_bytes());
+        }
+        text.extend_from_slice(b"3000,1,2\"\n3001,1,2\n");
+        assert_eq!(unclosed(&text), (1, 8));
+        // A quoted field spanning lines, with CRLF, after a BOM and a blank line.
+        assert_eq!(unclosed(b"\xEF\xBB\xBFt,x\r\n\r\n0,\"1\r\n2\"\r\n"), (3, 3));
+        // Still open at the end of the input; columns count characters, not bytes.
+        assert_eq!(unclosed("t,x²\n0,1\n1,\"2".as_bytes()), (3, 3));
+        assert_eq!(unclosed("x²,\"y".as_bytes()), (1, 4));
     }
 
     #[test]

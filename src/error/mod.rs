@@ -2,7 +2,12 @@
 //!
 //! Every error carries enough context for one readable line to the user (file, line, column or
 //! parameter, and what was expected). The CLI maps [`Error::exit_code`] to the process exit
-//! status: 2 for bad input or usage, 1 for an analysis that ran but failed.
+//! status: 2 for bad input or usage, 1 for a run that started but could not finish (the
+//! analysis failed, or its results could not be written).
+//!
+//! [`location`] turns byte offsets into the line and column every message names.
+
+pub mod location;
 
 use std::path::{Path, PathBuf};
 
@@ -69,9 +74,18 @@ pub enum Error {
     #[error("invalid parameter `{name}`: {message}")]
     InvalidParameter { name: String, message: String },
 
-    /// Reading or writing a file failed.
+    /// Reading an input file failed (missing, unreadable, not a regular file).
     #[error("{}: {source}", path.display())]
     Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+
+    /// Writing a result file failed part-way (disk full, permissions changed, ...): not bad
+    /// input, so exit status 1.
+    #[error("cannot write {}: {source}", path.display())]
+    Write {
         path: PathBuf,
         #[source]
         source: std::io::Error,
@@ -108,19 +122,26 @@ impl Error {
         }
     }
 
+    /// An [`Error::Write`] for `path`.
+    pub fn write(path: impl AsRef<Path>, source: std::io::Error) -> Self {
+        Self::Write {
+            path: path.as_ref().to_path_buf(),
+            source,
+        }
+    }
+
     /// An [`Error::Analysis`].
     pub fn analysis(message: impl Into<String>) -> Self {
         Self::Analysis(message.into())
     }
 
-    /// Process exit code for this error: 2 for bad input or usage, 1 for a failed analysis.
+    /// Process exit code for this error: 2 for bad input or usage (including an input file
+    /// that cannot be read), 1 for a run that started but could not finish: a failed
+    /// analysis or a result file that could not be written.
     pub fn exit_code(&self) -> i32 {
         match self {
-            Self::InvalidInput { .. } | Self::InvalidParameter { .. } => 2,
-            // A file that cannot be read is bad input; one that cannot be written is not, but
-            // both are reported the same way and neither is an analysis failure.
-            Self::Io { .. } => 2,
-            Self::Analysis(_) => 1,
+            Self::InvalidInput { .. } | Self::InvalidParameter { .. } | Self::Io { .. } => 2,
+            Self::Write { .. } | Self::Analysis(_) => 1,
         }
     }
 }
@@ -145,5 +166,19 @@ mod tests {
     #[test]
     fn analysis_failure_exits_with_one() {
         assert_eq!(Error::analysis("no peaks").exit_code(), 1);
+    }
+
+    #[test]
+    fn a_failed_write_is_not_bad_input() {
+        let e = Error::write(
+            "out/modes.json",
+            std::io::Error::new(std::io::ErrorKind::StorageFull, "No space left on device"),
+        );
+        assert_eq!(e.exit_code(), 1);
+        assert_eq!(
+            e.to_string(),
+            "cannot write out/modes.json: No space left on device"
+        );
+        assert!(std::error::Error::source(&e).is_some());
     }
 }
