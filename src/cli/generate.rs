@@ -48,12 +48,15 @@ pub struct Args {
 pub fn run(args: &Args, ctx: Context) -> Result<()> {
     let mut config = match &args.config {
         Some(path) => {
-            let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+            let text = enterprise_modal::files::read_text(
+                path,
+                enterprise_modal::files::TEXT_LIMIT_BYTES,
+            )?;
             toml::from_str::<EnterpriseConfig>(&text).map_err(|e| {
-                let mut loc = Location::file(path);
-                if let Some(span) = e.span() {
-                    loc = loc.line(text[..span.start].matches('\n').count() + 1);
-                }
+                let loc = match e.span() {
+                    Some(span) => Location::in_text(path, text.as_bytes(), span.start),
+                    None => Location::file(path),
+                };
                 Error::input(loc, e.message().trim().to_string())
             })?
         }

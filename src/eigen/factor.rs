@@ -161,7 +161,7 @@ impl SymmetricFactor {
             lower,
             symbolic,
             values: vec![0.0; nnz],
-            factor: vec![0.0; len_val],
+            factor: crate::fe::memory::try_zeros(len_val, "the LDL^T factor of K - sigma M")?,
             diagonal: vec![0.0; n],
             position: vec![0; n],
             stamp: vec![usize::MAX; n],

@@ -24,6 +24,7 @@ use crate::fe::dof::{Component, DofMap, DofStatus};
 use crate::fe::element::{BarElement, BarMass, BeamElement};
 use crate::fe::model::{ElementType, Model, ModelError, NodeId, parse_dofs};
 use crate::fe::parameters::{ScaleTarget, Value};
+use crate::fe::topology;
 
 /// Options of [`System::build`].
 #[derive(Debug, Clone, Default)]
@@ -121,6 +122,7 @@ pub struct System {
     stats: SystemStats,
     structural_mass_kg: f64,
     warnings: Vec<String>,
+    held: bool,
 }
 
 /// One contribution to a global matrix before mapping through the DOF rows.
@@ -133,6 +135,85 @@ struct Contribution {
     parameter: Option<usize>,
     /// Stiffness (false) or mass (true).
     is_mass: bool,
+}
+
+/// Bytes the assembly of one element takes (its dense stiffness and mass blocks, then its share
+/// of the sparse pattern and of the parameter-group value arrays): measured allocation
+/// patterns rounded up, 6 KiB for a 12-DOF beam, 1.5 KiB for a 6-DOF bar.
+const BEAM_ASSEMBLY_BYTES: f64 = 6144.0;
+const BAR_ASSEMBLY_BYTES: f64 = 1536.0;
+
+/// Refuses, before allocating, a model whose assembly needs more memory than is available.
+fn check_assembly_memory(model: &Model, excluded: &dyn Fn(&Option<String>) -> bool) -> Result<()> {
+    let bytes: f64 = model
+        .elements
+        .iter()
+        .filter(|e| !excluded(&e.group))
+        .map(|e| match e.kind {
+            ElementType::Beam => BEAM_ASSEMBLY_BYTES,
+            ElementType::Bar => BAR_ASSEMBLY_BYTES,
+        })
+        .sum();
+    crate::fe::memory::check_available(
+        bytes,
+        &format!(
+            "assembling the model ({} nodes, {} elements)",
+            model.nodes.len(),
+            model.elements.len()
+        ),
+    )
+}
+
+/// A `Value` resolved against the parameters: (parameter, factor, numeric value now).
+type Resolver<'a> = dyn Fn(&Value) -> (Option<usize>, f64, f64) + 'a;
+
+/// A point mass on a node that nothing gives translational stiffness to would vanish from the
+/// eigenproblem (its DOFs are not equations): an error naming the node, with the others.
+fn check_point_masses(
+    model: &Model,
+    index: &HashMap<NodeId, usize>,
+    dofs: &DofMap,
+    excluded: &dyn Fn(&Option<String>) -> bool,
+    resolve: &Resolver<'_>,
+) -> Result<()> {
+    let unheld: Vec<(usize, NodeId)> = model
+        .point_masses
+        .iter()
+        .enumerate()
+        .filter(|(_, m)| !excluded(&m.group))
+        .filter(|(_, m)| {
+            let (p, _, value) = resolve(&m.mass_kg);
+            let n = index[&m.node];
+            (value > 0.0 || p.is_some())
+                && Component::ALL[..3]
+                    .iter()
+                    .all(|&c| dofs.row(n, c).is_empty() && dofs.status(n, c) == DofStatus::Unused)
+        })
+        .map(|(i, m)| (i, m.node))
+        .collect();
+    let Some(&(first, node)) = unheld.first() else {
+        return Ok(());
+    };
+    let nodes: Vec<NodeId> = unheld.iter().map(|(_, n)| *n).collect();
+    Err(ModelError::new(
+        "point_masses",
+        first,
+        "node",
+        format!(
+            "node {node} carries a point mass, but no element or spring connects it (none of \
+             its translations has stiffness), so the mass would vanish from the model; connect \
+             the node or remove the mass{}",
+            if nodes.len() > 1 {
+                format!(
+                    " (point masses on unconnected nodes: {})",
+                    topology::list_nodes(&nodes, 8)
+                )
+            } else {
+                String::new()
+            }
+        ),
+    )
+    .into_error())
 }
 
 fn item_error(list: &'static str, index: usize, field: &str, e: Error) -> Error {
@@ -367,10 +448,15 @@ impl System {
             }
         }
         let dofs = DofMap::new(status, rows);
+        let mut warnings = Vec::new();
+        check_point_masses(model, &index, &dofs, &excluded, &resolve)?;
+        check_assembly_memory(model, &excluded)?;
+        let parts = topology::parts(model, &excluded);
+        let held = parts.iter().any(|p| p.held);
+        warnings.extend(topology::parts_warning(&parts));
 
         // 4. Element, spring and mass contributions.
         let mut contributions = Vec::new();
-        let mut warnings = Vec::new();
         let mut structural_mass_kg = 0.0;
         for (ei, e) in model.elements.iter().enumerate() {
             if excluded(&e.group) {
@@ -665,6 +751,7 @@ impl System {
             stats,
             structural_mass_kg,
             warnings,
+            held,
         })
     }
 
@@ -686,6 +773,12 @@ impl System {
     /// Warnings from the assembly (ignored masses and similar).
     pub fn warnings(&self) -> &[String] {
         &self.warnings
+    }
+
+    /// Whether a support or a spring to ground holds the model (then a zero-frequency mode is
+    /// a mechanism, see [`crate::fe::modal::mechanism_warning`]).
+    pub fn is_held(&self) -> bool {
+        self.held
     }
 
     /// Mass of the assembled beams and bars, kg.

@@ -20,11 +20,13 @@ pub mod dof;
 pub mod element;
 pub mod enterprise;
 pub mod material;
+pub mod memory;
 pub mod modal;
 pub mod model;
 pub mod model_file;
 pub mod parameters;
 pub mod section;
+pub mod topology;
 
 pub use assembly::{AssemblyOptions, RigidBodyMotion, System, SystemStats};
 pub use builder::{MemberSpec, ModelBuilder};

@@ -240,6 +240,54 @@ pub fn mark_rigid_body(c: &mut Classification, frequency_hz: f64) {
     }
 }
 
+/// The warning for zero-frequency modes (below [`RIGID_BODY_HZ`]) of a model that supports or
+/// springs to ground hold: they are mechanisms (the structure moves without deforming), and the
+/// nodes that move most in the first of them are named. `shape(j)` is mode `j` in equations.
+pub fn mechanism_warning(
+    system: &System,
+    frequencies_hz: &[f64],
+    shape: &dyn Fn(usize) -> Vec<f64>,
+) -> Option<String> {
+    if !system.is_held() {
+        return None;
+    }
+    let zero: Vec<usize> = frequencies_hz
+        .iter()
+        .enumerate()
+        .filter(|(_, f)| f.abs() < RIGID_BODY_HZ)
+        .map(|(j, _)| j)
+        .collect();
+    let &first = zero.first()?;
+    let motion = system.expand(&shape(first));
+    let mut by_motion: Vec<(f64, NodeId)> = motion
+        .iter()
+        .zip(system.node_ids())
+        .map(|(d, &id)| ((d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt(), id))
+        .collect();
+    by_motion.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let largest = by_motion.first().map_or(0.0, |m| m.0);
+    let nodes: Vec<String> = by_motion
+        .iter()
+        .take_while(|m| m.0 >= 0.5 * largest && largest > 0.0)
+        .take(8)
+        .map(|m| m.1.to_string())
+        .collect();
+    Some(format!(
+        "{} zero-frequency mode{} (below {RIGID_BODY_HZ} Hz) in a supported model: a mechanism, \
+         the structure can move without deforming; mode {} moves most at node{} {}: check the \
+         connections there (hinged bars, a missing support or rotational restraint)",
+        zero.len(),
+        if zero.len() == 1 { "" } else { "s" },
+        first + 1,
+        if nodes.len() == 1 { "" } else { "s" },
+        if nodes.is_empty() {
+            "(none: rotations only)".to_string()
+        } else {
+            nodes.join(", ")
+        }
+    ))
+}
+
 /// Directions for effective masses: translations x, y, z and rotations about x, y, z through
 /// a reference point.
 pub const EFFECTIVE_MASS_DIRECTIONS: [&str; 6] = ["x", "y", "z", "rx", "ry", "rz"];

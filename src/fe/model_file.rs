@@ -184,12 +184,10 @@ pub fn parse_model(text: &str, path: &Path) -> Result<(Model, ModelSource)> {
         spans: Vec::new(),
     };
     let file: FileModel = toml::from_str(text).map_err(|e| {
-        let mut loc = Location::file(path);
-        if let Some(span) = e.span() {
-            let line = source.line_of(span.start);
-            let col = span.start - source.line_starts[line - 1] + 1;
-            loc = loc.line(line).column(col);
-        }
+        let loc = match e.span() {
+            Some(span) => Location::in_text(path, text.as_bytes(), span.start),
+            None => Location::file(path),
+        };
         Error::input(loc, e.message().trim().to_string())
     })?;
     if file.format.get_ref() != MODEL_FORMAT {
@@ -253,9 +251,10 @@ pub fn parse_model(text: &str, path: &Path) -> Result<(Model, ModelSource)> {
     Ok((model, source))
 }
 
-/// Reads and validates a model file.
+/// Reads and validates a model file (a regular file of at most
+/// [`crate::files::MODEL_LIMIT_BYTES`]).
 pub fn read_model(path: &Path) -> Result<(Model, ModelSource)> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let text = crate::files::read_text(path, crate::files::MODEL_LIMIT_BYTES)?;
     parse_model(&text, path)
 }
 

@@ -132,7 +132,7 @@ pub struct CsvStream<R> {
 impl CsvStream<File> {
     /// Opens the CSV file at `path`.
     pub fn open(path: &Path, options: &IngestOptions) -> Result<Self> {
-        let file = File::open(path).map_err(|e| Error::io(path, e))?;
+        let file = crate::files::open_input(path)?;
         Self::from_reader(file, path, options)
     }
 }

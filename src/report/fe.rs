@@ -617,7 +617,17 @@ impl ModesAnalysis {
                     basis_size: self.modes.stats.basis_size,
                 },
                 notes: self.modes.notes.clone(),
-                warnings: self.system.warnings().to_vec(),
+                warnings: self
+                    .system
+                    .warnings()
+                    .iter()
+                    .cloned()
+                    .chain(crate::fe::modal::mechanism_warning(
+                        &self.system,
+                        &self.modes.frequencies_hz(),
+                        &|j| self.modes.vectors.col_as_slice(j).to_vec(),
+                    ))
+                    .collect(),
             },
             shape_normalisation: "mass: phi^T M phi = 1; translations in m/kg^0.5, rotations in rad/kg^0.5",
             modes,

@@ -52,7 +52,7 @@ impl ImpulseTest {
             // toml places an unknown key's error on its table; point at the key's own line.
             loc.line = unknown_key_line(text, e.message()).or_else(|| {
                 e.span()
-                    .map(|span| text[..span.start.min(text.len())].lines().count().max(1))
+                    .map(|span| crate::error::location::line_column(text.as_bytes(), span.start).0)
             });
             Error::input(loc, format!("invalid synth configuration: {}", e.message()))
         })?;
@@ -114,7 +114,7 @@ impl ImpulseTest {
 
     /// Reads a configuration file: a sidecar if its name ends in `.json`, TOML otherwise.
     pub fn read_config(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let text = crate::files::read_text(path, crate::files::TEXT_LIMIT_BYTES)?;
         let is_json = path
             .extension()
             .is_some_and(|e| e.eq_ignore_ascii_case("json"));

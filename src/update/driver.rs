@@ -213,6 +213,43 @@ pub struct UpdateOutcome {
     pub updated_model: Model,
 }
 
+/// An update whose targets pair with no model mode has nothing to fit: an analysis failure
+/// (exit status 1) that lists both sides, instead of a run that "converges" on nothing.
+fn no_pair_check(job: &UpdateJob, e: &Evaluation, when: &str) -> Result<()> {
+    if e.pairing.pairs.iter().any(Option::is_some) {
+        return Ok(());
+    }
+    let targets: Vec<String> = job
+        .targets
+        .iter()
+        .map(|t| match t.nodal_diameter {
+            Some(n) => format!("{:.4} Hz (n = {n})", t.frequency_hz),
+            None => format!("{:.4} Hz", t.frequency_hz),
+        })
+        .collect();
+    let modes: Vec<String> = e
+        .modal
+        .frequencies_hz
+        .iter()
+        .zip(&e.modal.labels)
+        .map(|(f, l)| {
+            if l.is_empty() {
+                format!("{f:.4}")
+            } else {
+                format!("{f:.4} ({l})")
+            }
+        })
+        .collect();
+    Err(Error::analysis(format!(
+        "no target is paired with a model mode {when} (pairing needs a mode within {:.0} % of \
+         the target frequency, with its nodal diameter): targets {}; model modes (Hz) {}. \
+         Check the targets, the sensor mapping and `pairing.max_frequency_error`",
+        100.0 * job.pairing.max_frequency_error,
+        targets.join(", "),
+        modes.join(", ")
+    )))
+}
+
 fn paired_state(e: &Evaluation, t: usize) -> PairedState {
     match &e.pairing.pairs[t] {
         Some(p) => PairedState {
@@ -347,6 +384,7 @@ pub fn run_job(job: &UpdateJob, sink: Box<dyn FnMut(&Progress)>) -> Result<Updat
     )?;
     let start = parametrisation.start();
     let initial = objective.evaluate_physical(&start)?;
+    no_pair_check(job, &initial, "at the start values")?;
     let residual_labels = residual_labels(&objective);
     let identifiability_initial =
         analyse(&objective.sensitivity_scaled(&initial), &names, job.rcond);
@@ -499,6 +537,7 @@ pub fn run_job(job: &UpdateJob, sink: Box<dyn FnMut(&Progress)>) -> Result<Updat
         })
         .collect();
 
+    no_pair_check(job, &fin, "after the update")?;
     let mut warnings = Vec::new();
     for t in fin.pairing.unpaired() {
         warnings.push(format!(

@@ -272,24 +272,19 @@ pub struct UpdateJob {
 
 struct Locator {
     path: PathBuf,
-    line_starts: Vec<usize>,
+    text: Vec<u8>,
 }
 
 impl Locator {
     fn new(path: &Path, text: &str) -> Self {
         Self {
             path: path.to_path_buf(),
-            line_starts: std::iter::once(0)
-                .chain(text.match_indices('\n').map(|(i, _)| i + 1))
-                .collect(),
+            text: text.as_bytes().to_vec(),
         }
     }
 
     fn line_of(&self, offset: usize) -> usize {
-        match self.line_starts.binary_search(&offset) {
-            Ok(i) => i + 1,
-            Err(i) => i,
-        }
+        crate::error::location::line_column(&self.text, offset).0
     }
 
     fn at(&self, span: &Range<usize>, key: impl ToString) -> Location {
@@ -335,7 +330,7 @@ pub struct JobOverrides {
 
 /// [`read_job`] with `overrides` applied.
 pub fn read_job_with(path: &Path, overrides: &JobOverrides) -> Result<UpdateJob> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let text = crate::files::read_text(path, crate::files::TEXT_LIMIT_BYTES)?;
     parse_job_with(&text, path, overrides)
 }
 
@@ -364,13 +359,10 @@ pub fn parse_job(text: &str, path: &Path) -> Result<UpdateJob> {
 pub fn parse_job_with(text: &str, path: &Path, overrides: &JobOverrides) -> Result<UpdateJob> {
     let loc = Locator::new(path, text);
     let file: JobFile = toml::from_str(text).map_err(|e| {
-        let mut l = Location::file(path);
-        if let Some(span) = e.span() {
-            let line = loc.line_of(span.start);
-            l = l
-                .line(line)
-                .column(span.start - loc.line_starts[line - 1] + 1);
-        }
+        let l = match e.span() {
+            Some(span) => Location::in_text(path, text.as_bytes(), span.start),
+            None => Location::file(path),
+        };
         Error::input(l, e.message().trim().to_string())
     })?;
     if file.format.get_ref() != JOB_FORMAT {

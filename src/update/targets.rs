@@ -151,7 +151,7 @@ pub fn parse_identify_modes(text: &str, path: &Path) -> Result<Vec<MeasuredMode>
 
 /// Reads an `identify` result file.
 pub fn read_identify_modes(path: &Path) -> Result<Vec<MeasuredMode>> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let text = crate::files::read_text(path, crate::files::MODEL_LIMIT_BYTES)?;
     parse_identify_modes(&text, path)
 }
 
