@@ -30,7 +30,16 @@ fn modes(text: &str) -> (std::process::Output, tempfile::TempDir) {
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("m.toml"), text).unwrap();
     let o = Command::new(env!("CARGO_BIN_EXE_enterprise-modal"))
-        .args(["--quiet", "modes", "m.toml", "--count", "8", "--no-plots", "--out", "out"])
+        .args([
+            "--quiet",
+            "modes",
+            "m.toml",
+            "--count",
+            "8",
+            "--no-plots",
+            "--out",
+            "out",
+        ])
         .current_dir(dir.path())
         .output()
         .unwrap();
@@ -83,13 +92,21 @@ supports = [ { node = 1, dofs = ["all"] } ]
 "#,
     );
     let (o, dir) = modes(&text);
-    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     let w = warnings(dir.path());
     assert!(
         w.contains("1 part of the model is connected neither to the rest nor to a support: nodes 11, 12 (2 nodes)"),
         "{w}"
     );
-    assert!(w.contains("zero-frequency mode") && w.contains("mechanism"), "{w}");
+    assert!(
+        w.contains("zero-frequency mode") && w.contains("mechanism"),
+        "{w}"
+    );
 }
 
 #[test]
@@ -111,7 +128,12 @@ point_masses = [ { node = 3, mass_kg = 50.0 } ]
 "#,
     );
     let (o, dir) = modes(&text);
-    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     let w = warnings(dir.path());
     assert!(
         w.contains("zero-frequency modes (below 0.001 Hz) in a supported model: a mechanism")
@@ -131,6 +153,41 @@ elements = [ { type = "beam", nodes = [1, 2], section = "tube", material = "stee
 "#,
     );
     let (o, dir) = modes(&text);
-    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     assert_eq!(warnings(dir.path()), "[]");
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn a_model_too_large_for_the_memory_says_how_much_it_needs() {
+    // The top of the generator's range under a 4 GiB address-space limit: refused before the
+    // model is built, with the memory it needs (it used to die in an allocation).
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("huge.toml"),
+        "booms = 200\npanels = 50\nmesh = 40\nlower_rings = [1, 50]\nupper_rings = [50]\n",
+    )
+    .unwrap();
+    let o = Command::new("sh")
+        .arg("-c")
+        .arg(format!(
+            "ulimit -v 4194304; exec {} generate --config huge.toml --out huge-model.toml",
+            env!("CARGO_BIN_EXE_enterprise-modal")
+        ))
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert!(
+        e.contains("the model (200 booms, 50 panels, mesh 40")
+            && e.contains("GiB of memory, more than"),
+        "{e}"
+    );
+    assert!(!dir.path().join("huge-model.toml").exists());
 }

@@ -358,9 +358,35 @@ fn norm(a: [f64; 3]) -> f64 {
     (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
 }
 
+/// Bytes a generated model takes per element: the element and its share of the nodes in the
+/// model (about 300 B), then its assembly ([`crate::fe::System::build`], 6 KiB for a beam).
+const BYTES_PER_ELEMENT: f64 = 300.0 + 6144.0;
+
+/// Estimates, from the same configuration at mesh 1 (cheap: a fortieth of the elements at
+/// most), whether the model and its assembly fit into the memory left, before generating it:
+/// the largest configuration allowed (200 booms, 50 panels, mesh 40) needs about 20 GiB.
+fn check_generate_memory(config: &EnterpriseConfig) -> Result<()> {
+    if config.mesh <= 1 {
+        return Ok(());
+    }
+    let coarse = generate(&EnterpriseConfig {
+        mesh: 1,
+        ..config.clone()
+    })?;
+    let elements = coarse.elements.len() as f64 * config.mesh as f64;
+    crate::fe::memory::check_available(
+        elements * BYTES_PER_ELEMENT,
+        &format!(
+            "the model ({} booms, {} panels, mesh {}: about {:.1e} elements)",
+            config.booms, config.panels, config.mesh, elements
+        ),
+    )
+}
+
 /// Generates the wheel-frame model.
 pub fn generate(config: &EnterpriseConfig) -> Result<Model> {
     config.validate()?;
+    check_generate_memory(config)?;
     let c = config;
     let mut model = Model::new("Enterprise wheel frame");
     model.description = format!(
