@@ -445,8 +445,17 @@ fn sidecar_and_matrices_round_trip() {
     let reduced = ReducedModel::new(&frame, &r, Some(0.05), Some("mini.toml".into())).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let written = write_reduced_model(dir.path(), &reduced).unwrap();
-    assert_eq!(written.len(), 4);
+    // K, M, C, the six inertia invariants and the sidecar.
+    assert_eq!(written.len(), 10);
     let back = read_reduced_model(dir.path()).unwrap();
+    let (a, b) = (
+        back.inertia.as_ref().unwrap(),
+        reduced.inertia.as_ref().unwrap(),
+    );
+    assert_eq!(a.translational_mass, b.translational_mass);
+    for (x, y) in a.linear_field_loads.iter().zip(&b.linear_field_loads) {
+        assert!(x.iter().zip(y).all(|(p, q)| p == q), "{x:?} {y:?}");
+    }
     assert_eq!(back.stiffness, reduced.stiffness);
     assert_eq!(back.mass, reduced.mass);
     assert_eq!(back.damping, reduced.damping);

@@ -15,6 +15,7 @@ use super::Method;
 use super::boundary::{BoundaryDof, BoundaryNode};
 use super::damping::ModalDamping;
 use super::frame::ExcludedMass;
+use super::inertia::{FIELD_ENTRY_NAMES, FrameInertia};
 use super::reduced_model::{ReducedModel, RigidBodyProperties, SourceInfo};
 use super::supports::Support;
 
@@ -153,6 +154,76 @@ pub struct Sidecar {
     pub source: SourceInfo,
     /// Notes.
     pub notes: Vec<String>,
+    /// Inertia invariants (see `crate::reduce::inertia`); absent in files written before they
+    /// were exported.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inertia: Option<InertiaInfo>,
+}
+
+/// The `inertia` entry of the sidecar: the vectors inline, the six `J_cd` matrices in
+/// MatrixMarket files.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InertiaInfo {
+    /// What the entries are.
+    pub description: String,
+    /// Order of the six entries of a symmetric 3 x 3 matrix: `["xx", "yy", "zz", "xy", "xz",
+    /// "yz"]`.
+    pub entries: Vec<String>,
+    /// `T^T M X(E_e)` per entry, `dimension` values each, kg m.
+    pub linear_field_loads: Vec<Vec<f64>>,
+    /// Files of `J_cd` per entry (MatrixMarket `coordinate real general`), relative to the
+    /// sidecar.
+    pub translational_mass_files: Vec<String>,
+    /// Sum of the nodal translational masses, kg.
+    pub lumped_mass_kg: f64,
+}
+
+impl InertiaInfo {
+    /// The default file name of `J_cd` for entry `e` (`inertia_xy.mtx`).
+    pub fn default_file(e: usize) -> String {
+        format!("inertia_{}.mtx", FIELD_ENTRY_NAMES[e])
+    }
+
+    /// The invariants from this entry and the six matrices read from
+    /// [`Self::translational_mass_files`], checked against a model of dimension `dim`.
+    pub fn to_inertia(
+        &self,
+        matrices: Vec<Mat<f64>>,
+        dim: usize,
+        context: &str,
+    ) -> Result<FrameInertia> {
+        let bad = |what: String| Error::parameter(context, what);
+        if self.entries != FIELD_ENTRY_NAMES {
+            return Err(bad(format!(
+                "inertia.entries must be {FIELD_ENTRY_NAMES:?}, got {:?}",
+                self.entries
+            )));
+        }
+        let loads: [Vec<f64>; 6] =
+            self.linear_field_loads
+                .clone()
+                .try_into()
+                .map_err(|v: Vec<Vec<f64>>| {
+                    bad(format!(
+                        "inertia.linear_field_loads has {} vectors, expected 6",
+                        v.len()
+                    ))
+                })?;
+        let mats: [Mat<f64>; 6] = matrices.try_into().map_err(|v: Vec<Mat<f64>>| {
+            bad(format!(
+                "inertia: {} translational mass matrices, expected 6",
+                v.len()
+            ))
+        })?;
+        let inertia = FrameInertia {
+            linear_field_loads: loads,
+            translational_mass: mats,
+            lumped_mass_kg: self.lumped_mass_kg,
+        };
+        inertia.check(dim, context)?;
+        Ok(inertia)
+    }
 }
 
 impl ReducedModel {
@@ -223,11 +294,22 @@ impl ReducedModel {
             excluded_point_masses: self.excluded_masses.clone(),
             source: self.source.clone(),
             notes: self.notes.clone(),
+            inertia: self.inertia.as_ref().map(|i| InertiaInfo {
+                description: "consistent loads of the linear acceleration fields E x and the \
+                              nodal translational mass seen through T (models/REDUCED.md, \
+                              `inertia`)"
+                    .into(),
+                entries: FIELD_ENTRY_NAMES.iter().map(|s| s.to_string()).collect(),
+                linear_field_loads: i.linear_field_loads.to_vec(),
+                translational_mass_files: (0..6).map(InertiaInfo::default_file).collect(),
+                lumped_mass_kg: i.lumped_mass_kg,
+            }),
         }
     }
 
     /// Rebuilds a reduced model from a sidecar and its matrices, checking that they agree.
-    /// `context` names the sidecar in error messages.
+    /// `context` names the sidecar in error messages. The inertia invariants are not set
+    /// (their matrices live in separate files): see [`InertiaInfo::to_inertia`].
     pub fn from_sidecar(
         sidecar: Sidecar,
         stiffness: Mat<f64>,
@@ -353,6 +435,7 @@ impl ReducedModel {
             excluded_masses: sidecar.excluded_point_masses,
             source: sidecar.source,
             notes: sidecar.notes,
+            inertia: None,
         })
     }
 }

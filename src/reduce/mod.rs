@@ -34,6 +34,7 @@ pub mod damping;
 pub mod export;
 pub mod frame;
 pub mod guyan;
+pub mod inertia;
 pub mod partition;
 mod projection;
 pub mod reduced_model;

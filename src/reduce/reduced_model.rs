@@ -10,6 +10,7 @@ use crate::fe::Component;
 use super::boundary::{BoundaryDof, BoundaryNode};
 use super::damping::{ModalDamping, modal_damping};
 use super::frame::{ExcludedMass, Frame};
+use super::inertia::{FrameInertia, frame_inertia};
 use super::supports::{Support, SupportedModel, attach};
 use super::{Method, Reduction};
 
@@ -70,6 +71,10 @@ pub struct ReducedModel {
     pub source: SourceInfo,
     /// Notes from the reduction.
     pub notes: Vec<String>,
+    /// Inertia invariants for loads and motions that depend on position inside the frame
+    /// (centripetal loads, Coriolis and centrifugal terms of the elastic motion; see
+    /// [`super::inertia`]). `None` for a file written before they were exported.
+    pub inertia: Option<FrameInertia>,
 }
 
 /// Rigid-body mass properties of a reduced model.
@@ -134,6 +139,10 @@ impl ReducedModel {
                     .collect(),
             },
             notes,
+            inertia: Some(frame_inertia(
+                &frame.system,
+                reduction.transformation.as_ref(),
+            )?),
         })
     }
 

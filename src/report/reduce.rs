@@ -88,6 +88,28 @@ pub fn write_reduced_model(dir: &Path, model: &ReducedModel) -> Result<Vec<PathB
             ),
         )?;
     }
+    if let (Some(info), Some(inertia)) = (&sidecar.inertia, &model.inertia) {
+        for (file, j) in info
+            .translational_mass_files
+            .iter()
+            .zip(&inertia.translational_mass)
+        {
+            let path = dir.join(file);
+            matrix_market::write_sparse(
+                &path,
+                dense_to_sparse(j)?.as_ref(),
+                Symmetry::General,
+                &header(
+                    &format!(
+                        "nodal translational mass seen through T, J_{} (inertia invariant)",
+                        file.trim_start_matches("inertia_").trim_end_matches(".mtx")
+                    ),
+                    "kg",
+                ),
+            )?;
+            written.push(path);
+        }
+    }
     let path = dir.join(SIDECAR_FILE);
     write_json(&path, &sidecar)?;
     written.push(path);
@@ -126,7 +148,17 @@ pub fn read_reduced_model(path: &Path) -> Result<ReducedModel> {
         None => None,
     };
     let context = sidecar_path.display().to_string();
-    ReducedModel::from_sidecar(sidecar, stiffness, mass, damping, &context)
+    let inertia_info = sidecar.inertia.clone();
+    let mut model = ReducedModel::from_sidecar(sidecar, stiffness, mass, damping, &context)?;
+    if let Some(info) = inertia_info {
+        let matrices = info
+            .translational_mass_files
+            .iter()
+            .map(|f| read(f))
+            .collect::<Result<Vec<_>>>()?;
+        model.inertia = Some(info.to_inertia(matrices, model.dim(), &context)?);
+    }
+    Ok(model)
 }
 
 /// The reduction-error report (`reduction.json`).

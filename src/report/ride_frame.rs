@@ -88,10 +88,10 @@ impl FrameSummary {
             hangs_from: (0..n)
                 .map(|k| model.hangs_from(k).map(|p| points[p].label.clone()))
                 .collect(),
-            centripetal_load: "rigid translation and angular acceleration of the frame exact; \
-                               centripetal acceleration omega x (omega x x) by its values at the \
-                               boundary translations (interior by constraint-mode \
-                               interpolation), gyroscopic moments left out",
+            centripetal_load: "rigid translation and angular acceleration of the frame exact \
+                               through M_r; centripetal acceleration omega x (omega x x) by the \
+                               full model's consistent loads T^T M X(E) (reduced.json `inertia`); \
+                               gyroscopic moments of the members left out",
             max_deflection: extremes.as_ref().map(|e| e.max_deflection.clone()),
             max_axial: extremes.as_ref().map(|e| e.max_axial.clone()),
             min_axial: extremes.as_ref().map(|e| e.min_axial.clone()),

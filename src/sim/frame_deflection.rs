@@ -16,10 +16,13 @@
 //!   (translation `a_O - g` and rotation `alpha`) is represented exactly
 //!   ([`ReducedModel::rigid_translation`], [`ReducedModel::rigid_rotation`]: the constraint
 //!   modes contain the rigid-body motions). The centripetal part `S x` with
-//!   `S = omega omega^T - |omega|^2 I` is not a rigid-body motion; it is represented by its
-//!   values at the boundary translations (rotations and modal coordinates zero), i.e. the
-//!   interior acceleration is the static (constraint-mode) interpolation `Psi S x_b` of the
-//!   boundary values. Gyroscopic moments on the rotational inertia of the members are left out.
+//!   `S = omega omega^T - |omega|^2 I` is not a rigid-body motion: it takes the consistent
+//!   loads `T^T M X(E_e)` of the full model that `reduce` exports
+//!   ([`crate::reduce::inertia`]), so the deflection equals a full-model FE static solve under
+//!   the same loads (`tests/ride_frame_static.rs`). (Representing it by its values at the
+//!   boundary translations times `M_r`, as an earlier version did, is off by 3.7 mm along the
+//!   wheel axis in the upright phase of the shipped wheel.) Gyroscopic moments on the
+//!   rotational inertia of the members are left out;
 //!
 //! and `K_s u = G^T f` is solved for the supported coordinates (`K_s = G^T K_r G` + springs,
 //! factored once by Cholesky). The load is linear in 3 components per gondola and 12 field
@@ -311,28 +314,16 @@ impl FrameDeflection {
             e[c] = 1.0;
             field_columns.push(reduced.rigid_rotation(e));
         }
-        for &(i, j) in &S_ENTRIES {
-            // Translation rows of S x_b for S with a unit (i, j) and (j, i) entry.
-            let mut x = vec![0.0; dim];
-            for (row, d) in reduced.boundary_dofs.iter().enumerate() {
-                if d.component.is_rotation() {
-                    continue;
-                }
-                let Some(node) = reduced.nodes.iter().find(|b| b.id == d.node) else {
-                    continue;
-                };
-                let c = d.component.index();
-                if c == i {
-                    x[row] += node.xyz_m[j];
-                }
-                if c == j && i != j {
-                    x[row] += node.xyz_m[i];
-                }
-            }
-            field_columns.push(x);
-        }
+        let inertia = reduced.inertia.as_ref().ok_or_else(|| {
+            bad(
+                "has no `inertia` entry (written by an older `reduce`): the centripetal load \
+                 of the spinning frame needs the full model's mass distribution; re-run \
+                 `enterprise-modal reduce` to write it"
+                    .into(),
+            )
+        })?;
         for (col, x) in field_columns.iter().enumerate() {
-            // f = -M_r x
+            // f = -M_r x (rigid-body fields: exact)
             for r in 0..dim {
                 let mut s = 0.0;
                 for (q, xq) in x.iter().enumerate() {
@@ -341,6 +332,12 @@ impl FrameDeflection {
                     }
                 }
                 loads[(r, 3 * n + col)] = -s;
+            }
+        }
+        // The centripetal field S x: the consistent loads T^T M X(E_e) of the full model.
+        for (e, l) in inertia.linear_field_loads.iter().enumerate() {
+            for r in 0..dim {
+                loads[(r, 3 * n + 6 + e)] = -l[r];
             }
         }
         // Supported loads G^T f, solve, back to reduced coordinates.
@@ -368,7 +365,7 @@ impl FrameDeflection {
             description: format!(
                 "quasi-static: {} reduced model ({} DOF, {} on its supports), hinge forces of \
                  point-mass gondolas split half/half onto the two tips, frame gravity and \
-                 rigid-body inertia -M_r a (centripetal part by its boundary values)",
+                 rigid-body inertia -M_r a (centripetal part by the full model's consistent loads)",
                 reduced.method.label(),
                 dim,
                 supported.dofs.len()
@@ -656,6 +653,7 @@ mod tests {
             })
             .collect();
         let d = boundary_dofs.len();
+        let nodes_xyz: Vec<[f64; 3]> = nodes.iter().map(|b| b.xyz_m).collect();
         ReducedModel {
             method: Method::Guyan,
             nodes,
@@ -675,6 +673,37 @@ mod tests {
                 parameters: vec![],
             },
             notes: vec![],
+            inertia: Some(toy_inertia(&nodes_xyz, d)),
+        }
+    }
+
+    /// T = I, lumped mass M on every translation: `l_e = M E_e x_n`, `J_cd` = M on the
+    /// (node c, node d) pairs.
+    fn toy_inertia(xyz: &[[f64; 3]], d: usize) -> crate::reduce::inertia::FrameInertia {
+        use crate::reduce::inertia::unit_field;
+        let loads: [Vec<f64>; 6] = std::array::from_fn(|e| {
+            let f = unit_field(e);
+            (0..d)
+                .map(|row| {
+                    let (p, c) = (row / 3, row % 3);
+                    M * (0..3).map(|k| f[c][k] * xyz[p][k]).sum::<f64>()
+                })
+                .collect()
+        });
+        let mats = std::array::from_fn(|e| {
+            let (c, dd) = crate::reduce::inertia::FIELD_ENTRIES[e];
+            Mat::from_fn(d, d, |i, j| {
+                if i / 3 == j / 3 && i % 3 == c && j % 3 == dd {
+                    M
+                } else {
+                    0.0
+                }
+            })
+        });
+        crate::reduce::inertia::FrameInertia {
+            linear_field_loads: loads,
+            translational_mass: mats,
+            lumped_mass_kg: M * (d / 3) as f64,
         }
     }
 
