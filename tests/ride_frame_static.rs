@@ -12,9 +12,10 @@ use enterprise_modal::fe::enterprise::{EnterpriseConfig, generate};
 use enterprise_modal::fe::{AssemblyOptions, Model, RigidBodyMotion, System};
 use enterprise_modal::reduce::{Frame, FrameOptions, Method, ReducedModel};
 use enterprise_modal::sim::dopri5::Dopri5;
-use enterprise_modal::sim::frame_deflection::{FrameDeflection, FrameLoads};
-use enterprise_modal::sim::kinematics::EnterpriseChain;
-use enterprise_modal::sim::ride::{sample_times, simulate};
+use enterprise_modal::sim::frame_deflection::{FrameDeflection, QuasiStaticFrame};
+use enterprise_modal::sim::frame_interface::FrameLoads;
+use enterprise_modal::sim::ride::simulate;
+use enterprise_modal::sim::supported_frame::SupportedFrame;
 use enterprise_modal::sim::{EquationForm, PointMassGondolas, RideParameters, RideSequence};
 use nalgebra::{Matrix3, Vector3};
 
@@ -24,16 +25,26 @@ fn reduced(model: &Model, method: Method) -> ReducedModel {
     ReducedModel::new(&frame, &reduction, None, None).unwrap()
 }
 
-/// The loads of the consistent ride at `t_s` (upright: constant lift, constant spin).
+fn quasi_static(red: &ReducedModel) -> FrameDeflection {
+    let frame =
+        SupportedFrame::new(red, &red.supports, &RideParameters::default(), "test").unwrap();
+    FrameDeflection::new(&frame, "test")
+}
+
+/// The loads of the consistent ride at `t_s` (upright: constant lift, constant spin), from the
+/// analytical model's hinge forces.
 fn ride_loads(frame: &FrameDeflection, t_s: f64) -> FrameLoads {
     let params = RideParameters::default();
     let seq = RideSequence::builtin("consistent").unwrap();
-    let model = PointMassGondolas::new(&params, EquationForm::ClosedForm).unwrap();
+    let model = QuasiStaticFrame::new(
+        PointMassGondolas::new(&params, EquationForm::ClosedForm).unwrap(),
+        frame.clone(),
+        &params,
+    );
     let sol = simulate(&model, &seq, &Dopri5::new(1e-9, 1e-9).unwrap()).unwrap();
-    let times = sample_times(seq.duration_s(), 1.0, 1000).unwrap();
-    let samples = sol.sample(&model, &seq, &times);
-    let i = times.iter().position(|&t| (t - t_s).abs() < 1e-9).unwrap();
-    frame.loads_at(&EnterpriseChain::new(&params), &params, &samples, i)
+    let mut state = vec![0.0; 40];
+    sol.trajectory.state_at(t_s, &mut state);
+    model.loads(&seq.drive(t_s), &state)
 }
 
 /// Interface displacements (m, model axes) of the full model under `loads`: the loads are
@@ -76,15 +87,12 @@ fn full_solve(model: &Model, frame: &FrameDeflection, loads: &FrameLoads) -> Vec
     let inertia = enterprise_modal::fe::assembly::sym_matvec(&free.mass(), &field);
     let mut f: Vec<f64> = inertia.iter().map(|v| -v).collect();
     let points = frame.points();
-    for (k, force) in loads.hinge_forces_n.iter().enumerate() {
-        for p in frame.hangs_from(k) {
-            let index = free.node_index(points[p].node).unwrap();
-            for c in 0..3 {
-                let eq = dofs
-                    .equation(index, enterprise_modal::fe::Component::ALL[c])
-                    .unwrap();
-                f[eq] += 0.5 * force[c];
-            }
+    for (p, point) in points.iter().enumerate() {
+        let index = free.node_index(point.node).unwrap();
+        for c in 0..3 {
+            let comp = |i: usize| enterprise_modal::fe::Component::ALL[i];
+            f[dofs.equation(index, comp(c)).unwrap()] += loads.tip_forces_n[p][c];
+            f[dofs.equation(index, comp(c + 3)).unwrap()] += loads.tip_moments_n_m[p][c];
         }
     }
     let held = System::build(model, &AssemblyOptions::excluding(&["gondolas"])).unwrap();
@@ -166,19 +174,19 @@ fn mean_axial_mm(u: &[[f64; 3]]) -> f64 {
 /// the consistent load, of the boundary-value load), m.
 fn check(model: &Model, method: Method) -> (f64, f64) {
     let red = reduced(model, method);
-    let frame = FrameDeflection::new(&red, 20, "test").unwrap();
+    let frame = quasi_static(&red);
     let loads = ride_loads(&frame, 80.0);
     assert!(loads.angular_acceleration_rad_s2.norm() < 1e-12);
     assert!((loads.angular_velocity_rad_s.norm() - 1.55).abs() < 1e-9);
     let reference = full_solve(model, &frame, &loads);
-    let ours = frame.deflection(&loads).unwrap();
+    let ours = frame.deflection(&loads);
     let consistent = largest_difference(&ours, &reference);
     // The old load: replace the consistent centripetal part by the boundary-value one.
     let no_spin = FrameLoads {
         angular_velocity_rad_s: Vector3::zeros(),
         ..loads.clone()
     };
-    let without = frame.deflection(&no_spin).unwrap();
+    let without = frame.deflection(&no_spin);
     let spin_only: Vec<[f64; 3]> = ours
         .iter()
         .zip(&without)

@@ -11,7 +11,8 @@ use enterprise_modal::sim::ride::{RideSolution, sample_times, simulate};
 use enterprise_modal::sim::rk4::Rk4;
 use enterprise_modal::sim::sequence::{AxisSpec, SequenceSpec};
 use enterprise_modal::sim::{
-    Drive, EquationForm, GondolaOutput, PointMassGondolas, RideModel, RideParameters, RideSequence,
+    Drive, EquationForm, GondolaOutput, HingeLoads, ModelKind, PointMassGondolas, RideModel,
+    RideParameters, RideSequence,
 };
 
 fn hz(rad_s: f64) -> f64 {
@@ -164,6 +165,15 @@ impl RideModel for Perturbed {
     }
     fn outputs(&self, drive: &Drive, state: &[f64], out: &mut [GondolaOutput]) {
         self.0.outputs(drive, state, out)
+    }
+    fn kind(&self) -> ModelKind {
+        self.0.kind()
+    }
+    fn hinge_loads(&self, drive: &Drive, state: &[f64], out: &mut [HingeLoads]) {
+        self.0.hinge_loads(drive, state, out)
+    }
+    fn fastest_rate_rad_s(&self, spin_rate_rad_s: f64) -> f64 {
+        self.0.fastest_rate_rad_s(spin_rate_rad_s)
     }
 }
 
@@ -513,7 +523,9 @@ fn cli_simulate_writes_the_report() {
         "consistent sequence ends at psi = 0"
     );
     let j = read_json(&dir.path().join("ride.json"));
-    assert_eq!(j["schema"], "enterprise-modal/ride/v1");
+    assert_eq!(j["schema"], "enterprise-modal/ride/v2");
+    assert_eq!(j["model"], "analytical");
+    assert_eq!(j["models"].as_array().unwrap().len(), 1);
     assert_eq!(j["sequence"]["name"], "consistent");
     assert_eq!(j["sequence"]["returns_to_zero_lift"], true);
     for key in [
@@ -528,7 +540,10 @@ fn cli_simulate_writes_the_report() {
     ] {
         assert!(j["parameters"][key].is_number(), "parameters.{key}");
     }
-    assert_eq!(j["passenger_point"]["distance_from_hinge_m"], 0.5);
+    assert_eq!(
+        j["passenger_point"]["analytical_distance_from_hinge_m"],
+        0.5
+    );
     for window in ["ride", "upright"] {
         for q in ["theta_deg", "gx", "gy", "gz"] {
             let r = &j["extremes"][window][q];

@@ -1,5 +1,6 @@
-//! Quasi-static frame deflection along the ride (`simulate --frame`): checks against an
-//! independent full FE static solve, linearity, cyclic symmetry, and the CLI.
+//! The frame in the ride (`simulate --frame`): the quasi-static deflection of the rigid-frame
+//! models and the flexible model's deflection at the start of the ride against an independent
+//! full FE static solve, linearity, cyclic symmetry, and the CLI.
 //!
 //! The reduced models here come from the coarse wheel (`mesh: 1`) to keep debug runs short;
 //! the default wheel is in the `#[ignore]` test at the end.
@@ -12,11 +13,15 @@ use enterprise_modal::fe::enterprise::{EnterpriseConfig, generate};
 use enterprise_modal::fe::{AssemblyOptions, Model, Support as FeSupport, System};
 use enterprise_modal::reduce::{Frame, FrameOptions, Method, ReducedModel};
 use enterprise_modal::report::reduce::write_reduced_model;
-use enterprise_modal::sim::dopri5::Dopri5;
-use enterprise_modal::sim::frame_deflection::{FrameDeflection, FrameSeries};
-use enterprise_modal::sim::ride::{RideSamples, sample_times, simulate};
+use enterprise_modal::sim::frame_deflection::{FrameDeflection, FrameSeries, QuasiStaticFrame};
+use enterprise_modal::sim::frame_interface::FrameLoads;
+use enterprise_modal::sim::gondola::GondolaBody;
 use enterprise_modal::sim::sequence::{AxisSpec, SequenceSpec};
-use enterprise_modal::sim::{EquationForm, PointMassGondolas, RideParameters, RideSequence};
+use enterprise_modal::sim::supported_frame::SupportedFrame;
+use enterprise_modal::sim::{
+    EquationForm, FrameRequest, IntegratorChoice, ModelKind, PointMassGondolas, RideOutcome,
+    RideParameters, RideRequest, RideSequence, simulate_ride,
+};
 
 fn coarse_model() -> Model {
     generate(&EnterpriseConfig {
@@ -50,11 +55,30 @@ fn constant_spin(duration_s: f64, omega: f64) -> RideSequence {
     RideSequence::from_spec(spec, "test").unwrap()
 }
 
-fn ride(params: &RideParameters, seq: &RideSequence, rate_hz: f64) -> RideSamples {
-    let model = PointMassGondolas::new(params, EquationForm::ClosedForm).unwrap();
-    let sol = simulate(&model, seq, &Dopri5::new(1e-11, 1e-11).unwrap()).unwrap();
-    let times = sample_times(seq.duration_s(), rate_hz, 100_000).unwrap();
-    sol.sample(&model, seq, &times)
+fn ride(
+    red: &ReducedModel,
+    models: Vec<ModelKind>,
+    sequence: RideSequence,
+    params: &RideParameters,
+    rate_hz: f64,
+) -> RideOutcome {
+    simulate_ride(&RideRequest {
+        sequence,
+        params: params.clone(),
+        gondola: GondolaBody::default(),
+        models,
+        equation: EquationForm::ClosedForm,
+        integrator: IntegratorChoice::Adaptive { tolerance: 1e-10 },
+        output_rate_hz: rate_hz,
+        frame: Some(FrameRequest {
+            reduced: red.clone(),
+            file: "coarse.json".into(),
+            supports: vec!["bearing".into()],
+            cutoff_hz: 15.0,
+            damping_ratio: 0.1,
+        }),
+    })
+    .unwrap()
 }
 
 /// Static gravity deflection (m) of the interface nodes of `model` (gondola masses on, hub
@@ -101,86 +125,113 @@ fn max_abs(series: &FrameSeries) -> f64 {
         .fold(0.0f64, |a, v| a.max(v.abs()))
 }
 
+fn largest_difference(series: &FrameSeries, i: usize, reference: &[[f64; 3]]) -> f64 {
+    series.displacement_m[i]
+        .iter()
+        .zip(reference)
+        .flat_map(|(u, r)| (0..3).map(move |c| (u[c] - r[c]).abs()))
+        .fold(0.0, f64::max)
+}
+
 #[test]
-fn at_rest_the_deflection_is_the_full_models_static_gravity_deflection() {
+fn at_rest_every_model_starts_from_the_full_models_static_deflection() {
     let model = coarse_model();
     let reference = full_static_deflection(&model);
     let params = RideParameters::default();
     assert_eq!(params.m_kg, EnterpriseConfig::default().gondola_mass_kg);
+    let mean_full = -reference.iter().map(|r| r[2]).sum::<f64>() / 20.0;
+    assert!(mean_full > 5e-3, "implausible reference {mean_full}");
     for method in [Method::Guyan, Method::CraigBampton { modes: 4 }] {
         let red = reduced(&model, method);
-        let frame = FrameDeflection::new(&red, 20, "coarse").unwrap();
+        let all = vec![ModelKind::Flexible, ModelKind::Rigid, ModelKind::Analytical];
+        let out = ride(&red, all, constant_spin(2.0, 0.0), &params, 2.0);
+        let info = out.frame.as_ref().unwrap();
         // Interface points are sorted by angle: point p is tip p = interface_{p+1}.
-        for (p, point) in frame.points().iter().enumerate() {
-            assert_eq!(point.label, format!("interface_{:02}", p + 1));
+        for (p, label) in info.points.iter().enumerate() {
+            assert_eq!(label, &format!("interface_{:02}", p + 1));
         }
-        let samples = ride(&params, &constant_spin(2.0, 0.0), 2.0);
-        let series = frame.along_ride(&params, &samples).unwrap();
-        let mut worst = 0.0f64;
-        for u in &series.displacement_m {
-            for (up, r) in u.iter().zip(&reference) {
-                for c in 0..3 {
-                    worst = worst.max((up[c] - r[c]).abs());
-                }
-            }
+        for run in &out.runs {
+            let series = run.samples.frame.as_ref().unwrap();
+            // At rest the gondolas hang still: every sample is the static deflection (the
+            // flexible frame starts in its static equilibrium and stays there).
+            let worst = (0..series.time_s.len())
+                .map(|i| largest_difference(series, i, &reference))
+                .fold(0.0, f64::max);
+            let mean = -series.displacement_m[0].iter().map(|u| u[2]).sum::<f64>() / 20.0;
+            println!(
+                "{method:?} {:?}: mean deflection along gravity {:.6} mm, full FE {:.6} mm, \
+                 largest difference {worst:.2e} m",
+                run.kind,
+                mean * 1e3,
+                mean_full * 1e3
+            );
+            // The flexible model's tips carry the gondolas where the sagged frame puts them,
+            // which changes the hinge forces by second-order amounts.
+            let tolerance = if run.kind == ModelKind::Flexible {
+                1e-7
+            } else {
+                1e-12
+            };
+            assert!(
+                worst < tolerance * mean_full.max(1.0),
+                "{:?}: {worst:e}",
+                run.kind
+            );
         }
-        let mean_full = -reference.iter().map(|r| r[2]).sum::<f64>() / 20.0;
-        let mean_ride = -series.displacement_m[0].iter().map(|u| u[2]).sum::<f64>() / 20.0;
-        println!(
-            "{method:?}: mean deflection along gravity: ride {:.6} mm, full FE {:.6} mm, \
-             largest difference {worst:.2e} m",
-            mean_ride * 1e3,
-            mean_full * 1e3
-        );
-        assert!(mean_full > 5e-3, "implausible reference {mean_full}");
-        assert!(worst < 1e-9 * mean_full.max(1.0), "{worst:e}");
     }
 }
 
 #[test]
 fn hinge_part_doubles_with_the_gondola_mass_and_loads_superpose() {
     let model = coarse_model();
-    let frame = FrameDeflection::new(&reduced(&model, Method::Guyan), 20, "coarse").unwrap();
-    let seq = RideSequence::builtin("consistent").unwrap();
+    let red = reduced(&model, Method::Guyan);
     let p1 = RideParameters::default();
+    let frame = FrameDeflection::new(
+        &SupportedFrame::new(&red, &red.supports, &p1, "coarse").unwrap(),
+        "Guyan",
+    );
+    let seq = RideSequence::builtin("consistent").unwrap();
     let p2 = RideParameters {
         m_kg: 2.0 * p1.m_kg,
         ..p1.clone()
     };
-    // A second of the upright phase (large swing and lift) at 5 Hz.
-    let samples = ride(&p1, &seq, 5.0);
-    let samples2 = ride(&p2, &seq, 5.0);
-    let chain = enterprise_modal::sim::kinematics::EnterpriseChain::new(&p1);
+    let wrap = |p: &RideParameters| {
+        QuasiStaticFrame::new(
+            PointMassGondolas::new(p, EquationForm::ClosedForm).unwrap(),
+            frame.clone(),
+            p,
+        )
+    };
+    let (m1, m2) = (wrap(&p1), wrap(&p2));
+    let state: Vec<f64> = (0..40)
+        .map(|i| if i % 2 == 0 { 1.2 } else { 0.3 })
+        .collect();
     let mut checked = 0;
-    for i in (0..samples.time_s.len()).step_by(37) {
-        let l1 = frame.loads_at(&chain, &p1, &samples, i);
-        let l2 = frame.loads_at(&chain, &p2, &samples2, i);
-        let no_gondolas = enterprise_modal::sim::frame_deflection::FrameLoads {
-            hinge_forces_n: vec![Default::default(); 20],
+    for t in [30.0, 61.0, 80.0, 100.0, 140.0] {
+        let d = seq.drive(t);
+        let (l1, l2) = (m1.loads(&d, &state), m2.loads(&d, &state));
+        let no_gondolas = FrameLoads {
+            tip_forces_n: vec![Default::default(); 20],
             ..l1.clone()
         };
-        let u0 = frame.deflection(&no_gondolas).unwrap();
-        let u1 = frame.deflection(&l1).unwrap();
-        let u2 = frame.deflection(&l2).unwrap();
+        let u0 = frame.deflection(&no_gondolas);
+        let u1 = frame.deflection(&l1);
+        let u2 = frame.deflection(&l2);
         let scale = u1.iter().flatten().fold(0.0f64, |a, v| a.max(v.abs()));
         for p in 0..20 {
             for c in 0..3 {
                 let (h1, h2) = (u1[p][c] - u0[p][c], u2[p][c] - u0[p][c]);
-                assert!(
-                    (h2 - 2.0 * h1).abs() < 1e-9 * scale,
-                    "t {} p {p}",
-                    samples.time_s[i]
-                );
+                assert!((h2 - 2.0 * h1).abs() < 1e-9 * scale, "t {t} p {p}");
             }
         }
         // Superposition: the hinge-only and the frame-only deflections add up.
-        let hinge_only = enterprise_modal::sim::frame_deflection::FrameLoads {
+        let hinge_only = FrameLoads {
             origin_acceleration_minus_g_m_s2: Default::default(),
             angular_velocity_rad_s: Default::default(),
             angular_acceleration_rad_s2: Default::default(),
             ..l1.clone()
         };
-        let uh = frame.deflection(&hinge_only).unwrap();
+        let uh = frame.deflection(&hinge_only);
         for p in 0..20 {
             for c in 0..3 {
                 assert!((uh[p][c] + u0[p][c] - u1[p][c]).abs() < 1e-12 * scale.max(1e-3));
@@ -192,17 +243,26 @@ fn hinge_part_doubles_with_the_gondola_mass_and_loads_superpose() {
         assert!(hinge > 0.3 * scale, "{hinge} {scale}");
         checked += 1;
     }
-    assert!(checked > 10);
+    assert_eq!(checked, 5);
 }
 
 #[test]
 fn constant_spin_gives_a_steady_cyclically_symmetric_deflection() {
     let model = coarse_model();
-    let frame = FrameDeflection::new(&reduced(&model, Method::Guyan), 20, "coarse").unwrap();
+    let red = reduced(&model, Method::Guyan);
     let params = RideParameters::default();
-    let samples = ride(&params, &constant_spin(8.0, params.omega_rad_s), 4.0);
-    let series = frame.along_ride(&params, &samples).unwrap();
-    let scale = max_abs(&series);
+    let spin = |omega: f64, t: f64| {
+        ride(
+            &red,
+            vec![ModelKind::Rigid],
+            constant_spin(t, omega),
+            &params,
+            4.0,
+        )
+    };
+    let out = spin(params.omega_rad_s, 8.0);
+    let series = out.runs[0].samples.frame.as_ref().unwrap();
+    let scale = max_abs(series);
     let first = &series.displacement_m[0];
     let (mut in_time, mut around) = (0.0f64, 0.0f64);
     for u in &series.displacement_m {
@@ -229,9 +289,8 @@ fn constant_spin_gives_a_steady_cyclically_symmetric_deflection() {
     assert!(in_time < 1e-8 * scale, "{in_time:e}");
     assert!(around < 1e-9 * scale, "{around:e}");
     // Spinning swings the gondolas out: the frame deflects differently from at rest.
-    let rest = frame
-        .along_ride(&params, &ride(&params, &constant_spin(1.0, 0.0), 1.0))
-        .unwrap();
+    let rest = spin(0.0, 1.0);
+    let rest = rest.runs[0].samples.frame.as_ref().unwrap();
     assert!((rest.magnitude_m(0, 0) - series.magnitude_m(0, 0)).abs() > 1e-4);
 }
 
@@ -250,7 +309,15 @@ fn cli_simulate_with_frame_writes_deflections_and_refuses_bad_files() {
     write_reduced_model(&red, &reduced(&coarse_model(), Method::Guyan)).unwrap();
     let out = dir.path().join("ride");
     let o = bin()
-        .args(["--quiet", "simulate", "--sequence", "consistent", "--frame"])
+        .args([
+            "--quiet",
+            "simulate",
+            "--model",
+            "rigid",
+            "--sequence",
+            "consistent",
+            "--frame",
+        ])
         .arg(red.join("reduced.json"))
         .arg("--out")
         .arg(&out)
@@ -266,20 +333,28 @@ fn cli_simulate_with_frame_writes_deflections_and_refuses_bad_files() {
         ["t_s", "uz_interface_01_mm", "u_interface_01_mm"]
     );
     assert_eq!(lines.count(), 3601);
-    assert!(out.join("frame-deflection.svg").exists());
+    for f in [
+        "frame-deflection.svg",
+        "fig16-frame-deflection.svg",
+        "frame-spectrum.svg",
+    ] {
+        assert!(out.join(f).exists(), "{f}");
+    }
     let j = read_json(&out.join("ride.json"));
+    assert_eq!(j["model"], "rigid");
     let f = &j["frame"];
-    let max = f["max_deflection"]["value_mm"].as_f64().unwrap();
-    assert!(max > 1.0 && max < 100.0, "{max}");
-    assert!(
-        f["max_deflection"]["point"]
-            .as_str()
-            .unwrap()
-            .starts_with("interface_")
-    );
     assert_eq!(f["hangs_from"][1][0], "interface_20");
     assert_eq!(f["hangs_from"][1][1], "interface_01");
     assert_eq!(f["reduction"], "Guyan");
+    let m = &j["models"][0]["frame"];
+    let max = m["extremes"]["max_deflection"]["value_mm"]
+        .as_f64()
+        .unwrap();
+    assert!(max > 1.0 && max < 100.0, "{max}");
+    assert!(
+        (m["static_mean_axial_mm"].as_f64().unwrap() + 11.0).abs() < 2.0,
+        "{m}"
+    );
     // Without --frame there is no frame object and no frame files.
     let plain = dir.path().join("plain");
     let o = bin()
@@ -316,32 +391,37 @@ fn cli_simulate_with_frame_writes_deflections_and_refuses_bad_files() {
 
 #[test]
 #[ignore = "heavy: run with --release -- --ignored"]
-fn default_wheel_at_rest_matches_the_full_static_deflection() {
+fn default_wheel_starts_from_the_full_static_deflection() {
     let model = generate(&EnterpriseConfig::default()).unwrap();
     let reference = full_static_deflection(&model);
     let params = RideParameters::default();
-    let frame = FrameDeflection::new(
-        &reduced(&model, Method::CraigBampton { modes: 20 }),
-        20,
-        "default",
-    )
-    .unwrap();
-    let series = frame
-        .along_ride(&params, &ride(&params, &constant_spin(1.0, 0.0), 1.0))
-        .unwrap();
-    let mean_full = -reference.iter().map(|r| r[2]).sum::<f64>() / 20.0;
-    let mean_ride = -series.displacement_m[0].iter().map(|u| u[2]).sum::<f64>() / 20.0;
-    println!(
-        "default wheel: mean deflection along gravity ride {:.4} mm, full {:.4} mm",
-        mean_ride * 1e3,
-        mean_full * 1e3
+    let red = reduced(&model, Method::CraigBampton { modes: 20 });
+    let out = ride(
+        &red,
+        vec![ModelKind::Flexible, ModelKind::Analytical],
+        constant_spin(1.0, 0.0),
+        &params,
+        1.0,
     );
-    assert!((mean_ride - mean_full).abs() < 1e-9 * mean_full);
+    let mean_full = -reference.iter().map(|r| r[2]).sum::<f64>() / 20.0;
+    for run in &out.runs {
+        let series = run.samples.frame.as_ref().unwrap();
+        let mean_ride = -series.displacement_m[0].iter().map(|u| u[2]).sum::<f64>() / 20.0;
+        println!(
+            "default wheel, {:?}: mean deflection along gravity at t = 0 {:.4} mm, full {:.4} mm",
+            run.kind,
+            mean_ride * 1e3,
+            mean_full * 1e3
+        );
+        assert!((mean_ride - mean_full).abs() < 1e-7 * mean_full);
+        assert_eq!(format!("{:.2}", mean_ride * 1e3), "11.18");
+    }
     // And the reduce command's own static check (another implementation of the full solve).
     let frame_model = Frame::prepare(&model, &FrameOptions::default()).unwrap();
-    let red = frame_model.reduce(Method::Guyan).unwrap();
+    let guyan = frame_model.reduce(Method::Guyan).unwrap();
     let fixed = model.node_set("remote_points").unwrap().nodes.clone();
-    let check = enterprise_modal::reduce::check::static_check(&frame_model, &red, &fixed).unwrap();
+    let check =
+        enterprise_modal::reduce::check::static_check(&frame_model, &guyan, &fixed).unwrap();
     let with_gondolas = check
         .iter()
         .find(|c| c.name == "gravity_with_left_out_masses")
@@ -350,5 +430,5 @@ fn default_wheel_at_rest_matches_the_full_static_deflection() {
         "reduce's static check: {:.4} mm",
         with_gondolas.mean_deflection_along_gravity_m * 1e3
     );
-    assert!((with_gondolas.mean_deflection_along_gravity_m - mean_ride).abs() < 1e-9 * mean_full);
+    assert!((with_gondolas.mean_deflection_along_gravity_m - mean_full).abs() < 1e-9 * mean_full);
 }

@@ -8,5 +8,6 @@ pub mod output;
 pub mod plot;
 pub mod reduce;
 pub mod ride;
+pub mod ride_compare;
 pub mod ride_frame;
 pub mod update;

@@ -1,6 +1,7 @@
-//! Ride-simulation reports: `ride.csv`, `ride.json` and the paper's figures 4, 14 and 15 for
-//! `simulate`; `equilibrium.csv`, `equilibrium.json` and figures 5, 6 and 7 for
-//! `equilibrium`.
+//! Ride-simulation reports: `ride.csv` (one per model), `ride.json` and the paper's figures 4,
+//! 14 and 15 (every model overlaid) for `simulate`; `equilibrium.csv`, `equilibrium.json` and
+//! figures 5, 6 and 7 for `equilibrium`. The frame's files are in [`super::ride_frame`], the
+//! comparison table in [`super::ride_compare`].
 //!
 //! `ride.csv` holds 3 + 5 n columns for n gondolas at the output rate; to keep writing it cheap
 //! (it is a large part of the command's run time) numbers are written with six decimals
@@ -16,15 +17,19 @@ use serde::Serialize;
 use super::output::{CsvTable, ensure_dir, write_atomic, write_json};
 use super::plot::{Chart, Series, render_grid};
 use crate::error::{Error, Result};
+use crate::sim::compare::ModelDifference;
 use crate::sim::equilibrium::{EquilibriumCurve, EquilibriumState};
 use crate::sim::extremes::WindowExtremes;
-use crate::sim::ode::IntegrationStats;
+use crate::sim::frame_metrics::FrameMetrics;
+use crate::sim::gondola::GondolaBody;
+use crate::sim::model::ModelKind;
 use crate::sim::params::RideParameters;
 use crate::sim::ride::RideSamples;
+use crate::sim::run::{FrameInfo, ModelRun, RideOutcome, SolverInfo};
 use crate::sim::sequence::{RideSequence, SequenceSpec};
 
 /// Schema tag of `ride.json`.
-pub const RIDE_SCHEMA: &str = "enterprise-modal/ride/v1";
+pub const RIDE_SCHEMA: &str = "enterprise-modal/ride/v2";
 /// Schema tag of `equilibrium.json`.
 pub const EQUILIBRIUM_SCHEMA: &str = "enterprise-modal/equilibrium/v1";
 
@@ -39,54 +44,6 @@ const SMOOTH_BUCKETS: usize = 550;
 /// Smallest y span of a g-force panel, g: a component that is zero to round-off (Gy at the
 /// centre of mass) is shown as the flat line it is, not as magnified noise.
 const MIN_G_SPAN: f64 = 0.1;
-
-/// How the ride was integrated, for the report.
-#[derive(Debug, Clone, Serialize)]
-pub struct SolverInfo {
-    /// Integrator name.
-    pub method: String,
-    /// Relative tolerance (adaptive method).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub rtol: Option<f64>,
-    /// Absolute tolerance (adaptive method).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub atol: Option<f64>,
-    /// Requested fixed step, s (fixed-step method).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub fixed_step_s: Option<f64>,
-    /// Integration segments (restarts at the sequence's knots).
-    pub segments: usize,
-    /// Step and evaluation counts.
-    #[serde(flatten)]
-    pub stats: IntegrationStats,
-}
-
-/// Everything `simulate` reports.
-#[derive(Debug, Clone)]
-pub struct RideReport<'a> {
-    /// The sequence that was run.
-    pub sequence: &'a RideSequence,
-    /// The parameters used.
-    pub params: &'a RideParameters,
-    /// The model's description.
-    pub model: String,
-    /// Integration details.
-    pub solver: SolverInfo,
-    /// Output rate of `ride.csv`, Hz.
-    pub output_rate_hz: f64,
-    /// The sampled ride.
-    pub samples: &'a RideSamples,
-    /// Extremes over the whole ride.
-    pub ride_extremes: WindowExtremes,
-    /// Extremes over the upright phase, if the sequence has one.
-    pub upright_extremes: Option<WindowExtremes>,
-    /// Times of `equilibrium`, s (a plot's worth: it is smooth).
-    pub equilibrium_times: &'a [f64],
-    /// Instantaneous equilibrium of gondola 0 at `equilibrium_times` (for fig. 14 and 15).
-    pub equilibrium: &'a [Option<EquilibriumState>],
-    /// Frame deflection summary (`simulate --frame`), written as the `frame` object.
-    pub frame: Option<&'a super::ride_frame::FrameSummary>,
-}
 
 #[derive(Serialize)]
 struct SequenceJson<'a> {
@@ -131,6 +88,7 @@ struct ParametersJson<'a> {
     values: &'a RideParameters,
     omega_0_rad_s: f64,
     hinge_damping_n_m_s_per_rad: f64,
+    hinge_damping_n_m_s_per_deg: f64,
     passenger_at_centre_of_mass: bool,
     note: &'static str,
 }
@@ -141,6 +99,7 @@ impl<'a> ParametersJson<'a> {
             values: p,
             omega_0_rad_s: p.omega_0_rad_s(),
             hinge_damping_n_m_s_per_rad: p.hinge_damping_n_m_s_per_rad(),
+            hinge_damping_n_m_s_per_deg: p.hinge_damping_n_m_s_per_rad().to_radians(),
             passenger_at_centre_of_mass: p.passenger_at_centre_of_mass(),
             note: "D_m and H_m are not published; the defaults are plausible choices (models/ride/README.md)",
         }
@@ -148,29 +107,26 @@ impl<'a> ParametersJson<'a> {
 }
 
 #[derive(Serialize)]
-struct RideJson<'a> {
-    schema: &'static str,
-    model: &'a str,
-    sequence: SequenceJson<'a>,
-    parameters: ParametersJson<'a>,
-    passenger_point: PassengerJson,
-    solver: &'a SolverInfo,
-    output: OutputJson,
-    extremes: ExtremesJson,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    frame: Option<&'a super::ride_frame::FrameSummary>,
+struct GondolaJson<'a> {
+    #[serde(flatten)]
+    body: &'a GondolaBody,
+    source: &'a str,
+    hinge_inertia_kg_m2: f64,
+    pendulum_frequency_hz: f64,
+    axes: &'static str,
+    used_by: &'static str,
 }
 
 #[derive(Serialize)]
 struct PassengerJson {
-    distance_from_hinge_m: f64,
-    at_centre_of_mass: bool,
+    analytical_distance_from_hinge_m: f64,
+    multibody_point_m: [f64; 3],
     frame: &'static str,
 }
 
 #[derive(Serialize)]
 struct OutputJson {
-    csv: &'static str,
+    csv: String,
     rate_hz: f64,
     samples: usize,
     gondolas: usize,
@@ -184,12 +140,62 @@ struct ExtremesJson {
     upright: Option<WindowExtremes>,
 }
 
+#[derive(Serialize)]
+struct ModelJson<'a> {
+    model: ModelKind,
+    description: &'a str,
+    csv: String,
+    frame_csv: Option<String>,
+    solver: &'a SolverInfo,
+    extremes: ExtremesJson,
+    frame: Option<&'a FrameMetrics>,
+}
+
+#[derive(Serialize)]
+struct FrameJson<'a> {
+    #[serde(flatten)]
+    info: &'a FrameInfo,
+    axes: &'static str,
+    centripetal_load: &'static str,
+    csv: &'static str,
+    figures: Vec<&'static str>,
+}
+
+#[derive(Serialize)]
+struct RideJson<'a> {
+    schema: &'static str,
+    model: ModelKind,
+    description: &'a str,
+    sequence: SequenceJson<'a>,
+    parameters: ParametersJson<'a>,
+    gondola: GondolaJson<'a>,
+    passenger_point: PassengerJson,
+    solver: &'a SolverInfo,
+    output: OutputJson,
+    extremes: ExtremesJson,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    frame: Option<FrameJson<'a>>,
+    models: Vec<ModelJson<'a>>,
+    comparison: &'a [ModelDifference],
+    notes: &'a [String],
+}
+
 /// File names of the `simulate` figures.
 pub const RIDE_FIGURES: [&str; 3] = [
     "fig04-sequence.svg",
     "fig14-swing.svg",
     "fig15-g-forces.svg",
 ];
+
+/// The `ride.csv` of run `i` of a ride: `ride.csv` for the first (primary) model,
+/// `ride-<model>.csv` for the others.
+pub fn ride_csv_name(i: usize, kind: ModelKind) -> String {
+    if i == 0 {
+        "ride.csv".into()
+    } else {
+        format!("ride-{}.csv", kind.name())
+    }
+}
 
 /// The `ride.csv` header for `n` gondolas.
 pub fn ride_csv_header(n: usize) -> Vec<String> {
@@ -353,7 +359,7 @@ pub(crate) fn series(label: &str, x: &[f64], y: impl Iterator<Item = f64>) -> Se
     series_with(label, x, y, PLOT_BUCKETS)
 }
 
-fn smooth_series(label: &str, x: &[f64], y: impl Iterator<Item = f64>) -> Series {
+pub(crate) fn smooth_series(label: &str, x: &[f64], y: impl Iterator<Item = f64>) -> Series {
     series_with(label, x, y, SMOOTH_BUCKETS)
 }
 
@@ -367,91 +373,152 @@ fn series_with(label: &str, x: &[f64], y: impl Iterator<Item = f64>, buckets: us
     Series::line(label, decimate_min_max(&pts, buckets))
 }
 
-/// Writes `ride.csv`, `ride.json` and the figures into `dir`; returns the paths written.
-pub fn write_ride_report(dir: &Path, r: &RideReport<'_>) -> Result<Vec<PathBuf>> {
-    let mut written = vec![write_ride_csv(dir, r.samples)?];
-    written.extend(write_ride_summary(dir, r)?);
-    Ok(written)
-}
-
-/// Writes `ride.csv` into `dir` (created if needed); returns its path. Independent of the
-/// rest of the report, so a caller may write it concurrently with [`write_ride_summary`].
-pub fn write_ride_csv(dir: &Path, samples: &RideSamples) -> Result<PathBuf> {
-    ensure_dir(dir)?;
-    let path = dir.join("ride.csv");
-    write_atomic(&path, &ride_csv(samples))?;
-    Ok(path)
-}
-
-/// Writes `ride.json` and the figures into `dir` (created if needed); returns the paths.
-pub fn write_ride_summary(dir: &Path, r: &RideReport<'_>) -> Result<Vec<PathBuf>> {
-    if r.samples.gondolas.is_empty() || r.samples.time_s.is_empty() {
+/// Writes every file of a ride into `dir`: the ride CSVs (on a second thread: they are most
+/// of the output), `ride.json`, the figures, the frame's files and the comparison table.
+/// `gondola_source` names the gondola file. Returns the paths written.
+pub fn write_ride_report(
+    dir: &Path,
+    outcome: &RideOutcome,
+    gondola_source: &str,
+) -> Result<Vec<PathBuf>> {
+    if outcome.runs.is_empty()
+        || outcome.runs[0].samples.gondolas.is_empty()
+        || outcome.runs[0].samples.time_s.is_empty()
+    {
         return Err(Error::analysis(
-            "the ride report needs at least one gondola and one sample",
+            "the ride report needs at least one model, one gondola and one sample",
         ));
     }
     ensure_dir(dir)?;
-    let n = r.samples.gondolas.len();
-    let mut written = Vec::new();
+    let (csvs, rest) = std::thread::scope(|scope| {
+        let csv = scope.spawn(|| -> Result<Vec<PathBuf>> {
+            let mut written = Vec::new();
+            for (i, run) in outcome.runs.iter().enumerate() {
+                let path = dir.join(ride_csv_name(i, run.kind));
+                write_atomic(&path, &ride_csv(&run.samples))?;
+                written.push(path);
+            }
+            Ok(written)
+        });
+        let rest = (|| -> Result<Vec<PathBuf>> {
+            let mut written = vec![write_ride_json(dir, outcome, gondola_source)?];
+            written.extend(write_ride_figures(dir, outcome)?);
+            written.extend(super::ride_frame::write_frame_files(dir, outcome)?);
+            written.extend(super::ride_compare::write_comparison(dir, outcome)?);
+            Ok(written)
+        })();
+        let csv = csv
+            .join()
+            .unwrap_or_else(|_| Err(Error::analysis("writing ride.csv failed (thread panicked)")));
+        (csv, rest)
+    });
+    let mut written = csvs?;
+    written.extend(rest?);
+    Ok(written)
+}
 
+fn model_json<'a>(i: usize, run: &'a ModelRun) -> ModelJson<'a> {
+    ModelJson {
+        model: run.kind,
+        description: &run.name,
+        csv: ride_csv_name(i, run.kind),
+        frame_csv: run
+            .samples
+            .frame
+            .as_ref()
+            .map(|_| super::ride_frame::frame_csv_name(i, run.kind)),
+        solver: &run.solver,
+        extremes: ExtremesJson {
+            ride: run.ride_extremes,
+            upright: run.upright_extremes,
+        },
+        frame: run.frame_metrics.as_ref(),
+    }
+}
+
+/// Writes `ride.json`; returns its path.
+fn write_ride_json(dir: &Path, outcome: &RideOutcome, gondola_source: &str) -> Result<PathBuf> {
+    let primary = &outcome.runs[0];
+    let n = primary.samples.gondolas.len();
+    let p = &outcome.params;
     let json = RideJson {
         schema: RIDE_SCHEMA,
-        model: &r.model,
-        sequence: SequenceJson::new(r.sequence),
-        parameters: ParametersJson::new(r.params),
+        model: primary.kind,
+        description: &primary.name,
+        sequence: SequenceJson::new(&outcome.sequence),
+        parameters: ParametersJson::new(p),
+        gondola: GondolaJson {
+            body: &outcome.gondola,
+            source: gondola_source,
+            hinge_inertia_kg_m2: outcome.gondola.hinge_inertia_kg_m2(),
+            pendulum_frequency_hz: outcome.gondola.pendulum_frequency_rad_s(p.g_m_s2)
+                / std::f64::consts::TAU,
+            axes: "frame 3 at theta = 0 from the hinge-line midpoint: x radially out, y along \
+                   the hinge line, z along the wheel axis",
+            used_by: "the rigid and flexible multibody models (the analytical model is the point \
+                      mass of the ride parameters)",
+        },
         passenger_point: PassengerJson {
-            distance_from_hinge_m: r.params.passenger_from_hinge_m,
-            at_centre_of_mass: r.params.passenger_at_centre_of_mass(),
+            analytical_distance_from_hinge_m: p.passenger_from_hinge_m,
+            multibody_point_m: outcome.gondola.passenger_m,
             frame: "P: x forward (-y3), y left (x3), z up (z3); g-forces are (a - g) / g",
         },
-        solver: &r.solver,
+        solver: &primary.solver,
         output: OutputJson {
-            csv: "ride.csv",
-            rate_hz: r.output_rate_hz,
-            samples: r.samples.time_s.len(),
+            csv: ride_csv_name(0, primary.kind),
+            rate_hz: outcome.output_rate_hz,
+            samples: primary.samples.time_s.len(),
             gondolas: n,
             columns: ride_csv_header(n),
             figures: RIDE_FIGURES.to_vec(),
         },
         extremes: ExtremesJson {
-            ride: r.ride_extremes,
-            upright: r.upright_extremes,
+            ride: primary.ride_extremes,
+            upright: primary.upright_extremes,
         },
-        frame: r.frame,
+        frame: outcome.frame.as_ref().map(|info| FrameJson {
+            info,
+            axes: super::ride_frame::FRAME_AXES,
+            centripetal_load: super::ride_frame::CENTRIPETAL_LOAD,
+            csv: super::ride_frame::FRAME_CSV,
+            figures: super::ride_frame::FRAME_FIGURES.to_vec(),
+        }),
+        models: outcome
+            .runs
+            .iter()
+            .enumerate()
+            .map(|(i, r)| model_json(i, r))
+            .collect(),
+        comparison: &outcome.differences,
+        notes: &outcome.notes,
     };
-    let json_path = dir.join("ride.json");
-    write_json(&json_path, &json)?;
-    written.push(json_path);
+    let path = dir.join("ride.json");
+    write_json(&path, &json)?;
+    Ok(path)
+}
 
-    let tag = format!(
-        "sequence `{}`, passenger {:.3} m from hinge",
-        r.sequence.name(),
-        r.params.passenger_from_hinge_m
-    );
-    let t = &r.samples.time_s;
-    let d = &r.samples.drive;
-    let g0 = &r.samples.gondolas[0];
-    let eq = r.equilibrium;
-    let te = r.equilibrium_times;
+/// Legend label and palette index of a model's curves.
+pub(crate) fn model_style(kind: ModelKind) -> (&'static str, usize) {
+    match kind {
+        ModelKind::Analytical => ("analytical (eq. 7)", 0),
+        ModelKind::Rigid => ("rigid multibody", 2),
+        ModelKind::Flexible => ("flexible multibody", 1),
+    }
+}
 
-    // Fig. 4: the sequence.
+/// Writes figures 4, 14 and 15; returns the paths.
+fn write_ride_figures(dir: &Path, outcome: &RideOutcome) -> Result<Vec<PathBuf>> {
+    let mut written = Vec::new();
+    let primary = &outcome.runs[0];
+    let t = &primary.samples.time_s;
+    let d = &primary.samples.drive;
+    let name = outcome.sequence.name();
     let fig4 = [
-        Chart::new(
-            format!("spin angle phi ({})", r.sequence.name()),
-            "time (s)",
-            "phi (rad)",
-        )
-        .with_series(smooth_series("phi", t, d.iter().map(|x| x.phi))),
-        Chart::new(
-            format!("lift angle psi ({})", r.sequence.name()),
-            "time (s)",
-            "psi (deg)",
-        )
-        .with_series(smooth_series(
-            "psi",
-            t,
-            d.iter().map(|x| x.psi.to_degrees()),
-        )),
+        Chart::new(format!("spin angle phi ({name})"), "time (s)", "phi (rad)")
+            .with_series(smooth_series("phi", t, d.iter().map(|x| x.phi))),
+        Chart::new(format!("lift angle psi ({name})"), "time (s)", "psi (deg)").with_series(
+            smooth_series("psi", t, d.iter().map(|x| x.psi.to_degrees())),
+        ),
         Chart::new("spin rate", "time (s)", "phid (rad/s)").with_series(smooth_series(
             "phid",
             t,
@@ -464,50 +531,73 @@ pub fn write_ride_summary(dir: &Path, r: &RideReport<'_>) -> Result<Vec<PathBuf>
         )),
     ];
     write_svg(dir, RIDE_FIGURES[0], &fig4, 2, &mut written)?;
+    write_svg(
+        dir,
+        RIDE_FIGURES[1],
+        &swing_figure(outcome),
+        1,
+        &mut written,
+    )?;
+    write_svg(
+        dir,
+        RIDE_FIGURES[2],
+        &g_force_figure(outcome),
+        1,
+        &mut written,
+    )?;
+    Ok(written)
+}
 
-    // Fig. 14: swing angle of gondola 0 and its derivatives, with the equilibrium angle.
-    let fig14 = [
-        Chart::new(
-            format!("swing angle, gondola 0 ({tag})"),
-            "time (s)",
-            "theta (deg)",
-        )
-        .with_series(series(
-            "theta (eq. 7)",
-            t,
-            g0.theta_rad.iter().map(|x| x.to_degrees()),
-        ))
-        .with_series(smooth_series(
-            "theta_eq (eq. 9)",
-            te,
-            eq.iter()
-                .map(|s| s.map_or(f64::NAN, |s| s.theta_rad.to_degrees())),
-        )),
-        Chart::new("swing rate, gondola 0", "time (s)", "thetad (deg/s)").with_series(series(
-            "thetad",
-            t,
-            g0.theta_dot_rad_s.iter().map(|x| x.to_degrees()),
-        )),
+/// Fig. 14: swing angle of gondola 0 and its derivatives for every model, with the
+/// equilibrium angle.
+fn swing_figure(outcome: &RideOutcome) -> Vec<Chart> {
+    let eq = &outcome.equilibrium;
+    let te = &outcome.equilibrium_times;
+    let mut charts = [
+        Chart::new("swing angle, gondola 0", "time (s)", "theta (deg)").with_series(
+            smooth_series(
+                "instantaneous equilibrium (eq. 9)",
+                te,
+                eq.iter()
+                    .map(|s| s.map_or(f64::NAN, |s| s.theta_rad.to_degrees())),
+            )
+            .with_color(7),
+        ),
+        Chart::new("swing rate, gondola 0", "time (s)", "thetad (deg/s)"),
         Chart::new(
             "swing acceleration, gondola 0",
             "time (s)",
             "thetadd (deg/s2)",
-        )
-        .with_series(series(
-            "thetadd",
-            t,
-            g0.theta_ddot_rad_s2.iter().map(|x| x.to_degrees()),
-        )),
+        ),
     ];
-    write_svg(dir, RIDE_FIGURES[1], &fig14, 1, &mut written)?;
+    for run in &outcome.runs {
+        let (label, color) = model_style(run.kind);
+        let g0 = &run.samples.gondolas[0];
+        let t = &run.samples.time_s;
+        let values: [&Vec<f64>; 3] = [&g0.theta_rad, &g0.theta_dot_rad_s, &g0.theta_ddot_rad_s2];
+        for (chart, v) in charts.iter_mut().zip(values) {
+            chart
+                .series
+                .push(series(label, t, v.iter().map(|x| x.to_degrees())).with_color(color));
+        }
+    }
+    charts.to_vec()
+}
 
-    // Fig. 15: passenger g-forces of gondola 0 with the equilibrium values of eq. (13).
+/// Fig. 15: passenger g-forces of gondola 0 for every model, with the equilibrium values of
+/// eq. (13).
+fn g_force_figure(outcome: &RideOutcome) -> Vec<Chart> {
+    let eq = &outcome.equilibrium;
+    let te = &outcome.equilibrium_times;
     let names = ["Gx (forward)", "Gy (left)", "Gz (up)"];
-    let fig15: Vec<Chart> = (0..3)
+    (0..3)
         .map(|c| {
-            let (lo, hi) = g0.g_force[c]
+            let values = outcome
+                .runs
                 .iter()
-                .chain(eq.iter().filter_map(|s| s.as_ref()).map(|s| &s.g_force[c]))
+                .flat_map(|r| r.samples.gondolas[0].g_force[c].iter())
+                .chain(eq.iter().filter_map(|s| s.as_ref()).map(|s| &s.g_force[c]));
+            let (lo, hi) = values
                 .filter(|v| v.is_finite())
                 .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
                     (a.min(v), b.max(v))
@@ -518,29 +608,36 @@ pub fn write_ride_summary(dir: &Path, r: &RideReport<'_>) -> Result<Vec<PathBuf>
             } else {
                 (lo, hi)
             };
-            Chart::new(
-                format!("passenger g-force {}, gondola 0 ({tag})", names[c]),
+            let mut chart = Chart::new(
+                format!("passenger g-force {}, gondola 0", names[c]),
                 "time (s)",
                 format!("{} (g)", &names[c][..2]),
             )
-            .with_series(series(
-                "dynamic (eq. 7, 12)",
-                t,
-                g0.g_force[c].iter().copied(),
-            ))
-            .with_series(smooth_series(
-                "equilibrium (eq. 13)",
-                te,
-                eq.iter().map(|s| s.map_or(f64::NAN, |s| s.g_force[c])),
-            ))
-            .with_y_range(lo, hi)
+            .with_series(
+                smooth_series(
+                    "equilibrium (eq. 13)",
+                    te,
+                    eq.iter().map(|s| s.map_or(f64::NAN, |s| s.g_force[c])),
+                )
+                .with_color(7),
+            );
+            for run in &outcome.runs {
+                let (label, color) = model_style(run.kind);
+                chart = chart.with_series(
+                    series(
+                        label,
+                        &run.samples.time_s,
+                        run.samples.gondolas[0].g_force[c].iter().copied(),
+                    )
+                    .with_color(color),
+                );
+            }
+            chart.with_y_range(lo, hi)
         })
-        .collect();
-    write_svg(dir, RIDE_FIGURES[2], &fig15, 1, &mut written)?;
-    Ok(written)
+        .collect()
 }
 
-fn write_svg(
+pub(crate) fn write_svg(
     dir: &Path,
     name: &str,
     charts: &[Chart],

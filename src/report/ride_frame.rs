@@ -1,5 +1,8 @@
-//! Files of `simulate --frame`: `frame.csv` (interface-point deflections over the ride),
-//! `frame-deflection.svg`, and the `frame` object of `ride.json`.
+//! The frame's files of `simulate --frame`: `frame.csv` (interface-point deflections over the
+//! ride; `frame-<model>.csv` for the other models of a comparison), fig. 16 (the deflection of
+//! an interface point along the wheel axis over the ride, every model with a frame, and the
+//! flexible model's quasi-static part), the spectrum of the frame's dynamic deflection, and
+//! `frame-deflection.svg` (four points and the envelope over all of them).
 //!
 //! `frame.csv` has `t_s` and, per interface point (in order of angle from the reduced model's
 //! x axis), `uz_<point>_mm` (displacement along the wheel axis, + = +z of the reduced model)
@@ -7,98 +10,39 @@
 
 use std::path::{Path, PathBuf};
 
-use serde::Serialize;
-
 use super::output::{ensure_dir, write_atomic};
-use super::plot::{Chart, render_grid};
-use super::ride::{push_fixed, series as line};
+use super::plot::{Chart, Series};
+use super::ride::{model_style, push_fixed, series as line, write_svg};
 use crate::error::Result;
-use crate::sim::frame_deflection::{FrameDeflection, FrameExtreme, FrameSeries};
+use crate::sim::frame_deflection::FrameSeries;
+use crate::sim::model::ModelKind;
+use crate::sim::run::{REPORTED_POINT, RideOutcome};
 
-/// File name of the deflection table.
+/// File name of the deflection table of the primary model.
 pub const FRAME_CSV: &str = "frame.csv";
-/// File name of the deflection figure.
-pub const FRAME_FIGURE: &str = "frame-deflection.svg";
+/// File names of the frame figures.
+pub const FRAME_FIGURES: [&str; 3] = [
+    "fig16-frame-deflection.svg",
+    "frame-spectrum.svg",
+    "frame-deflection.svg",
+];
+/// Axes of the reported displacements.
+pub const FRAME_AXES: &str = "reduced model (FE) axes, fixed to the wheel: z = wheel axis (+z = \
+                              from the lower towards the upper chords; up with the arm \
+                              horizontal), x through the first interface point; mm relative to \
+                              the rigidly moving bearing";
+/// How the centripetal load is represented.
+pub const CENTRIPETAL_LOAD: &str = "rigid translation and angular acceleration of the frame \
+                                    exact through M_r; centripetal acceleration omega x (omega \
+                                    x x) by the full model's consistent loads T^T M X(E) \
+                                    (reduced.json `inertia`)";
 
-/// The `frame` object of `ride.json`.
-#[derive(Debug, Clone, Serialize)]
-pub struct FrameSummary {
-    /// The reduced model file, as given.
-    pub reduced_model: String,
-    /// How the deflection was computed.
-    pub method: String,
-    /// Reduction method of the file.
-    pub reduction: String,
-    /// DOFs of the supported reduced model.
-    pub supported_dofs: usize,
-    /// Axes of the reported displacements.
-    pub axes: &'static str,
-    /// How simulator gondolas map to interface points.
-    pub gondola_mapping: String,
-    /// The two interface points each simulator gondola (0, 1, ...) hangs from.
-    pub hangs_from: Vec<[String; 2]>,
-    /// How the centripetal inertia of the frame is represented.
-    pub centripetal_load: &'static str,
-    /// Largest displacement magnitude over the ride and the interface points.
-    pub max_deflection: Option<FrameExtreme>,
-    /// Largest displacement along +z (wheel axis).
-    pub max_axial: Option<FrameExtreme>,
-    /// Most negative displacement along z.
-    pub min_axial: Option<FrameExtreme>,
-    /// Output files.
-    pub csv: &'static str,
-    /// Figure.
-    pub figure: &'static str,
-    /// Things to know (mass or gravity of the reduced model differing from the ride's).
-    pub notes: Vec<String>,
-}
-
-impl FrameSummary {
-    /// The summary of `series` computed with `model` from the file `reduced_model`.
-    pub fn new(
-        model: &FrameDeflection,
-        reduction: String,
-        reduced_model: String,
-        series: &FrameSeries,
-        notes: Vec<String>,
-    ) -> Self {
-        let points = model.points();
-        let extremes = series.extremes(points);
-        let n = model.gondola_count();
-        Self {
-            reduced_model,
-            method: model.description().to_string(),
-            reduction,
-            supported_dofs: model.supported_dofs(),
-            axes: "reduced model (FE) axes, fixed to the wheel: z = wheel axis (+z = from the \
-                   lower towards the upper chords; up with the arm horizontal), x through the \
-                   first interface point; mm relative to the rigidly moving bearing",
-            gondola_mapping: format!(
-                "model axes = wheel frame 2 rotated about z by {:.4} deg; simulator gondola k \
-                 (spin phase phi + 2 pi k / {n}) hangs between the interface points \
-                 (n - k) mod n and (n - k + 1) mod n in angle order, i.e. FE gondola \
-                 (n - k) mod n; half of its hinge force on each",
-                model
-                    .wheel_to_model()
-                    .column(0)
-                    .y
-                    .atan2(model.wheel_to_model().column(0).x)
-                    .to_degrees()
-            ),
-            hangs_from: (0..n)
-                .map(|k| model.hangs_from(k).map(|p| points[p].label.clone()))
-                .collect(),
-            centripetal_load: "rigid translation and angular acceleration of the frame exact \
-                               through M_r; centripetal acceleration omega x (omega x x) by the \
-                               full model's consistent loads T^T M X(E) (reduced.json `inertia`); \
-                               gyroscopic moments of the members left out",
-            max_deflection: extremes.as_ref().map(|e| e.max_deflection.clone()),
-            max_axial: extremes.as_ref().map(|e| e.max_axial.clone()),
-            min_axial: extremes.as_ref().map(|e| e.min_axial.clone()),
-            csv: FRAME_CSV,
-            figure: FRAME_FIGURE,
-            notes,
-        }
+/// The frame table of run `i`: `frame.csv` for the primary model, `frame-<model>.csv` else.
+pub fn frame_csv_name(i: usize, kind: ModelKind) -> String {
+    if i == 0 {
+        FRAME_CSV.into()
+    } else {
+        format!("frame-{}.csv", kind.name())
     }
 }
 
@@ -130,31 +74,132 @@ pub fn frame_csv(labels: &[String], series: &FrameSeries) -> Vec<u8> {
     buf
 }
 
-/// Writes `frame.csv` and `frame-deflection.svg` into `dir`; returns the paths.
-pub fn write_frame_files(
-    dir: &Path,
-    model: &FrameDeflection,
-    series: &FrameSeries,
-    sequence_name: &str,
-) -> Result<Vec<PathBuf>> {
+/// Writes the frame files of `outcome` into `dir` (nothing without a frame); returns the paths.
+pub fn write_frame_files(dir: &Path, outcome: &RideOutcome) -> Result<Vec<PathBuf>> {
+    let Some(info) = &outcome.frame else {
+        return Ok(Vec::new());
+    };
     ensure_dir(dir)?;
-    let labels: Vec<String> = model.points().iter().map(|p| p.label.clone()).collect();
-    let csv_path = dir.join(FRAME_CSV);
-    write_atomic(&csv_path, &frame_csv(&labels, series))?;
+    let labels = &info.points;
+    let mut written = Vec::new();
+    for (i, run) in outcome.runs.iter().enumerate() {
+        if let Some(series) = &run.samples.frame {
+            let path = dir.join(frame_csv_name(i, run.kind));
+            write_atomic(&path, &frame_csv(labels, series))?;
+            written.push(path);
+        }
+    }
+    let point = labels.get(REPORTED_POINT).cloned().unwrap_or_default();
+    write_svg(
+        dir,
+        FRAME_FIGURES[0],
+        &[deflection_chart(outcome, &point)],
+        1,
+        &mut written,
+    )?;
+    write_svg(
+        dir,
+        FRAME_FIGURES[1],
+        &[spectrum_chart(outcome, &point)],
+        1,
+        &mut written,
+    )?;
+    if let Some(series) = outcome.runs.iter().find_map(|r| r.samples.frame.as_ref()) {
+        write_svg(
+            dir,
+            FRAME_FIGURES[2],
+            &envelope_charts(labels, series, outcome.sequence.name()),
+            1,
+            &mut written,
+        )?;
+    }
+    Ok(written)
+}
 
+/// Fig. 16: axial deflection of the reported point over the ride, every model with a frame;
+/// the flexible model's quasi-static part too.
+fn deflection_chart(outcome: &RideOutcome, point: &str) -> Chart {
+    let mut chart = Chart::new(
+        format!(
+            "frame deflection along the wheel axis at {point} ({})",
+            outcome.sequence.name()
+        ),
+        "time (s)",
+        "uz (mm)",
+    );
+    for run in &outcome.runs {
+        let Some(s) = &run.samples.frame else {
+            continue;
+        };
+        let (label, color) = model_style(run.kind);
+        let n = s.time_s.len();
+        if run.kind == ModelKind::Flexible {
+            chart.series.push(
+                line(
+                    "flexible: quasi-static part",
+                    &s.time_s,
+                    (0..n).map(|i| 1e3 * s.quasi_static_m[i][REPORTED_POINT][2]),
+                )
+                .with_color(7),
+            );
+        }
+        let label = if run.kind == ModelKind::Flexible {
+            label.to_string()
+        } else {
+            format!("{label}, quasi-static frame")
+        };
+        chart.series.push(
+            line(
+                &label,
+                &s.time_s,
+                (0..n).map(|i| 1e3 * s.axial_m(i, REPORTED_POINT)),
+            )
+            .with_color(color),
+        );
+    }
+    chart
+}
+
+/// Amplitude spectrum of the dynamic part of the reported point's axial deflection.
+fn spectrum_chart(outcome: &RideOutcome, point: &str) -> Chart {
+    let mut chart = Chart::new(
+        format!("spectrum of the frame's dynamic deflection along the wheel axis at {point}"),
+        "frequency (Hz)",
+        "amplitude (mm)",
+    );
+    for run in &outcome.runs {
+        let Some(s) = run.frame_metrics.as_ref().and_then(|m| m.spectrum.as_ref()) else {
+            continue;
+        };
+        if run.kind != ModelKind::Flexible {
+            continue;
+        }
+        let (label, color) = model_style(run.kind);
+        chart.series.push(
+            Series::from_xy(
+                format!("{label}, {:.0}-{:.0} s, Hann window", s.start_s, s.end_s),
+                &s.frequency_hz,
+                &s.amplitude_mm,
+            )
+            .with_color(color),
+        );
+    }
+    chart
+}
+
+/// Four points and the envelope over all points, axial and magnitude.
+fn envelope_charts(labels: &[String], series: &FrameSeries, sequence_name: &str) -> Vec<Chart> {
     let t = &series.time_s;
     let np = labels.len();
     let fold = |f: &dyn Fn(usize, usize) -> f64, max: bool| -> Vec<f64> {
         (0..t.len())
             .map(|i| {
-                (0..np).map(|p| f(i, p) * 1e3).fold(
-                    if max {
-                        f64::NEG_INFINITY
-                    } else {
-                        f64::INFINITY
-                    },
-                    |a, v| if max { a.max(v) } else { a.min(v) },
-                )
+                let values = (0..np).map(|p| f(i, p) * 1e3);
+                if max {
+                    values.fold(f64::NEG_INFINITY, f64::max)
+                } else {
+                    values.fold(f64::INFINITY, f64::min)
+                }
             })
             .collect()
     };
@@ -170,9 +215,12 @@ pub fn write_frame_files(
         "time (s)",
         "uz (mm)",
     );
+    let mut mag = Chart::new("frame deflection magnitude |u|", "time (s)", "|u| (mm)");
     for (c, &p) in shown.iter().enumerate() {
-        uz = uz.with_series(
-            line(&labels[p], t, (0..t.len()).map(|i| axial(i, p) * 1e3)).with_color(c + 2),
+        uz.series
+            .push(line(&labels[p], t, (0..t.len()).map(|i| axial(i, p) * 1e3)).with_color(c + 2));
+        mag.series.push(
+            line(&labels[p], t, (0..t.len()).map(|i| magnitude(i, p) * 1e3)).with_color(c + 2),
         );
     }
     let (axial_min, axial_max) = (fold(&axial, false), fold(&axial, true));
@@ -181,21 +229,12 @@ pub fn write_frame_files(
         .with_series(line("envelope (min)", t, axial_min.into_iter()).with_color(0))
         .with_series(line("envelope (max)", t, axial_max.into_iter()).with_color(0))
         .with_y_range(lo, hi);
-    let mut mag = Chart::new("frame deflection magnitude |u|", "time (s)", "|u| (mm)");
-    for (c, &p) in shown.iter().enumerate() {
-        mag = mag.with_series(
-            line(&labels[p], t, (0..t.len()).map(|i| magnitude(i, p) * 1e3)).with_color(c + 2),
-        );
-    }
     let magnitude_max = fold(&magnitude, true);
     let (lo, hi) = legend_room(&[0.0], &magnitude_max);
     mag = mag
         .with_series(line("envelope (max)", t, magnitude_max.into_iter()).with_color(0))
         .with_y_range(lo, hi);
-    let svg = render_grid(&[uz, mag], 1, 1200, 760)?;
-    let fig_path = dir.join(FRAME_FIGURE);
-    write_atomic(&fig_path, svg.as_bytes())?;
-    Ok(vec![csv_path, fig_path])
+    vec![uz, mag]
 }
 
 /// A y range over `lo..hi` values with room above the curves for the legend, which the
@@ -225,12 +264,14 @@ mod tests {
     #[test]
     fn csv_has_two_columns_per_point_in_mm() {
         let labels = vec!["a".to_string(), "b".to_string()];
+        let d = vec![
+            vec![[0.0, 0.0, -0.001], [0.003, 0.0, 0.004]],
+            vec![[0.0; 3], [0.0; 3]],
+        ];
         let s = FrameSeries {
             time_s: vec![0.0, 0.5],
-            displacement_m: vec![
-                vec![[0.0, 0.0, -0.001], [0.003, 0.0, 0.004]],
-                vec![[0.0; 3], [0.0; 3]],
-            ],
+            displacement_m: d.clone(),
+            quasi_static_m: d,
         };
         let text = String::from_utf8(frame_csv(&labels, &s)).unwrap();
         let lines: Vec<&str> = text.lines().collect();

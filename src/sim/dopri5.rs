@@ -265,6 +265,7 @@ impl Integrator for Dopri5 {
             }
             let fac11 = err.powf(expo1);
             if err <= 1.0 {
+                traj.check_room(t)?;
                 // Accepted: dense output, then the PI controller (Lund stabilisation).
                 for i in 0..n {
                     let ydiff = y1[i] - y[i];

@@ -19,22 +19,35 @@
 //!   sampling; [`extremes`]: extremes over the ride and over the upright phase.
 
 pub mod closed_form;
+pub mod compare;
 pub mod dopri5;
 pub mod equilibrium;
 pub mod extremes;
+pub mod flexible;
 pub mod frame_deflection;
+pub mod frame_interface;
+pub mod frame_metrics;
+pub mod frame_modes;
+pub mod gondola;
+pub mod hinge;
 pub mod kinematics;
 pub mod model;
 pub mod ode;
 pub mod params;
 pub mod point_mass;
 pub mod ride;
+pub mod rigid;
 pub mod rk4;
 pub mod roots;
+pub mod run;
 pub mod sequence;
+pub mod supported_frame;
+#[cfg(test)]
+pub(crate) mod test_support;
 
 pub use equilibrium::{EquilibriumModel, EquilibriumState};
-pub use model::{GondolaOutput, RideModel};
+pub use model::{FrameSample, GondolaOutput, HingeLoads, ModelKind, RideModel};
 pub use params::RideParameters;
 pub use point_mass::{EquationForm, PointMassGondolas};
+pub use run::{FrameRequest, IntegratorChoice, ModelRun, RideOutcome, RideRequest, simulate_ride};
 pub use sequence::{Drive, RideSequence};

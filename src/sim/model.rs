@@ -2,10 +2,15 @@
 //!
 //! A [`RideModel`] owns a state vector for all gondolas (and, for a flexible model, the frame's
 //! elastic coordinates), gives its time derivative for a prescribed motion of the arm and wheel,
-//! and reports per gondola the swing angle, its rates and the passenger g-force. The ride
+//! and reports per gondola the swing angle, its rates and the passenger g-force, the loads the
+//! gondolas put on the frame and, for a model that carries the frame, its deflection. The ride
 //! sequence, the integrators, the sampling, the extremes and the plots only talk to this trait,
-//! so the rigid and flexible multibody models plug into the same pipeline as the analytical
-//! point-mass model ([`super::point_mass::PointMassGondolas`]).
+//! so the analytical point-mass model ([`super::point_mass::PointMassGondolas`]), the rigid
+//! multibody model ([`super::rigid::RigidGondolas`]) and the flexible one
+//! ([`super::flexible::FlexibleRide`]) run through the same pipeline.
+
+use nalgebra::Vector3;
+use serde::Serialize;
 
 use super::sequence::Drive;
 use crate::error::Result;
@@ -23,10 +28,56 @@ pub struct GondolaOutput {
     pub g_force: [f64; 3],
 }
 
+/// The loads of one gondola on the frame, wheel-frame (frame 2) components.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct HingeLoads {
+    /// Force on the tip A the gondola hangs from (the spherical joint), N.
+    pub force_a_n: Vector3<f64>,
+    /// Force on tip B (the telescopic joint), N.
+    pub force_b_n: Vector3<f64>,
+    /// Torque of the hinge damper on the frame, N m (taken half by each tip).
+    pub torque_n_m: Vector3<f64>,
+}
+
+/// The frame's deflection at the interface points at one instant, reduced-model axes, m.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct FrameSample {
+    /// The deflection.
+    pub displacement_m: Vec<[f64; 3]>,
+    /// Its quasi-static part: the static response to the instantaneous loads (equal to
+    /// `displacement_m` for a model without frame dynamics).
+    pub quasi_static_m: Vec<[f64; 3]>,
+}
+
+/// The three levels of the paper.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ModelKind {
+    /// Point-mass gondolas on a rigid frame (corrected eq. 7).
+    Analytical,
+    /// Rigid gondolas on their two hinge points, rigid frame.
+    Rigid,
+    /// Rigid gondolas on the flexible frame of a reduced model.
+    Flexible,
+}
+
+impl ModelKind {
+    /// `analytical`, `rigid` or `flexible`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Analytical => "analytical",
+            Self::Rigid => "rigid",
+            Self::Flexible => "flexible",
+        }
+    }
+}
+
 /// A model of the gondolas (and possibly the frame) driven by the prescribed ride motion.
 pub trait RideModel {
     /// Short description for reports.
     fn name(&self) -> String;
+    /// Which level of the paper the model is.
+    fn kind(&self) -> ModelKind;
     /// Number of gondolas.
     fn gondola_count(&self) -> usize;
     /// Length of the state vector.
@@ -44,4 +95,27 @@ pub trait RideModel {
         self.outputs(drive, state, &mut out);
         out[k]
     }
+    /// Writes the loads of each gondola on the frame into `out` (length
+    /// [`Self::gondola_count`]).
+    fn hinge_loads(&self, drive: &Drive, state: &[f64], out: &mut [HingeLoads]);
+    /// The frame's deflection, for a model that carries the frame (`None` otherwise).
+    fn frame_output(&self, _drive: &Drive, _state: &[f64]) -> Option<FrameSample> {
+        None
+    }
+    /// The outputs (into `out`) and the frame's deflection at one instant: what sampling asks
+    /// for. The default calls [`Self::outputs`] and [`Self::frame_output`]; a model that solves
+    /// both together overrides it.
+    fn sample(
+        &self,
+        drive: &Drive,
+        state: &[f64],
+        out: &mut [GondolaOutput],
+    ) -> Option<FrameSample> {
+        self.outputs(drive, state, out);
+        self.frame_output(drive, state)
+    }
+    /// A bound on the fastest rate (rad/s) of the model's own motion when the wheel spins at
+    /// up to `spin_rate_rad_s`: the swing frequency, hinge damping rates, the frame's highest
+    /// mode kept. A fixed-step integrator must resolve it.
+    fn fastest_rate_rad_s(&self, spin_rate_rad_s: f64) -> f64;
 }

@@ -68,6 +68,13 @@ pub struct Trajectory {
     h: Vec<f64>,
     /// Five coefficient vectors of length `dim` per step.
     coeffs: Vec<f64>,
+    /// Most steps it may hold (`None`: no limit).
+    max_steps: Option<usize>,
+}
+
+/// Bytes a stored step of a system of dimension `dim` takes.
+pub fn step_bytes(dim: usize) -> usize {
+    8 * (5 * dim + 2)
 }
 
 impl Trajectory {
@@ -76,6 +83,29 @@ impl Trajectory {
         Self {
             dim,
             ..Self::default()
+        }
+    }
+
+    /// Limits the trajectory to `bytes` of memory: an integrator that needs more steps stops
+    /// with an error instead of growing without bound.
+    pub fn with_memory_limit(mut self, bytes: usize) -> Self {
+        self.max_steps = Some((bytes / step_bytes(self.dim)).max(1));
+        self
+    }
+
+    /// Most steps it may hold.
+    pub fn step_limit(&self) -> Option<usize> {
+        self.max_steps
+    }
+
+    /// An error if the trajectory is full (integrators call this before every step).
+    pub fn check_room(&self, t: f64) -> Result<()> {
+        match self.max_steps {
+            Some(max) if self.t0.len() >= max => Err(Error::analysis(format!(
+                "the integration needs more than {max} steps (stopped at t = {t:.4} s, {} MiB of                  dense output): the equations are too stiff for the explicit integrator or the                  tolerance too tight; check the damping, the sequence's accelerations and                  --tolerance",
+                (max * step_bytes(self.dim)) >> 20
+            ))),
+            _ => Ok(()),
         }
     }
 

@@ -79,6 +79,13 @@ impl Default for RideParameters {
 
 /// Largest gondola count accepted (a sanity bound, not a physical limit).
 pub const MAX_GONDOLA_COUNT: usize = 1000;
+/// Largest hinge damping ratio accepted: 10 times critical is a hinge that barely moves; more
+/// only makes the swing equation stiff.
+pub const MAX_HINGE_DAMPING_RATIO: f64 = 10.0;
+/// Largest dimension accepted for R, D, |H|, m (a ride, not a planet).
+pub const MAX_RIDE_SIZE_M: f64 = 100.0;
+/// Largest hinge-to-centre-of-mass distance and passenger distance, m.
+pub const MAX_GONDOLA_LENGTH_M: f64 = 10.0;
 
 impl RideParameters {
     /// Parses and validates parameters from TOML text; `source` names the file in errors.
@@ -147,18 +154,52 @@ impl RideParameters {
                 Err((key, format!("{key} must be a {what} >= 0, got {v}")))
             }
         }
+        let within = |key: &'static str, v: f64, lo: f64, hi: f64, what: &str| {
+            if v.is_finite() && v >= lo && v <= hi {
+                Ok(())
+            } else {
+                Err((
+                    key,
+                    format!("{key} must be a {what} in [{lo}, {hi}], got {v}"),
+                ))
+            }
+        };
         positive("R_m", self.r_m, "length in m")?;
+        within("R_m", self.r_m, 0.0, MAX_RIDE_SIZE_M, "length in m")?;
         positive("L_m", self.l_m, "length in m")?;
+        within("L_m", self.l_m, 0.0, MAX_GONDOLA_LENGTH_M, "length in m")?;
         non_negative("D_m", self.d_m, "length in m")?;
-        if !self.h_m.is_finite() {
-            return Err((
-                "H_m",
-                format!("H_m must be a finite length in m, got {}", self.h_m),
-            ));
-        }
+        within("D_m", self.d_m, 0.0, MAX_RIDE_SIZE_M, "length in m")?;
+        within(
+            "H_m",
+            self.h_m,
+            -MAX_RIDE_SIZE_M,
+            MAX_RIDE_SIZE_M,
+            "length in m",
+        )?;
         positive("m_kg", self.m_kg, "mass in kg")?;
+        within(
+            "m_kg",
+            self.m_kg,
+            0.0,
+            super::gondola::MAX_GONDOLA_MASS_KG,
+            "mass in kg",
+        )?;
         positive("g_m_s2", self.g_m_s2, "acceleration in m/s^2")?;
-        non_negative("Omega_rad_s", self.omega_rad_s, "spin rate in rad/s")?;
+        within(
+            "g_m_s2",
+            self.g_m_s2,
+            0.1,
+            100.0,
+            "gravitational acceleration in m/s^2",
+        )?;
+        within(
+            "Omega_rad_s",
+            self.omega_rad_s,
+            0.0,
+            super::sequence::MAX_RATE_RAD_S,
+            "spin rate in rad/s",
+        )?;
         if self.gondola_count == 0 || self.gondola_count > MAX_GONDOLA_COUNT {
             return Err((
                 "gondola_count",
@@ -168,14 +209,18 @@ impl RideParameters {
                 ),
             ));
         }
-        non_negative(
+        within(
             "passenger_from_hinge_m",
             self.passenger_from_hinge_m,
+            0.0,
+            MAX_GONDOLA_LENGTH_M,
             "distance from the hinge in m",
         )?;
-        non_negative(
+        within(
             "hinge_damping_ratio",
             self.hinge_damping_ratio,
+            0.0,
+            MAX_HINGE_DAMPING_RATIO,
             "damping ratio",
         )?;
         Ok(())

@@ -27,7 +27,7 @@ use super::equilibrium::EquilibriumModel;
 use super::kinematics::{
     EnterpriseChain, FrameMotion, JointMotion, SWING_JOINT, WheelMotion, gravity, passenger_g_force,
 };
-use super::model::{GondolaOutput, RideModel};
+use super::model::{GondolaOutput, HingeLoads, ModelKind, RideModel};
 use super::params::RideParameters;
 use super::sequence::Drive;
 use crate::error::Result;
@@ -163,55 +163,46 @@ impl PointMassGondolas {
         theta_dot: f64,
         passenger_from_hinge_m: f64,
     ) -> GondolaOutput {
-        let trig = (drive.psi.sin_cos(), drive.phi.sin_cos());
-        self.output_with(
-            drive,
-            trig,
-            wheel,
-            k,
-            theta,
-            theta_dot,
-            passenger_from_hinge_m,
-        )
-    }
-
-    /// [`Self::gondola_output`] with the sines and cosines of psi and phi given.
-    #[allow(clippy::too_many_arguments)]
-    fn output_with(
-        &self,
-        drive: &Drive,
-        (psi, phi): ((f64, f64), (f64, f64)),
-        wheel: &WheelMotion,
-        k: usize,
-        theta: f64,
-        theta_dot: f64,
-        passenger_from_hinge_m: f64,
-    ) -> GondolaOutput {
         let frame = self.frame_at_rest_acceleration(wheel, k, theta, theta_dot);
-        let theta_ddot = match self.form {
-            EquationForm::Kinematic => self.dalembert(&frame, theta_dot),
-            EquationForm::ClosedForm => {
-                let trig = self.trig(psi, phi, k, theta);
-                closed_form::theta_ddot_trig(
-                    &self.params,
-                    drive,
-                    &trig,
-                    theta_dot,
-                    self.damping_n_m_s_per_rad,
-                )
-            }
-        };
+        let theta_ddot = self.swing_acceleration(drive, &frame, k, theta, theta_dot);
         let local = EnterpriseChain::axis_point(passenger_from_hinge_m);
-        let j = frame
-            .joint_axis(SWING_JOINT)
-            .cross(&(frame.rotation * local));
-        let a = frame.point(&local).acceleration + j * theta_ddot;
+        let a = self.point_acceleration(&frame, &local, theta_ddot);
         GondolaOutput {
             theta_rad: theta,
             theta_dot_rad_s: theta_dot,
             theta_ddot_rad_s2: theta_ddot,
             g_force: passenger_g_force(&frame, &a, self.params.g_m_s2),
         }
+    }
+
+    /// Swing acceleration of gondola `k` in the model's equation form, given its frame 3 at
+    /// zero swing acceleration.
+    fn swing_acceleration(
+        &self,
+        drive: &Drive,
+        frame: &FrameMotion,
+        k: usize,
+        theta: f64,
+        theta_dot: f64,
+    ) -> f64 {
+        match self.form {
+            EquationForm::Kinematic => self.dalembert(frame, theta_dot),
+            EquationForm::ClosedForm => self.theta_ddot_closed_form(drive, k, theta, theta_dot),
+        }
+    }
+
+    /// Absolute acceleration of the point `local` of frame 3 (built with zero swing
+    /// acceleration) for the swing acceleration `theta_ddot`.
+    fn point_acceleration(
+        &self,
+        frame: &FrameMotion,
+        local: &nalgebra::Vector3<f64>,
+        theta_ddot: f64,
+    ) -> nalgebra::Vector3<f64> {
+        let j = frame
+            .joint_axis(SWING_JOINT)
+            .cross(&(frame.rotation * local));
+        frame.point(local).acceleration + j * theta_ddot
     }
 
     /// The kinematic chain.
@@ -221,6 +212,10 @@ impl PointMassGondolas {
 }
 
 impl RideModel for PointMassGondolas {
+    fn kind(&self) -> ModelKind {
+        ModelKind::Analytical
+    }
+
     fn name(&self) -> String {
         match self.form {
             EquationForm::Kinematic => {
@@ -289,10 +284,41 @@ impl RideModel for PointMassGondolas {
     fn outputs(&self, drive: &Drive, state: &[f64], out: &mut [GondolaOutput]) {
         let wheel = self.chain.wheel(drive);
         let s = self.params.passenger_from_hinge_m;
-        let trig = (drive.psi.sin_cos(), drive.phi.sin_cos());
         for (k, o) in out.iter_mut().enumerate().take(self.params.gondola_count) {
-            *o = self.output_with(drive, trig, &wheel, k, state[2 * k], state[2 * k + 1], s);
+            *o = self.gondola_output(drive, &wheel, k, state[2 * k], state[2 * k + 1], s);
         }
+    }
+
+    /// The point mass's inertial force `-m (a - g)`, half on each tip; the hinge damper's
+    /// reaction `c thetad` about the joint axis.
+    fn hinge_loads(&self, drive: &Drive, state: &[f64], out: &mut [HingeLoads]) {
+        let wheel = self.chain.wheel(drive);
+        let to_wheel = wheel.wheel.rotation.transpose();
+        let cm = EnterpriseChain::axis_point(self.params.l_m);
+        let g = gravity(self.params.g_m_s2);
+        for (k, o) in out.iter_mut().enumerate().take(self.params.gondola_count) {
+            let (theta, theta_dot) = (state[2 * k], state[2 * k + 1]);
+            let frame = self.frame_at_rest_acceleration(&wheel, k, theta, theta_dot);
+            let theta_ddot = self.swing_acceleration(drive, &frame, k, theta, theta_dot);
+            let a = self.point_acceleration(&frame, &cm, theta_ddot);
+            let half = to_wheel * (-(a - g) * (0.5 * self.params.m_kg));
+            *o = HingeLoads {
+                force_a_n: half,
+                force_b_n: half,
+                torque_n_m: to_wheel
+                    * frame.joint_axis(SWING_JOINT)
+                    * (self.damping_n_m_s_per_rad * theta_dot),
+            };
+        }
+    }
+
+    /// The linearised swing frequency (eq. 11) is at most `sqrt(omega_0^2 + Omega^2 (R / L +
+    /// 1))`; hinge damping adds the rate `c / (m L^2)`.
+    fn fastest_rate_rad_s(&self, spin_rate_rad_s: f64) -> f64 {
+        let p = &self.params;
+        let w2 = spin_rate_rad_s * spin_rate_rad_s;
+        (p.omega_0_rad_s().powi(2) + w2 * (p.r_m / p.l_m + 1.0)).sqrt()
+            + self.damping_n_m_s_per_rad / (p.m_kg * p.l_m * p.l_m)
     }
 }
 

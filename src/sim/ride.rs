@@ -8,6 +8,7 @@
 //! run without affecting the solution.
 
 use super::equilibrium::{EquilibriumModel, EquilibriumState};
+use super::frame_deflection::FrameSeries;
 use super::model::{GondolaOutput, RideModel};
 use super::ode::{IntegrationStats, Integrator, OdeSystem, Trajectory};
 use super::params::RideParameters;
@@ -17,6 +18,9 @@ use crate::error::{Error, Result};
 /// Steps per second of ride reserved before integrating (the paper's ride at the default
 /// tolerance takes about 33).
 const INITIAL_STEPS_PER_S: f64 = 64.0;
+/// Memory the dense output of one ride may take: a ride that needs more steps stops with an
+/// error (too stiff for the explicit integrator) instead of growing without bound.
+pub const MAX_TRAJECTORY_BYTES: usize = 512 << 20;
 /// One segment of the sequence as an ODE system.
 struct SegmentSystem<'a> {
     model: &'a dyn RideModel,
@@ -56,12 +60,15 @@ pub fn simulate(
     integrator: &dyn Integrator,
 ) -> Result<RideSolution> {
     let n = model.state_len();
-    let mut trajectory = Trajectory::new(n);
+    let mut trajectory = Trajectory::new(n).with_memory_limit(MAX_TRAJECTORY_BYTES);
+    let limit = trajectory.step_limit().unwrap_or(usize::MAX) as f64;
     // Reserved up front at a generous step rate: memory that is reserved but never written
     // costs nothing, while growing a trajectory of megabytes by re-allocation copies it and
     // touches fresh pages each time (page faults were half of `simulate`'s time). The rate
     // is re-estimated after each segment below.
-    let initial_steps = (sequence.duration_s() * INITIAL_STEPS_PER_S).clamp(1e3, 1e6);
+    let initial_steps = (sequence.duration_s() * INITIAL_STEPS_PER_S)
+        .clamp(1e3, 1e6)
+        .min(limit);
     trajectory.reserve_steps(initial_steps as usize);
     let mut stats = IntegrationStats::default();
     let mut y = model.initial_state(&sequence.drive(0.0))?;
@@ -86,7 +93,8 @@ pub fn simulate(
             .capacity_steps()
             .saturating_sub(trajectory.steps());
         if remaining > spare as f64 && remaining < 1e8 {
-            trajectory.reserve_steps(remaining as usize);
+            let room = limit - trajectory.steps() as f64;
+            trajectory.reserve_steps(remaining.min(room).max(0.0) as usize);
         }
     }
     Ok(RideSolution {
@@ -145,6 +153,8 @@ pub struct RideSamples {
     pub drive: Vec<Drive>,
     /// Per gondola.
     pub gondolas: Vec<GondolaSeries>,
+    /// The frame's deflection, for a model that has a frame.
+    pub frame: Option<FrameSeries>,
 }
 
 impl RideSolution {
@@ -180,9 +190,15 @@ impl RideSolution {
         let mut drives = Vec::with_capacity(m);
         let mut state = vec![0.0; model.state_len()];
         let mut out = vec![GondolaOutput::default(); ng];
+        let mut frame: Option<FrameSeries> = None;
         for &t in times {
             let seg = sequence.segment_at(t);
-            drives.push(self.evaluate_in_segment(model, sequence, seg, t, &mut state, &mut out));
+            let drive = sequence.drive_in_segment(seg, t);
+            self.trajectory.state_at(t, &mut state);
+            if let Some(f) = model.sample(&drive, &state, &mut out) {
+                frame.get_or_insert_with(FrameSeries::default).push(t, f);
+            }
+            drives.push(drive);
             for (g, o) in gondolas.iter_mut().zip(&out) {
                 g.theta_rad.push(o.theta_rad);
                 g.theta_dot_rad_s.push(o.theta_dot_rad_s);
@@ -196,6 +212,7 @@ impl RideSolution {
             time_s: times.to_vec(),
             drive: drives,
             gondolas,
+            frame,
         }
     }
 }
@@ -207,7 +224,11 @@ impl RideSamples {
         let Some(mut all) = parts.next() else {
             return RideSamples::default();
         };
-        let rest: Vec<RideSamples> = parts.collect();
+        let mut rest: Vec<RideSamples> = parts.collect();
+        let frames: Option<Vec<FrameSeries>> = std::iter::once(all.frame.take())
+            .chain(rest.iter_mut().map(|p| p.frame.take()))
+            .collect();
+        all.frame = frames.map(FrameSeries::concat);
         let extra: usize = rest.iter().map(|p| p.time_s.len()).sum();
         all.time_s.reserve(extra);
         all.drive.reserve(extra);

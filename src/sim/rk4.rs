@@ -70,6 +70,7 @@ impl Integrator for Rk4 {
         stats.rhs_evaluations += 1;
         for j in 0..steps {
             let t = t0 + h * j as f64;
+            traj.check_room(t)?;
             let t_next = if j + 1 == steps {
                 t1
             } else {

@@ -41,6 +41,19 @@ pub const PAPER_SEQUENCE_TOML: &str = include_str!("../../models/ride/paper.toml
 /// `models/ride/consistent.toml`: the paper's sequence with a lowering that returns to psi = 0.
 pub const CONSISTENT_SEQUENCE_TOML: &str = include_str!("../../models/ride/consistent.toml");
 
+/// Largest angular rate a sequence may reach, rad/s (the Enterprise spins at 1.55 rad/s; 10
+/// rad/s is 95 rpm).
+pub const MAX_RATE_RAD_S: f64 = 10.0;
+/// Largest angular acceleration a sequence may prescribe, rad/s^2 (the Enterprise's are 0.062
+/// and 0.02).
+pub const MAX_ACCELERATION_RAD_S2: f64 = 10.0;
+/// Longest ride, s.
+pub const MAX_DURATION_S: f64 = 3600.0;
+/// Largest lift angle, rad (the arm turns less than half a turn either way).
+pub const MAX_LIFT_RAD: f64 = std::f64::consts::PI;
+/// Largest initial spin angle, rad.
+pub const MAX_SPIN_ANGLE_RAD: f64 = 1.0e4;
+
 /// Knots closer than this (s) are merged into one segment boundary.
 const KNOT_MERGE_S: f64 = 1e-9;
 
@@ -143,6 +156,24 @@ impl AxisMotion {
             return Err((
                 format!("{axis}.initial_angle_rad"),
                 format!("[{axis}] initial angle and rate must be finite"),
+            ));
+        }
+        if spec.initial_rate_rad_s.abs() > MAX_RATE_RAD_S {
+            return Err((
+                format!("{axis}.initial_rate_rad_s"),
+                format!(
+                    "[{axis}] initial_rate_rad_s = {} is outside the physical range                      +-{MAX_RATE_RAD_S} rad/s",
+                    spec.initial_rate_rad_s
+                ),
+            ));
+        }
+        if spec.initial_angle_rad.abs() > MAX_SPIN_ANGLE_RAD {
+            return Err((
+                format!("{axis}.initial_angle_rad"),
+                format!(
+                    "[{axis}] initial_angle_rad = {} is outside +-{MAX_SPIN_ANGLE_RAD} rad",
+                    spec.initial_angle_rad
+                ),
             ));
         }
         // Pieces as (start, end, acceleration at start, jerk).
@@ -285,7 +316,73 @@ impl AxisMotion {
             q = qe;
             r = re;
         }
+        motion.check_ranges(axis)?;
         Ok(motion)
+    }
+
+    /// The stated physical ranges: accelerations within [`MAX_ACCELERATION_RAD_S2`], rates
+    /// within [`MAX_RATE_RAD_S`] over the whole ride, the lift within [`MAX_LIFT_RAD`].
+    fn check_ranges(&self, axis: &str) -> std::result::Result<(), (String, String)> {
+        let bad = |what: String| Err((format!("{axis}.steps"), format!("[{axis}] {what}")));
+        for i in 0..self.accel.len() {
+            let (a, b) = (self.knots[i], self.knots[i + 1]);
+            // Acceleration is linear and the rate quadratic on a piece: ends and vertex.
+            let mut times = vec![a, b];
+            if self.jerk[i] != 0.0 {
+                let vertex = a - self.accel[i] / self.jerk[i];
+                if vertex > a && vertex < b {
+                    times.push(vertex);
+                }
+            }
+            // The angle is cubic: also where the rate vanishes, sampled finely enough.
+            times.extend((1..16).map(|j| a + (b - a) * j as f64 / 16.0));
+            for t in times {
+                let (angle, rate, acc) = self.eval_piece(i, t);
+                if acc.abs() > MAX_ACCELERATION_RAD_S2 * (1.0 + 1e-12) {
+                    return bad(format!(
+                        "the acceleration {acc} rad/s^2 at t = {t} s is outside the physical                          range +-{MAX_ACCELERATION_RAD_S2} rad/s^2"
+                    ));
+                }
+                if rate.abs() > MAX_RATE_RAD_S * (1.0 + 1e-12) {
+                    return bad(format!(
+                        "reaches {rate:.6} rad/s at t = {t:.3} s, outside the physical range                          +-{MAX_RATE_RAD_S} rad/s"
+                    ));
+                }
+                let limit = if axis == "lift" {
+                    MAX_LIFT_RAD
+                } else {
+                    MAX_SPIN_ANGLE_RAD + MAX_RATE_RAD_S * MAX_DURATION_S
+                };
+                if angle.abs() > limit {
+                    return bad(format!(
+                        "reaches the angle {angle:.6} rad at t = {t:.3} s, outside +-{limit} rad"
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The largest |rate| over the ride and when: `(t, rate)`.
+    pub fn max_rate(&self) -> (f64, f64) {
+        let mut best = (0.0, 0.0f64);
+        for i in 0..self.accel.len() {
+            let (a, b) = (self.knots[i], self.knots[i + 1]);
+            let mut times = vec![a, b];
+            if self.jerk[i] != 0.0 {
+                let vertex = a - self.accel[i] / self.jerk[i];
+                if vertex > a && vertex < b {
+                    times.push(vertex);
+                }
+            }
+            for t in times {
+                let rate = self.eval_piece(i, t).1;
+                if rate.abs() > best.1.abs() {
+                    best = (t, rate);
+                }
+            }
+        }
+        best
     }
 
     /// (angle, rate, acceleration) of piece `i`'s polynomial at time `t` (any t: pieces
@@ -426,11 +523,14 @@ impl RideSequence {
     }
 
     fn build(spec: SequenceSpec, source: String) -> std::result::Result<Self, (String, String)> {
-        if !(spec.duration_s.is_finite() && spec.duration_s > 0.0) {
+        if !(spec.duration_s.is_finite()
+            && spec.duration_s > 0.0
+            && spec.duration_s <= MAX_DURATION_S)
+        {
             return Err((
                 "duration_s".into(),
                 format!(
-                    "duration_s must be a positive time in s, got {}",
+                    "duration_s must be a ride length in (0, {MAX_DURATION_S}] s, got {}",
                     spec.duration_s
                 ),
             ));

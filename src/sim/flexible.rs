@@ -1,0 +1,571 @@
+//! The flexible multibody model (paper section 6): the rigid gondolas of
+//! [`super::rigid`] on the flexible wheel frame of a reduced model, as a floating frame of
+//! reference body whose reference motion is the prescribed lift and spin
+//! ([`super::frame_modes::ModalFrame`]), coupled both ways.
+//!
+//! The gondolas' hinge points are the frame's tips as they move (modal part of the elastic
+//! displacement): each hinge axis follows its two tips, the telescopic joint takes up the
+//! change of their distance ([`super::hinge`]), and the joint forces and damper torques load
+//! the frame. The frame's and the gondolas' accelerations are solved together at every
+//! evaluation: each gondola's loads are affine in its tips' accelerations
+//! ([`super::hinge::HingeDynamics`]), so the modal equations
+//!
+//! ```text
+//! (m_f I - sum_k Psi_k^T H_k Psi_k) q'' = r(q, q', theta, theta', t)
+//! ```
+//!
+//! (`Psi_k` the modal shapes of gondola k's two tips, `H_k` its load map: the gondolas' added
+//! mass) are a small dense system, and every swing acceleration follows from `q''`.
+//!
+//! The ride starts from the static equilibrium for the motion at t = 0 without its
+//! accelerations: the frame sagged under its own weight and the gondolas', each gondola at rest
+//! relative to the wheel.
+//!
+//! State layout: `[theta_0, thetadot_0, ..., theta_{n-1}, thetadot_{n-1}, q_0..q_{m-1},
+//! qdot_0..qdot_{m-1}]`, `q` in metres (mass-weighted RMS displacement of each mode).
+
+use nalgebra::{Matrix3, Vector3};
+
+use super::frame_interface::field_parameters;
+use super::frame_modes::{ModalFrame, dot};
+use super::gondola::GondolaBody;
+use super::hinge::{HingeDynamics, Suspension, TipMotion, WheelState};
+use super::kinematics::EnterpriseChain;
+use super::model::{FrameSample, GondolaOutput, HingeLoads, ModelKind, RideModel};
+use super::params::RideParameters;
+use super::rigid::{RigidGondolas, solve_equilibrium};
+use super::sequence::Drive;
+use crate::error::{Error, Result};
+
+/// Iterations of the initial static equilibrium (frame sag and gondola rest angles).
+const EQUILIBRIUM_ITERATIONS: usize = 50;
+
+/// Rigid gondolas on the flexible frame.
+pub struct FlexibleRide {
+    params: RideParameters,
+    chain: EnterpriseChain,
+    rigid: RigidGondolas,
+    frame: ModalFrame,
+    /// Undeformed tip positions, W axes.
+    points_w: Vec<Vector3<f64>>,
+    damping_n_m_s_per_rad: f64,
+    description: String,
+}
+
+/// Everything one evaluation solves.
+struct Solved {
+    wheel: WheelState,
+    dynamics: Vec<HingeDynamics>,
+    /// Tip accelerations (W axes) of every interface point.
+    tip_acceleration: Vec<Vector3<f64>>,
+    /// `q''`.
+    q_ddot: Vec<f64>,
+}
+
+impl FlexibleRide {
+    /// Gondolas `body` on `frame`, with the lift, spin and hinge damping of `params`;
+    /// `description` names the reduced model in reports.
+    pub fn new(
+        params: &RideParameters,
+        body: &GondolaBody,
+        frame: ModalFrame,
+        description: String,
+    ) -> Result<Self> {
+        let interface = frame.interface().clone();
+        if interface.gondola_count() != params.gondola_count {
+            return Err(Error::parameter(
+                "frame",
+                format!(
+                    "the frame has {} gondolas, the ride {}",
+                    interface.gondola_count(),
+                    params.gondola_count
+                ),
+            ));
+        }
+        let np = interface.points().len();
+        if (0..interface.gondola_count()).any(|k| {
+            let [a, b] = interface.hangs_from(k);
+            b != (a + 1) % np
+        }) {
+            return Err(Error::analysis(
+                "internal: every gondola must hang between neighbouring interface points",
+            ));
+        }
+        let geometry = interface.hinge_geometry(&description);
+        let rigid = RigidGondolas::new(params, body, &geometry)?;
+        let to_w = interface.wheel_to_model().transpose();
+        let points_w = interface
+            .points()
+            .iter()
+            .map(|p| to_w * Vector3::from(p.xyz_m))
+            .collect();
+        Ok(Self {
+            params: params.clone(),
+            chain: EnterpriseChain::new(params),
+            rigid,
+            frame,
+            points_w,
+            damping_n_m_s_per_rad: params.hinge_damping_n_m_s_per_rad(),
+            description,
+        })
+    }
+
+    /// The modal frame.
+    pub fn frame(&self) -> &ModalFrame {
+        &self.frame
+    }
+
+    fn gondolas(&self) -> usize {
+        self.params.gondola_count
+    }
+
+    fn modal<'a>(&self, state: &'a [f64]) -> (&'a [f64], &'a [f64]) {
+        let n = 2 * self.gondolas();
+        let m = self.frame.modes();
+        (&state[n..n + m], &state[n + m..n + 2 * m])
+    }
+
+    fn suspension(&self, k: usize) -> &Suspension {
+        &self.rigid.suspensions()[k]
+    }
+
+    /// Positions and relative velocities (W axes) of every interface point.
+    fn tip_states(&self, q: &[f64], q_dot: &[f64]) -> (Vec<Vector3<f64>>, Vec<Vector3<f64>>) {
+        let np = self.points_w.len();
+        let positions = (0..np)
+            .map(|p| self.points_w[p] + self.frame.tip_w(p, q))
+            .collect();
+        let velocities = (0..np).map(|p| self.frame.tip_w(p, q_dot)).collect();
+        (positions, velocities)
+    }
+
+    /// The tips of gondola `k`.
+    fn tips(&self, k: usize, positions: &[Vector3<f64>], velocities: &[Vector3<f64>]) -> TipMotion {
+        let [a, b] = self.frame.interface().hangs_from(k);
+        TipMotion {
+            position_a: positions[a],
+            position_b: positions[b],
+            velocity_a: velocities[a],
+            velocity_b: velocities[b],
+        }
+    }
+
+    fn wheel_state(&self, drive: &Drive) -> WheelState {
+        WheelState::from_motion(&self.chain.wheel(drive).wheel, self.params.g_m_s2)
+    }
+
+    /// The 12 field parameters (model axes) of the wheel's motion.
+    fn field(&self, wheel: &WheelState) -> [f64; 12] {
+        let r = self.frame.wheel_to_model();
+        let mut p = [0.0; 12];
+        field_parameters(
+            &(r * (wheel.origin_acceleration - wheel.gravity)),
+            &(r * wheel.alpha),
+            &(r * wheel.omega),
+            &mut p,
+        );
+        p
+    }
+
+    /// The modal right-hand side without the gondolas: modal stiffness and damping, the
+    /// coupling of the elastic motion, the field loads.
+    fn frame_rhs(&self, wheel: &WheelState, q: &[f64], q_dot: &[f64]) -> Vec<f64> {
+        let m = q.len();
+        let field = self.field(wheel);
+        let mut rhs = vec![0.0; m];
+        let mu = self.frame.modal_mass_kg();
+        let zeta = self.frame.damping_ratio();
+        for (k, w) in self.frame.omega_rad_s().iter().enumerate() {
+            rhs[k] = -mu * (2.0 * zeta * w * q_dot[k] + w * w * q[k]);
+        }
+        let (mut vel, mut disp) = (vec![0.0; m * m], vec![0.0; m * m]);
+        let r = self.frame.wheel_to_model();
+        self.frame.coupling(
+            &(r * wheel.omega),
+            &(r * wheel.alpha),
+            &field[6..],
+            &mut vel,
+            &mut disp,
+        );
+        for i in 0..m {
+            let (v, d) = (&vel[i * m..(i + 1) * m], &disp[i * m..(i + 1) * m]);
+            rhs[i] -= dot(v, q_dot) + dot(d, q);
+        }
+        self.frame.add_field_loads(&field, &mut rhs);
+        rhs
+    }
+
+    /// Solves the frame's and the gondolas' accelerations together.
+    fn solve(&self, drive: &Drive, state: &[f64]) -> Solved {
+        let wheel = self.wheel_state(drive);
+        let (q, q_dot) = self.modal(state);
+        let m = q.len();
+        let np = self.points_w.len();
+        let mut rhs = self.frame_rhs(&wheel, q, q_dot);
+        let (positions, velocities) = self.tip_states(q, q_dot);
+        let mut loads = TipLoads::new(np);
+        let mut dynamics = Vec::with_capacity(self.gondolas());
+        for k in 0..self.gondolas() {
+            let d = HingeDynamics::new(
+                self.suspension(k),
+                &wheel,
+                &self.tips(k, &positions, &velocities),
+                state[2 * k],
+                state[2 * k + 1],
+                self.damping_n_m_s_per_rad,
+            );
+            loads.add(self.frame.interface().hangs_from(k), &d);
+            dynamics.push(d);
+        }
+        let q_ddot = if m > 0 {
+            loads.project(&self.frame, &mut rhs);
+            let mut mass = loads.modal_mass(&self.frame);
+            solve_dense(&mut mass, rhs, m)
+        } else {
+            Vec::new()
+        };
+        let tip_acceleration = (0..np).map(|p| self.frame.tip_w(p, &q_ddot)).collect();
+        Solved {
+            wheel,
+            dynamics,
+            tip_acceleration,
+            q_ddot,
+        }
+    }
+
+    fn gondola_tip_accelerations(&self, solved: &Solved, k: usize) -> [Vector3<f64>; 2] {
+        let [a, b] = self.frame.interface().hangs_from(k);
+        [solved.tip_acceleration[a], solved.tip_acceleration[b]]
+    }
+
+    /// The static equilibrium for the motion `drive` without its accelerations: modal
+    /// coordinates and every gondola's rest angle.
+    fn equilibrium(&self, drive: &Drive) -> Result<(Vec<f64>, Vec<f64>)> {
+        let still = Drive {
+            psi_ddot: 0.0,
+            phi_ddot: 0.0,
+            ..*drive
+        };
+        let wheel = self.wheel_state(&still);
+        let m = self.frame.modes();
+        let n = self.gondolas();
+        let rigid = self.rigid.initial_state(&still)?;
+        let mut theta: Vec<f64> = (0..n).map(|k| rigid[2 * k]).collect();
+        let mut q = vec![0.0; m];
+        let zero = vec![0.0; m];
+        let field = self.field(&wheel);
+        let r = self.frame.wheel_to_model();
+        let (mut vel, mut disp) = (vec![0.0; m * m], vec![0.0; m * m]);
+        self.frame.coupling(
+            &(r * wheel.omega),
+            &(r * wheel.alpha),
+            &field[6..],
+            &mut vel,
+            &mut disp,
+        );
+        for _ in 0..EQUILIBRIUM_ITERATIONS {
+            let mut rhs = vec![0.0; m];
+            self.frame.add_field_loads(&field, &mut rhs);
+            let (positions, velocities) = self.tip_states(&q, &zero);
+            let mut loads = TipLoads::new(self.points_w.len());
+            for (k, th) in theta.iter_mut().enumerate() {
+                let tips = self.tips(k, &positions, &velocities);
+                let susp = self.suspension(k);
+                let f =
+                    |th: f64| HingeDynamics::new(susp, &wheel, &tips, th, 0.0, 0.0).theta_ddot_0;
+                *th = solve_equilibrium(&f, *th).ok_or_else(|| {
+                    Error::analysis(format!(
+                        "no rest angle of gondola {k} on the sagged frame at the start of the ride"
+                    ))
+                })?;
+                let d = HingeDynamics::new(susp, &wheel, &tips, *th, 0.0, 0.0);
+                loads.add(self.frame.interface().hangs_from(k), &d);
+            }
+            if m > 0 {
+                loads.project(&self.frame, &mut rhs);
+            }
+            let mut stiffness = disp.clone();
+            let mu = self.frame.modal_mass_kg();
+            for (k, w) in self.frame.omega_rad_s().iter().enumerate() {
+                stiffness[k * m + k] += mu * w * w;
+            }
+            let next = if m > 0 {
+                solve_dense(&mut stiffness, rhs, m)
+            } else {
+                Vec::new()
+            };
+            let change = next
+                .iter()
+                .zip(&q)
+                .fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
+            q = next;
+            if change < 1e-13 {
+                return Ok((q, theta));
+            }
+        }
+        Err(Error::analysis(
+            "the static equilibrium of the frame and the gondolas at the start of the ride did \
+             not converge",
+        ))
+    }
+
+    fn hinge_loads_of(&self, solved: &Solved, state: &[f64], out: &mut [HingeLoads]) {
+        for (k, o) in out.iter_mut().enumerate().take(self.gondolas()) {
+            let _ = state;
+            let d = &solved.dynamics[k];
+            let [ua, ub] = self.gondola_tip_accelerations(solved, k);
+            let [fa, fb] = d.loads(&ua, &ub);
+            *o = HingeLoads {
+                force_a_n: fa,
+                force_b_n: fb,
+                torque_n_m: d.torque_on_frame,
+            };
+        }
+    }
+}
+
+impl FlexibleRide {
+    fn outputs_of(&self, solved: &Solved, state: &[f64], out: &mut [GondolaOutput]) {
+        for (k, o) in out.iter_mut().enumerate().take(self.gondolas()) {
+            let d = &solved.dynamics[k];
+            let [ua, ub] = self.gondola_tip_accelerations(solved, k);
+            let thdd = d.theta_ddot(&ua, &ub);
+            let a = d.point_acceleration(&self.suspension(k).passenger, thdd, &ua, &ub);
+            *o = GondolaOutput {
+                theta_rad: state[2 * k],
+                theta_dot_rad_s: state[2 * k + 1],
+                theta_ddot_rad_s2: thdd,
+                g_force: d.g_force(&a, &solved.wheel.gravity),
+            };
+        }
+    }
+
+    fn frame_of(&self, solved: &Solved, state: &[f64]) -> FrameSample {
+        let mut hinges = vec![HingeLoads::default(); self.gondolas()];
+        self.hinge_loads_of(solved, state, &mut hinges);
+        let loads = self.frame.interface().loads(&solved.wheel, &hinges);
+        let (q, _) = self.modal(state);
+        let (displacement_m, quasi_static_m) = self.frame.deflection(q, &loads.parameters());
+        FrameSample {
+            displacement_m,
+            quasi_static_m,
+        }
+    }
+}
+
+/// The gondolas' loads gathered at the interface points: forces and damper moments (W axes),
+/// and the load maps as blocks of the tips' `3 x 3` couplings (a gondola couples its tip A with
+/// the next point, its tip B).
+struct TipLoads {
+    forces: Vec<f64>,
+    moments: Vec<f64>,
+    diagonal: Vec<Matrix3<f64>>,
+    /// Block `(p, p + 1 mod n)`; block `(p + 1, p)` is its transpose (the maps are symmetric).
+    next: Vec<Matrix3<f64>>,
+}
+
+impl TipLoads {
+    fn new(points: usize) -> Self {
+        Self {
+            forces: vec![0.0; 3 * points],
+            moments: vec![0.0; 3 * points],
+            diagonal: vec![Matrix3::zeros(); points],
+            next: vec![Matrix3::zeros(); points],
+        }
+    }
+
+    /// Adds gondola loads `d` on tips `[a, b]` (b the point after a).
+    fn add(&mut self, [a, b]: [usize; 2], d: &HingeDynamics) {
+        let half = d.torque_on_frame * 0.5;
+        for (p, f) in [(a, &d.loads_0[0]), (b, &d.loads_0[1])] {
+            for c in 0..3 {
+                self.forces[3 * p + c] += f[c];
+                self.moments[3 * p + c] += half[c];
+            }
+        }
+        let h = &d.load_map;
+        self.diagonal[a] += h.fixed_view::<3, 3>(0, 0);
+        self.diagonal[b] += h.fixed_view::<3, 3>(3, 3);
+        self.next[a] += h.fixed_view::<3, 3>(0, 3);
+    }
+
+    /// `rhs += Psi^T f + Psi_rot^T t` over all tips.
+    fn project(&self, frame: &ModalFrame, rhs: &mut [f64]) {
+        let m = rhs.len();
+        let add = |shapes: &[f64], values: &[f64], rhs: &mut [f64]| {
+            for (r, &v) in values.iter().enumerate() {
+                if v != 0.0 {
+                    for (o, s) in rhs.iter_mut().zip(&shapes[r * m..(r + 1) * m]) {
+                        *o += v * s;
+                    }
+                }
+            }
+        };
+        add(frame.tip_shapes(), &self.forces, rhs);
+        if let Some(rot) = frame.tip_rotation_shapes() {
+            add(rot, &self.moments, rhs);
+        }
+    }
+
+    /// `m_f I - Psi^T H Psi`, row-major `m x m` (H symmetric: the upper triangle is formed).
+    fn modal_mass(&self, frame: &ModalFrame) -> Vec<f64> {
+        let psi = frame.tip_shapes();
+        let np = self.diagonal.len();
+        let m = psi.len() / (3 * np);
+        let row = |p: usize, c: usize| &psi[(3 * p + c) * m..(3 * p + c + 1) * m];
+        // X = H Psi, row by row.
+        let mut x = vec![0.0; 3 * np * m];
+        for p in 0..np {
+            let (prev, after) = ((p + np - 1) % np, (p + 1) % np);
+            for c in 0..3 {
+                let out = &mut x[(3 * p + c) * m..(3 * p + c + 1) * m];
+                for d in 0..3 {
+                    for (block, q) in [
+                        (self.diagonal[p][(c, d)], p),
+                        (self.next[p][(c, d)], after),
+                        (self.next[prev][(d, c)], prev),
+                    ] {
+                        if block != 0.0 {
+                            for (o, s) in out.iter_mut().zip(row(q, d)) {
+                                *o += block * s;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        let mut mass = vec![0.0; m * m];
+        for r in 0..3 * np {
+            let (s, h) = (&psi[r * m..(r + 1) * m], &x[r * m..(r + 1) * m]);
+            for i in 0..m {
+                let si = s[i];
+                if si != 0.0 {
+                    for j in i..m {
+                        mass[i * m + j] -= si * h[j];
+                    }
+                }
+            }
+        }
+        let mu = frame.modal_mass_kg();
+        for i in 0..m {
+            mass[i * m + i] += mu;
+            for j in 0..i {
+                mass[i * m + j] = mass[j * m + i];
+            }
+        }
+        mass
+    }
+}
+
+/// Solves `a x = b` (`a` row-major `m x m`, overwritten) by Gaussian elimination with partial
+/// pivoting.
+pub(crate) fn solve_dense(a: &mut [f64], mut b: Vec<f64>, m: usize) -> Vec<f64> {
+    for col in 0..m {
+        let pivot = (col..m)
+            .max_by(|&i, &j| a[i * m + col].abs().total_cmp(&a[j * m + col].abs()))
+            .unwrap_or(col);
+        if pivot != col {
+            for j in 0..m {
+                a.swap(col * m + j, pivot * m + j);
+            }
+            b.swap(col, pivot);
+        }
+        let p = a[col * m + col];
+        for i in col + 1..m {
+            let f = a[i * m + col] / p;
+            if f != 0.0 {
+                for j in col..m {
+                    a[i * m + j] -= f * a[col * m + j];
+                }
+                b[i] -= f * b[col];
+            }
+        }
+    }
+    for i in (0..m).rev() {
+        let mut s = b[i];
+        for j in i + 1..m {
+            s -= a[i * m + j] * b[j];
+        }
+        b[i] = s / a[i * m + i];
+    }
+    b
+}
+
+impl RideModel for FlexibleRide {
+    fn name(&self) -> String {
+        format!(
+            "flexible multibody model: rigid gondolas ({} kg, hinge inertia {:.2} kg m^2) on a \
+             spherical and a telescopic joint at the moving tips of the reduced frame {}",
+            self.rigid.body().mass_kg,
+            self.rigid.body().hinge_inertia_kg_m2(),
+            self.description
+        )
+    }
+
+    fn kind(&self) -> ModelKind {
+        ModelKind::Flexible
+    }
+
+    fn gondola_count(&self) -> usize {
+        self.gondolas()
+    }
+
+    fn state_len(&self) -> usize {
+        2 * self.gondolas() + 2 * self.frame.modes()
+    }
+
+    fn initial_state(&self, drive: &Drive) -> Result<Vec<f64>> {
+        let (q, theta) = self.equilibrium(drive)?;
+        let mut y = vec![0.0; self.state_len()];
+        for (k, th) in theta.iter().enumerate() {
+            y[2 * k] = *th;
+        }
+        let n = 2 * self.gondolas();
+        y[n..n + q.len()].copy_from_slice(&q);
+        Ok(y)
+    }
+
+    fn derivative(&self, drive: &Drive, state: &[f64], out: &mut [f64]) {
+        let solved = self.solve(drive, state);
+        for k in 0..self.gondolas() {
+            let [ua, ub] = self.gondola_tip_accelerations(&solved, k);
+            out[2 * k] = state[2 * k + 1];
+            out[2 * k + 1] = solved.dynamics[k].theta_ddot(&ua, &ub);
+        }
+        let n = 2 * self.gondolas();
+        let m = self.frame.modes();
+        out[n..n + m].copy_from_slice(&state[n + m..n + 2 * m]);
+        out[n + m..n + 2 * m].copy_from_slice(&solved.q_ddot);
+    }
+
+    fn outputs(&self, drive: &Drive, state: &[f64], out: &mut [GondolaOutput]) {
+        let solved = self.solve(drive, state);
+        self.outputs_of(&solved, state, out);
+    }
+
+    fn hinge_loads(&self, drive: &Drive, state: &[f64], out: &mut [HingeLoads]) {
+        let solved = self.solve(drive, state);
+        self.hinge_loads_of(&solved, state, out);
+    }
+
+    fn frame_output(&self, drive: &Drive, state: &[f64]) -> Option<FrameSample> {
+        let solved = self.solve(drive, state);
+        Some(self.frame_of(&solved, state))
+    }
+
+    fn sample(
+        &self,
+        drive: &Drive,
+        state: &[f64],
+        out: &mut [GondolaOutput],
+    ) -> Option<FrameSample> {
+        let solved = self.solve(drive, state);
+        self.outputs_of(&solved, state, out);
+        Some(self.frame_of(&solved, state))
+    }
+
+    fn fastest_rate_rad_s(&self, spin_rate_rad_s: f64) -> f64 {
+        let frame = self.frame.omega_rad_s().last().copied().unwrap_or(0.0);
+        frame.max(self.rigid.fastest_rate_rad_s(spin_rate_rad_s))
+    }
+}

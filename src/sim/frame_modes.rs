@@ -1,0 +1,354 @@
+//! The wheel frame as a floating-frame-of-reference body for the flexible ride: the modes of
+//! the supported reduced model up to a cutoff, with a static correction for the rest (the
+//! mode-acceleration method), and the inertia coupling of its elastic motion.
+//!
+//! **Reference motion.** The frame's floating frame is the wheel frame W, whose motion the ride
+//! prescribes (lift and spin through the rigid lifting arm and drive); the supports of the
+//! reduced model (the bearing and its springs) tie the frame to it. The elastic displacement
+//! relative to W is `x = G y` (`G` the supports' map) with `y` the supported coordinates.
+//!
+//! **Equations of motion** of `y`, with the invariants of [`crate::reduce::inertia`] projected
+//! by `G` (model axes):
+//!
+//! ```text
+//! M_s y'' + D_s y' + 2 Gamma(omega) y' + (K_s + C(S) + Gamma(alpha)) y = G^T (F p + f_tips)
+//! ```
+//!
+//! `Gamma(v) = sum_k v_k Gamma_k`, `Gamma_k = sum_cd eps_ckd J_cd` (skew-symmetric: the Coriolis
+//! coupling and the Euler term), `C(S) = sum_cd S_cd J_cd` (symmetric, negative semi-definite:
+//! centrifugal softening), `F p` the d'Alembert and gravity loads of the reference motion
+//! ([`super::frame_interface::FrameInterface::unit_loads`]: exact for the rigid-body fields,
+//! the full model's consistent loads for the centripetal one), `f_tips` the gondolas' joint
+//! forces and damper torques.
+//!
+//! **Modal truncation with static correction.** The modes `K_s phi = omega^2 M_s phi` of the
+//! supported frame up to `cutoff_hz` are kept as coordinates, `y = Psi q + y_r`, with
+//! `Psi = Phi sqrt(m_frame)` (so that `q` is a mass-weighted RMS displacement in metres and
+//! every modal mass is the frame's mass); their damping is modal, `2 zeta omega_k`. The rest
+//! of the response is its static part, `y_r = (K_s^-1 - Psi (m Omega^2)^-1 Psi^T) G^T (F p +
+//! f_tips)` for the loads of the instant: the quasi-static deflection stays exact whatever the
+//! cutoff, and the integrator only resolves the modes kept. The residual enters the outputs
+//! (the interface deflection); in the dynamics the tips move with the modal part only, and
+//! the inertia coupling acts on the modal part (its share of `C`, `Gamma` on the residual is of
+//! relative size `Omega^2 / omega_cutoff^2`).
+//!
+//! References: Shabana, *Dynamics of Multibody Systems*, 4th ed., ch. 5 (floating frame of
+//! reference, the inertia invariants); Craig & Kurdila, *Fundamentals of Structural Dynamics*,
+//! 2nd ed., sec. 14.5 (mode-acceleration method).
+
+use faer::Mat;
+use nalgebra::{Matrix3, Vector3};
+
+use super::frame_deflection::row_major;
+use super::frame_interface::FrameInterface;
+use super::supported_frame::SupportedFrame;
+use crate::eigen::dense_eigen_matrices;
+use crate::error::{Error, Result};
+use crate::reduce::ReducedModel;
+use crate::reduce::inertia::FIELD_ENTRIES;
+
+/// Largest cutoff accepted, Hz (modes above it are in the static correction anyway; an explicit
+/// integrator would need steps below a millisecond to resolve them).
+pub const MAX_CUTOFF_HZ: f64 = 500.0;
+
+/// Options of [`ModalFrame::new`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ModalOptions {
+    /// Supported modes up to this frequency are coordinates, Hz.
+    pub cutoff_hz: f64,
+    /// Modal damping ratio of every kept mode.
+    pub damping_ratio: f64,
+}
+
+/// The modal frame (see the module docs). Shapes are in model axes except where noted.
+#[derive(Debug, Clone)]
+pub struct ModalFrame {
+    interface: FrameInterface,
+    /// Kept modes' angular frequencies, rad/s.
+    omega_rad_s: Vec<f64>,
+    /// All supported modes' frequencies, Hz (for reports).
+    all_frequencies_hz: Vec<f64>,
+    damping_ratio: f64,
+    /// Modal mass (the frame's mass), kg.
+    modal_mass_kg: f64,
+    /// Tip translations per modal coordinate, W axes, row-major `3 n_points x m` (row
+    /// `3 p + c`: component c of point p).
+    tip_shapes_w: Vec<f64>,
+    /// Tip rotations per modal coordinate, W axes, if the model has rotation rows.
+    tip_rotation_shapes_w: Option<Vec<f64>>,
+    /// Tip translations per modal coordinate, model axes, row-major `3 n_points x m`.
+    tip_shapes_model: Vec<f64>,
+    /// `Psi^T G^T F` for the field parameters: `m x 12`, row-major.
+    field_loads: Vec<f64>,
+    /// `Gamma_k` projected, `m x m` row-major, k = x, y, z (model axes).
+    gyroscopic: [Vec<f64>; 3],
+    /// `C_e` projected for the six entries of `S`, `m x m` row-major.
+    softening: [Vec<f64>; 6],
+    /// Static influence `3 n_points x P`, row-major.
+    static_influence: Vec<f64>,
+    /// Residual (static correction) influence, `3 n_points x P`, row-major.
+    residual_influence: Vec<f64>,
+    parameters: usize,
+    supported_dofs: usize,
+}
+
+impl ModalFrame {
+    /// The modal frame of `frame` (from `reduced`, whose inertia invariants it projects).
+    pub fn new(
+        reduced: &ReducedModel,
+        frame: &SupportedFrame,
+        options: &ModalOptions,
+        context: &str,
+    ) -> Result<Self> {
+        let bad = |m: String| Error::parameter(context, m);
+        if !(options.cutoff_hz.is_finite() && (0.0..=MAX_CUTOFF_HZ).contains(&options.cutoff_hz)) {
+            return Err(Error::parameter(
+                "--frame-cutoff-hz",
+                format!(
+                    "must be in [0, {MAX_CUTOFF_HZ}] Hz, got {}",
+                    options.cutoff_hz
+                ),
+            ));
+        }
+        if !(options.damping_ratio.is_finite() && (0.0..1.0).contains(&options.damping_ratio)) {
+            return Err(Error::parameter(
+                "--frame-damping-ratio",
+                format!(
+                    "must be a fraction of critical damping in [0, 1), got {}",
+                    options.damping_ratio
+                ),
+            ));
+        }
+        let inertia = reduced.inertia.as_ref().ok_or_else(|| {
+            bad("has no `inertia` entry: re-run `enterprise-modal reduce`".into())
+        })?;
+        let s = &frame.supported;
+        let modes = dense_eigen_matrices(s.stiffness.as_ref(), s.mass.as_ref())?;
+        let all_frequencies_hz = modes.frequencies_hz();
+        if modes.eigenvalues.first().is_some_and(|&l| l <= 0.0) {
+            return Err(bad(
+                "the supported frame has a mode with zero or negative stiffness".into(),
+            ));
+        }
+        let keep = all_frequencies_hz
+            .iter()
+            .take_while(|&&f| f <= options.cutoff_hz)
+            .count();
+        let modal_mass_kg = reduced.rigid_body_properties().mass_kg;
+        let scale = modal_mass_kg.sqrt();
+        let ns = s.stiffness.nrows();
+        let psi = Mat::<f64>::from_fn(ns, keep, |i, k| modes.vectors[(i, k)] * scale);
+        let omega_rad_s: Vec<f64> = modes.eigenvalues[..keep].iter().map(|l| l.sqrt()).collect();
+
+        let interface = frame.interface.clone();
+        let np = interface.points().len();
+        let to_w = interface.wheel_to_model().transpose();
+        let tips_model = &frame.tip_map * &psi;
+        let in_w = |shapes: &Mat<f64>| -> Vec<f64> {
+            let mut out = Vec::with_capacity(3 * np * keep);
+            for p in 0..np {
+                for c in 0..3 {
+                    out.extend((0..keep).map(|k| {
+                        (0..3)
+                            .map(|d| to_w[(c, d)] * shapes[(3 * p + d, k)])
+                            .sum::<f64>()
+                    }));
+                }
+            }
+            out
+        };
+        let tip_shapes_w = in_w(&tips_model);
+        let tip_rotation_shapes_w = frame.tip_rotation_map.as_ref().map(|r| in_w(&(r * &psi)));
+
+        let modal_loads = psi.transpose() * &frame.loads;
+        let field = Mat::<f64>::from_fn(keep, super::frame_interface::LOAD_PARAMETERS, |i, j| {
+            modal_loads[(i, j)]
+        });
+        // Residual: static minus the kept modes' static response.
+        let static_influence = frame.static_influence();
+        let mut modal_static = modal_loads.clone();
+        for k in 0..keep {
+            let d = modal_mass_kg * omega_rad_s[k] * omega_rad_s[k];
+            for j in 0..modal_static.ncols() {
+                modal_static[(k, j)] /= d;
+            }
+        }
+        let residual = &static_influence - &tips_model * &modal_static;
+
+        // Invariants projected: Psi^T G^T J_cd G Psi.
+        let g = &s.map;
+        let gp = g * &psi;
+        let project = |c: usize, d: usize| -> Mat<f64> { gp.transpose() * inertia.j(c, d) * &gp };
+        let mut jp = [[(); 3]; 3].map(|r| r.map(|_| Mat::<f64>::zeros(keep, keep)));
+        for (c, row) in jp.iter_mut().enumerate() {
+            for (d, m) in row.iter_mut().enumerate() {
+                *m = project(c, d);
+            }
+        }
+        let gyroscopic: [Vec<f64>; 3] = std::array::from_fn(|k| {
+            // Gamma_k = sum_cd eps_ckd J_cd: (c, d) = (k+2, k+1) minus (k+1, k+2).
+            let (a, b) = ((k + 1) % 3, (k + 2) % 3);
+            row_major(&(&jp[b][a] - &jp[a][b]))
+        });
+        let softening: [Vec<f64>; 6] = std::array::from_fn(|e| {
+            let (i, j) = FIELD_ENTRIES[e];
+            if i == j {
+                row_major(&jp[i][i])
+            } else {
+                row_major(&(&jp[i][j] + &jp[j][i]))
+            }
+        });
+        Ok(Self {
+            interface,
+            omega_rad_s,
+            all_frequencies_hz,
+            damping_ratio: options.damping_ratio,
+            modal_mass_kg,
+            tip_shapes_w,
+            tip_rotation_shapes_w,
+            tip_shapes_model: row_major(&tips_model),
+            field_loads: row_major(&field),
+            gyroscopic,
+            softening,
+            parameters: static_influence.ncols(),
+            static_influence: row_major(&static_influence),
+            residual_influence: row_major(&residual),
+            supported_dofs: ns,
+        })
+    }
+
+    /// Number of modal coordinates.
+    pub fn modes(&self) -> usize {
+        self.omega_rad_s.len()
+    }
+
+    /// The interface with the ride.
+    pub fn interface(&self) -> &FrameInterface {
+        &self.interface
+    }
+
+    /// Kept modes' frequencies, Hz.
+    pub fn frequencies_hz(&self) -> Vec<f64> {
+        self.omega_rad_s
+            .iter()
+            .map(|w| w / std::f64::consts::TAU)
+            .collect()
+    }
+
+    /// Every supported mode's frequency, Hz.
+    pub fn all_frequencies_hz(&self) -> &[f64] {
+        &self.all_frequencies_hz
+    }
+
+    /// Kept modes' angular frequencies, rad/s.
+    pub fn omega_rad_s(&self) -> &[f64] {
+        &self.omega_rad_s
+    }
+
+    /// Modal damping ratio.
+    pub fn damping_ratio(&self) -> f64 {
+        self.damping_ratio
+    }
+
+    /// Modal mass of every coordinate, kg.
+    pub fn modal_mass_kg(&self) -> f64 {
+        self.modal_mass_kg
+    }
+
+    /// Supported DOFs of the reduced model.
+    pub fn supported_dofs(&self) -> usize {
+        self.supported_dofs
+    }
+
+    /// Length of the load parameter vector.
+    pub fn parameter_count(&self) -> usize {
+        self.parameters
+    }
+
+    /// Translation of point `p` (W axes) for modal coordinates `q`.
+    pub fn tip_w(&self, p: usize, q: &[f64]) -> Vector3<f64> {
+        let m = q.len();
+        let s = &self.tip_shapes_w[3 * p * m..3 * (p + 1) * m];
+        Vector3::new(dot(&s[..m], q), dot(&s[m..2 * m], q), dot(&s[2 * m..], q))
+    }
+
+    /// The tips' translation shapes, W axes, row-major `3 n_points x m`.
+    pub fn tip_shapes(&self) -> &[f64] {
+        &self.tip_shapes_w
+    }
+
+    /// The tips' rotation shapes, W axes, row-major `3 n_points x m`, if the model has them.
+    pub fn tip_rotation_shapes(&self) -> Option<&[f64]> {
+        self.tip_rotation_shapes_w.as_deref()
+    }
+
+    /// Modal loads of the field parameters `field` (12 values, model axes), added to `out`.
+    pub fn add_field_loads(&self, field: &[f64], out: &mut [f64]) {
+        let n = field.len();
+        for (k, o) in out.iter_mut().enumerate() {
+            *o += dot(&self.field_loads[k * n..(k + 1) * n], field);
+        }
+    }
+
+    /// The coupling matrices of the elastic motion for the frame's `omega`, `alpha` and the
+    /// centripetal entries `s_entries` (model axes): the velocity matrix `2 Gamma(omega)` and
+    /// the displacement matrix `C(S) + Gamma(alpha)`, both `m x m` row-major, written into
+    /// `velocity` and `displacement`.
+    pub fn coupling(
+        &self,
+        omega: &Vector3<f64>,
+        alpha: &Vector3<f64>,
+        s_entries: &[f64],
+        velocity: &mut [f64],
+        displacement: &mut [f64],
+    ) {
+        velocity.fill(0.0);
+        displacement.fill(0.0);
+        for k in 0..3 {
+            let (w, a) = (2.0 * omega[k], alpha[k]);
+            for (i, g) in self.gyroscopic[k].iter().enumerate() {
+                velocity[i] += w * g;
+                displacement[i] += a * g;
+            }
+        }
+        for (e, c) in self.softening.iter().enumerate() {
+            let s = s_entries[e];
+            if s != 0.0 {
+                for (d, v) in displacement.iter_mut().zip(c) {
+                    *d += s * v;
+                }
+            }
+        }
+    }
+
+    /// Interface deflection (model axes, m): modal part of `q` plus the static correction for
+    /// the load parameters `p`; and the quasi-static deflection for `p`.
+    pub fn deflection(&self, q: &[f64], p: &[f64]) -> (Vec<[f64; 3]>, Vec<[f64; 3]>) {
+        let np = self.interface.points().len();
+        let m = q.len();
+        let residual = super::frame_deflection::apply_row_major(&self.residual_influence, p);
+        let total = (0..np)
+            .map(|i| {
+                let mut u = residual[i];
+                for (c, uc) in u.iter_mut().enumerate() {
+                    let row = &self.tip_shapes_model[(3 * i + c) * m..(3 * i + c + 1) * m];
+                    *uc += dot(row, q);
+                }
+                u
+            })
+            .collect();
+        (
+            total,
+            super::frame_deflection::apply_row_major(&self.static_influence, p),
+        )
+    }
+
+    /// The wheel-to-model rotation.
+    pub fn wheel_to_model(&self) -> &Matrix3<f64> {
+        self.interface.wheel_to_model()
+    }
+}
+
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
