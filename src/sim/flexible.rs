@@ -27,7 +27,7 @@
 use nalgebra::{Matrix3, Vector3};
 
 use super::frame_interface::field_parameters;
-use super::frame_modes::{ModalFrame, dot};
+use super::frame_modes::ModalFrame;
 use super::gondola::GondolaBody;
 use super::hinge::{HingeDynamics, Suspension, TipMotion, WheelState};
 use super::kinematics::EnterpriseChain;
@@ -178,19 +178,15 @@ impl FlexibleRide {
         for (k, w) in self.frame.omega_rad_s().iter().enumerate() {
             rhs[k] = -mu * (2.0 * zeta * w * q_dot[k] + w * w * q[k]);
         }
-        let (mut vel, mut disp) = (vec![0.0; m * m], vec![0.0; m * m]);
         let r = self.frame.wheel_to_model();
-        self.frame.coupling(
+        self.frame.subtract_coupling(
             &(r * wheel.omega),
             &(r * wheel.alpha),
             &field[6..],
-            &mut vel,
-            &mut disp,
+            q,
+            q_dot,
+            &mut rhs,
         );
-        for i in 0..m {
-            let (v, d) = (&vel[i * m..(i + 1) * m], &disp[i * m..(i + 1) * m]);
-            rhs[i] -= dot(v, q_dot) + dot(d, q);
-        }
         self.frame.add_field_loads(&field, &mut rhs);
         rhs
     }
@@ -255,14 +251,9 @@ impl FlexibleRide {
         let zero = vec![0.0; m];
         let field = self.field(&wheel);
         let r = self.frame.wheel_to_model();
-        let (mut vel, mut disp) = (vec![0.0; m * m], vec![0.0; m * m]);
-        self.frame.coupling(
-            &(r * wheel.omega),
-            &(r * wheel.alpha),
-            &field[6..],
-            &mut vel,
-            &mut disp,
-        );
+        let disp = self
+            .frame
+            .coupling_stiffness(&(r * wheel.alpha), &field[6..]);
         for _ in 0..EQUILIBRIUM_ITERATIONS {
             let mut rhs = vec![0.0; m];
             self.frame.add_field_loads(&field, &mut rhs);
@@ -413,36 +404,33 @@ impl TipLoads {
         let np = self.diagonal.len();
         let m = psi.len() / (3 * np);
         let row = |p: usize, c: usize| &psi[(3 * p + c) * m..(3 * p + c + 1) * m];
-        // X = H Psi, row by row.
+        // X = H Psi, row by row (block row p: the diagonal block and the two neighbours).
         let mut x = vec![0.0; 3 * np * m];
         for p in 0..np {
             let (prev, after) = ((p + np - 1) % np, (p + 1) % np);
             for c in 0..3 {
                 let out = &mut x[(3 * p + c) * m..(3 * p + c + 1) * m];
                 for d in 0..3 {
-                    for (block, q) in [
-                        (self.diagonal[p][(c, d)], p),
-                        (self.next[p][(c, d)], after),
-                        (self.next[prev][(d, c)], prev),
-                    ] {
-                        if block != 0.0 {
-                            for (o, s) in out.iter_mut().zip(row(q, d)) {
-                                *o += block * s;
-                            }
-                        }
+                    let (w0, w1, w2) = (
+                        self.diagonal[p][(c, d)],
+                        self.next[p][(c, d)],
+                        self.next[prev][(d, c)],
+                    );
+                    let (r0, r1, r2) = (row(p, d), row(after, d), row(prev, d));
+                    for (i, o) in out.iter_mut().enumerate() {
+                        *o += w0 * r0[i] + w1 * r1[i] + w2 * r2[i];
                     }
                 }
             }
         }
+        // Psi^T X, upper triangle (row-wise rank-one updates over the 3 n_p tip rows).
         let mut mass = vec![0.0; m * m];
         for r in 0..3 * np {
             let (s, h) = (&psi[r * m..(r + 1) * m], &x[r * m..(r + 1) * m]);
             for i in 0..m {
                 let si = s[i];
-                if si != 0.0 {
-                    for j in i..m {
-                        mass[i * m + j] -= si * h[j];
-                    }
+                for (o, hj) in mass[i * m + i..(i + 1) * m].iter_mut().zip(&h[i..]) {
+                    *o -= si * hj;
                 }
             }
         }

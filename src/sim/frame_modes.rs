@@ -290,35 +290,50 @@ impl ModalFrame {
         }
     }
 
-    /// The coupling matrices of the elastic motion for the frame's `omega`, `alpha` and the
-    /// centripetal entries `s_entries` (model axes): the velocity matrix `2 Gamma(omega)` and
-    /// the displacement matrix `C(S) + Gamma(alpha)`, both `m x m` row-major, written into
-    /// `velocity` and `displacement`.
-    pub fn coupling(
+    /// The coupling forces of the elastic motion, `2 Gamma(omega) q' + (C(S) + Gamma(alpha)) q`,
+    /// for the frame's `omega`, `alpha` and the centripetal entries `s_entries` (model axes),
+    /// subtracted from `rhs`.
+    pub fn subtract_coupling(
         &self,
         omega: &Vector3<f64>,
         alpha: &Vector3<f64>,
         s_entries: &[f64],
-        velocity: &mut [f64],
-        displacement: &mut [f64],
+        q: &[f64],
+        q_dot: &[f64],
+        rhs: &mut [f64],
     ) {
-        velocity.fill(0.0);
-        displacement.fill(0.0);
+        let m = q.len();
+        let mut apply = |matrix: &[f64], weight: f64, x: &[f64]| {
+            if weight != 0.0 {
+                for (i, r) in rhs.iter_mut().enumerate() {
+                    *r -= weight * dot(&matrix[i * m..(i + 1) * m], x);
+                }
+            }
+        };
         for k in 0..3 {
-            let (w, a) = (2.0 * omega[k], alpha[k]);
-            for (i, g) in self.gyroscopic[k].iter().enumerate() {
-                velocity[i] += w * g;
-                displacement[i] += a * g;
+            apply(&self.gyroscopic[k], 2.0 * omega[k], q_dot);
+            apply(&self.gyroscopic[k], alpha[k], q);
+        }
+        for (e, c) in self.softening.iter().enumerate() {
+            apply(c, s_entries[e], q);
+        }
+    }
+
+    /// The coupling stiffness `C(S) + Gamma(alpha)` (row-major `m x m`) for the frame's
+    /// `alpha` and the centripetal entries `s_entries`.
+    pub fn coupling_stiffness(&self, alpha: &Vector3<f64>, s_entries: &[f64]) -> Vec<f64> {
+        let mut out = vec![0.0; self.omega_rad_s.len().pow(2)];
+        for k in 0..3 {
+            for (o, g) in out.iter_mut().zip(&self.gyroscopic[k]) {
+                *o += alpha[k] * g;
             }
         }
         for (e, c) in self.softening.iter().enumerate() {
-            let s = s_entries[e];
-            if s != 0.0 {
-                for (d, v) in displacement.iter_mut().zip(c) {
-                    *d += s * v;
-                }
+            for (o, v) in out.iter_mut().zip(c) {
+                *o += s_entries[e] * v;
             }
         }
+        out
     }
 
     /// Interface deflection (model axes, m): modal part of `q` plus the static correction for

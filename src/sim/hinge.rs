@@ -153,6 +153,7 @@ impl Suspension {
 }
 
 /// `vee(skew(A))`: the axial vector of the skew-symmetric part of `a`.
+#[cfg(test)]
 fn vee_skew(a: &Matrix3<f64>) -> Vector3<f64> {
     0.5 * Vector3::new(
         a[(2, 1)] - a[(1, 2)],
@@ -164,6 +165,12 @@ fn vee_skew(a: &Matrix3<f64>) -> Vector3<f64> {
 /// The smallest rotation `Q` from the unit vector `a` to the unit vector `b`, its angular
 /// velocity `w` (`Q' Q^T = [w]x`) for the rate `b'`, and the angular acceleration as
 /// `w' = w'_0 + W b''` (`w'_0` the part with `b'' = 0`).
+///
+/// With `k = a x b`, `c = a . b`: `Q = c I + [k]x + k k^T / (1 + c)`, and differentiating
+/// `Q Q^T = I` gives the closed form `w = W b'`, `W = [b]x - b k^T / (1 + c)` (the rotation
+/// turns `b` with `b x b'` and twists about `b` by `-(k . b') / (1 + c)`), whence
+/// `w' = W b'' - b' (k . b') / (1 + c) + b (k . b') (a . b') / (1 + c)^2` (a test checks both
+/// against finite differences of `Q`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SwingRotation {
     /// `Q`.
@@ -172,7 +179,7 @@ pub struct SwingRotation {
     pub angular_velocity: Vector3<f64>,
     /// Angular acceleration at `b'' = 0`, rad/s^2.
     pub angular_acceleration_0: Vector3<f64>,
-    /// `d w' / d b''`.
+    /// `d w' / d b''` (= `d w / d b'`).
     pub acceleration_map: Matrix3<f64>,
 }
 
@@ -180,37 +187,14 @@ impl SwingRotation {
     /// For `b` close to `a` (their angle far from 180 degrees).
     pub fn new(a: &Vector3<f64>, b: &Vector3<f64>, b_dot: &Vector3<f64>) -> Self {
         let k = a.cross(b);
-        let c = a.dot(b);
-        let f = 1.0 / (1.0 + c);
-        let kk = k * k.transpose();
-        let q = Matrix3::identity() * c + k.cross_matrix() + kk * f;
-        let kd = a.cross(b_dot);
-        let cd = a.dot(b_dot);
-        let kd_k = kd * k.transpose() + k * kd.transpose();
-        let qd = Matrix3::identity() * cd + kd.cross_matrix() + kd_k * f - kk * (f * f * cd);
-        let qt = q.transpose();
-        let w = vee_skew(&(qd * qt));
-        // Q'' = (terms without b'') + L(b''), L linear.
-        let q2_const = (kd * kd.transpose()) * (2.0 * f) - kd_k * (2.0 * f * f * cd)
-            + kk * (2.0 * f * f * f * cd * cd);
-        let linear = |x: &Vector3<f64>| {
-            let kx = a.cross(x);
-            let cx = a.dot(x);
-            Matrix3::identity() * cx
-                + kx.cross_matrix()
-                + (kx * k.transpose() + k * kx.transpose()) * f
-                - kk * (f * f * cx)
-        };
-        let wd0 = vee_skew(&(q2_const * qt));
-        let map = Matrix3::from_columns(&[
-            vee_skew(&(linear(&Vector3::x()) * qt)),
-            vee_skew(&(linear(&Vector3::y()) * qt)),
-            vee_skew(&(linear(&Vector3::z()) * qt)),
-        ]);
+        let f = 1.0 / (1.0 + a.dot(b));
+        let rotation = Matrix3::identity() * a.dot(b) + k.cross_matrix() + k * k.transpose() * f;
+        let map = b.cross_matrix() - b * k.transpose() * f;
+        let k_bd = k.dot(b_dot);
         Self {
-            rotation: q,
-            angular_velocity: w,
-            angular_acceleration_0: wd0,
+            rotation,
+            angular_velocity: map * b_dot,
+            angular_acceleration_0: b * (k_bd * a.dot(b_dot) * f * f) - b_dot * (k_bd * f),
             acceleration_map: map,
         }
     }
@@ -270,13 +254,17 @@ impl HingeDynamics {
         let swing = SwingRotation::new(&a0, &b, &b_dot);
         let w_q = swing.angular_velocity;
         let wd_q = swing.angular_acceleration_0 + swing.acceleration_map * b_ddot_q;
-        let projector = Matrix3::identity() - b * b.transpose();
-        let tilt = swing.acceleration_map * projector / l;
+        // tilt = W (I - b b^T) / l with W = [b]x - b k^T / (1 + a.b): [b]x b = 0, so
+        // tilt = ([b]x - b (P k)^T / (1 + a.b)) / l, P k = k - b (b.k).
+        let k = a0.cross(&b);
+        let pk = k - b * b.dot(&k);
+        let tilt = (b.cross_matrix() - b * pk.transpose() / (1.0 + a0.dot(&b))) / l;
 
-        let rotation = swing.rotation * suspension.frame * Suspension::swing(theta);
+        let (st, ct) = theta.sin_cos();
+        let rotation = Axis::Y.rotate_columns(&(swing.rotation * suspension.frame), -st, ct);
         let s = -b;
         let r = rotation * suspension.centre_of_mass;
-        let j = rotation * suspension.inertia * rotation.transpose();
+        let j = rotation * (suspension.inertia * rotation.transpose());
         let omega = wheel.omega + w_q + s * theta_dot;
         let alpha_0 = wheel.alpha
             + wd_q
@@ -285,7 +273,12 @@ impl HingeDynamics {
         let a_a0 = wheel.point_acceleration(&tips.position_a, &tips.velocity_a);
         let a_c0 = a_a0 + alpha_0.cross(&r) + omega.cross(&omega.cross(&r));
         let rx = r.cross_matrix();
-        let j_a = j - rx * rx * m;
+        // [r]x^2 = r r^T - |r|^2 I.
+        let mut j_a = j - r * r.transpose() * m;
+        let r2m = r.norm_squared() * m;
+        for i in 0..3 {
+            j_a[(i, i)] += r2m;
+        }
         let moment_0 =
             r.cross(&((a_c0 - wheel.gravity) * m)) + j * alpha_0 + omega.cross(&(j * omega));
         let j_a_s = j_a * s;
@@ -298,14 +291,18 @@ impl HingeDynamics {
         // Loads at theta'' = theta''_0 and their derivatives (u_a = u_A'', u_d = u_B'' - u_A'').
         let f_tot_0 = (a_c0 - wheel.gravity) * m + s_x_r * (m * theta_ddot_0);
         let m_a_0 = moment_0 + j_a_s * theta_ddot_0;
-        let bx = b.cross_matrix();
+        // F_B = -[b]x M_A / l; [b]x [r]x = r b^T - (b . r) I.
+        let b_j_a_s = b.cross(&j_a_s);
+        let mut b_rx = r * b.transpose();
+        let br = b.dot(&r);
+        for i in 0..3 {
+            b_rx[(i, i)] -= br;
+        }
         let d_ftot_da = s_x_r * g_a.transpose() * m + Matrix3::identity() * m;
         let d_ftot_dd = s_x_r * g_d.transpose() * m - rx * tilt * m;
-        let d_m_da = j_a_s * g_a.transpose() + rx * m;
-        let d_m_dd = j_a_s * g_d.transpose() + j_a * tilt;
-        let fb_0 = -(bx * m_a_0) / l;
-        let d_fb_da = -(bx * d_m_da) / l;
-        let d_fb_dd = -(bx * d_m_dd) / l;
+        let fb_0 = -b.cross(&m_a_0) / l;
+        let d_fb_da = -(b_j_a_s * g_a.transpose() + b_rx * m) / l;
+        let d_fb_dd = -(b_j_a_s * g_d.transpose() + b.cross_matrix() * (j_a * tilt)) / l;
         // On the frame: f_A = F_B - F_tot, f_B = -F_B; d/du_A'' = d/du_a - d/du_d.
         let d_fa_da = d_fb_da - d_ftot_da;
         let d_fa_dd = d_fb_dd - d_ftot_dd;
@@ -316,7 +313,7 @@ impl HingeDynamics {
         load_map.fixed_view_mut::<3, 3>(0, 3).copy_from(&d_fa_dd);
         load_map
             .fixed_view_mut::<3, 3>(3, 0)
-            .copy_from(&(-(d_fb_da - d_fb_dd)));
+            .copy_from(&(d_fb_dd - d_fb_da));
         load_map.fixed_view_mut::<3, 3>(3, 3).copy_from(&(-d_fb_dd));
         Self {
             theta_ddot_0,
