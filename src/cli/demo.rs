@@ -77,18 +77,6 @@ pub fn run(args: &Args, ctx: Context) -> Result<()> {
             ],
         ),
         (
-            "simulate the ride (consistent sequence) with the frame deflection of the reduced model",
-            vec![
-                "simulate".into(),
-                "--sequence".into(),
-                "consistent".into(),
-                "--frame".into(),
-                out("reduced/reduced.json"),
-                "--out".into(),
-                out("ride"),
-            ],
-        ),
-        (
             "instantaneous equilibrium over the spin angle",
             vec![
                 "equilibrium".into(),
@@ -96,6 +84,22 @@ pub fn run(args: &Args, ctx: Context) -> Result<()> {
                 "0,30,60,76,90".into(),
                 "--out".into(),
                 out("equilibrium"),
+            ],
+        ),
+        (
+            "the flexible multibody ride (consistent sequence): rigid gondolas on the flexible \
+             frame of the reduced model just built, next to the analytical and rigid models",
+            vec![
+                "simulate".into(),
+                "--sequence".into(),
+                "consistent".into(),
+                "--frame".into(),
+                out("reduced/reduced.json"),
+                "--model".into(),
+                "flexible".into(),
+                "--compare".into(),
+                "--out".into(),
+                out("ride"),
             ],
         ),
     ];

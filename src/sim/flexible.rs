@@ -29,7 +29,7 @@ use nalgebra::{Matrix3, Vector3};
 use super::frame_interface::field_parameters;
 use super::frame_modes::ModalFrame;
 use super::gondola::GondolaBody;
-use super::hinge::{HingeDynamics, Suspension, TipMotion, WheelState};
+use super::hinge::{HingeDynamics, Suspension, TipMotion, WheelState, jacobi_energy};
 use super::kinematics::EnterpriseChain;
 use super::model::{FrameSample, GondolaOutput, HingeLoads, ModelKind, RideModel};
 use super::params::RideParameters;
@@ -298,6 +298,27 @@ impl FlexibleRide {
             "the static equilibrium of the frame and the gondolas at the start of the ride did \
              not converge",
         ))
+    }
+
+    /// The Jacobi integral relative to W of the gondolas and the frame, J, for a wheel turning
+    /// uniformly with gravity constant in W (arm still, constant spin): conserved when neither
+    /// the hinges nor the frame are damped. A verification quantity.
+    pub fn jacobi_energy(&self, drive: &Drive, state: &[f64]) -> f64 {
+        let wheel = self.wheel_state(drive);
+        let (q, q_dot) = self.modal(state);
+        let (positions, velocities) = self.tip_states(q, q_dot);
+        let gondolas: f64 = (0..self.gondolas())
+            .map(|k| {
+                jacobi_energy(
+                    self.suspension(k),
+                    &wheel,
+                    &self.tips(k, &positions, &velocities),
+                    state[2 * k],
+                    state[2 * k + 1],
+                )
+            })
+            .sum();
+        gondolas + self.frame.jacobi_energy(&self.field(&wheel), q, q_dot)
     }
 
     fn hinge_loads_of(&self, solved: &Solved, state: &[f64], out: &mut [HingeLoads]) {

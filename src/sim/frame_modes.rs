@@ -336,6 +336,30 @@ impl ModalFrame {
         out
     }
 
+    /// The frame's share of the Jacobi integral relative to W, J, for a wheel turning uniformly
+    /// with the field parameters `field` (12 values, model axes) constant: modal kinetic and
+    /// strain energy, the potential `q^T C(S) q / 2` of the centrifugal softening, minus the
+    /// work of the field loads. The gyroscopic terms do no work. Conserved, with the gondolas'
+    /// share ([`super::hinge::jacobi_energy`]), when nothing is damped (a verification quantity).
+    pub fn jacobi_energy(&self, field: &[f64], q: &[f64], q_dot: &[f64]) -> f64 {
+        let m = q.len();
+        let mu = self.modal_mass_kg;
+        let modal: f64 = (0..m)
+            .map(|k| 0.5 * mu * (q_dot[k] * q_dot[k] + (self.omega_rad_s[k] * q[k]).powi(2)))
+            .sum();
+        let mut softening = 0.0;
+        for (e, c) in self.softening.iter().enumerate() {
+            softening += 0.5
+                * field[6 + e]
+                * (0..m)
+                    .map(|i| q[i] * dot(&c[i * m..(i + 1) * m], q))
+                    .sum::<f64>();
+        }
+        let mut loads = vec![0.0; m];
+        self.add_field_loads(field, &mut loads);
+        modal + softening - dot(&loads, q)
+    }
+
     /// Interface deflection (model axes, m): modal part of `q` plus the static correction for
     /// the load parameters `p`; and the quasi-static deflection for `p`.
     pub fn deflection(&self, q: &[f64], p: &[f64]) -> (Vec<[f64; 3]>, Vec<[f64; 3]>) {
