@@ -18,6 +18,9 @@ fn writes_modes_json_with_the_v1_schema_and_all_figures() {
     let written = write_identify_report(&res, Some(&test.layout()), &out).unwrap();
     for name in [
         "modes.json",
+        "modes.csv",
+        "modes.uff",
+        "estimates.svg",
         "spectra.csv",
         "time_signals.svg",
         "spectra.svg",
@@ -47,7 +50,15 @@ fn writes_modes_json_with_the_v1_schema_and_all_figures() {
         assert!(f > last, "modes sorted by frequency");
         last = f;
         assert!(m["damping_ratio"].as_f64().unwrap() > 0.0);
-        assert_eq!(m["method"], "fdd");
+        // The reported numbers are SSI's, with standard deviations, and say so.
+        assert_eq!(m["method"], "ssi_cov");
+        assert_eq!(m["estimator"]["frequency"], "ssi_cov");
+        assert_eq!(m["estimator"]["damping"], "ssi_cov");
+        assert_eq!(m["estimator"]["shape"], "phase_bandpass");
+        assert_eq!(m["frequency_hz"], m["ssi"]["frequency_hz"]);
+        assert!(m["frequency_std_hz"].as_f64().unwrap() > 0.0);
+        assert!(m["damping_std"].as_f64().unwrap() > 0.0);
+        assert!(m["fdd"]["frequency_hz"].as_f64().is_some());
         assert!(m["mpc"].as_f64().unwrap() <= 1.0);
         assert!(m["nodal_diameter"].as_u64().is_some());
         let shape = m["shape"].as_array().unwrap();
@@ -74,4 +85,19 @@ fn writes_modes_json_with_the_v1_schema_and_all_figures() {
     );
     let bp = std::fs::read_to_string(out.join("modes_bandpassed.svg")).unwrap();
     assert!(bp.contains("time (s)"));
+    // modes.csv: one row per mode, the same numbers.
+    let table = std::fs::read_to_string(out.join("modes.csv")).unwrap();
+    let rows: Vec<&str> = table.lines().collect();
+    assert_eq!(rows.len(), 1 + modes.len());
+    assert!(rows[0].starts_with("mode,frequency_hz,frequency_std_hz,damping_ratio,damping_std,"));
+    for (row, m) in rows[1..].iter().zip(modes) {
+        let cells: Vec<&str> = row.split(',').collect();
+        assert_eq!(cells.len(), rows[0].split(',').count());
+        let f: f64 = cells[1].parse().unwrap();
+        assert_eq!(f, m["frequency_hz"].as_f64().unwrap());
+        assert_eq!(cells[5], "ssi_cov");
+    }
+    // The singular values are named SV1.., never like the sensors s1..
+    let spectra = std::fs::read_to_string(out.join("spectra.svg")).unwrap();
+    assert!(spectra.contains("SV1 (singular value)"));
 }

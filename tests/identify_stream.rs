@@ -59,20 +59,21 @@ fn streaming_matches_in_memory_on_the_shipped_examples() {
         assert_eq!(nodal(&streamed), nodal(&memory), "{csv}");
         let (mut worst_fdd, mut worst_ssi) = (0.0f64, 0.0f64);
         for (s, m) in streamed.modes.iter().zip(&memory.modes) {
-            let df = (s.frequency_hz / m.frequency_hz - 1.0).abs();
+            let (sf, mf) = (s.fdd.as_ref().unwrap(), m.fdd.as_ref().unwrap());
+            let df = (sf.frequency_hz / mf.frequency_hz - 1.0).abs();
             assert!(
                 df < 5e-4,
                 "{csv}: FDD {} vs {}",
-                s.frequency_hz,
-                m.frequency_hz
+                sf.frequency_hz,
+                mf.frequency_hz
             );
             let (ss, ms) = (s.ssi.as_ref().unwrap(), m.ssi.as_ref().unwrap());
-            let ds = (ss.frequency_hz / ms.frequency_hz - 1.0).abs();
+            let ds = (ss.cluster.frequency_hz / ms.cluster.frequency_hz - 1.0).abs();
             assert!(
                 ds < 5e-4,
                 "{csv}: SSI {} vs {}",
-                ss.frequency_hz,
-                ms.frequency_hz
+                ss.cluster.frequency_hz,
+                ms.cluster.frequency_hz
             );
             worst_fdd = worst_fdd.max(df);
             worst_ssi = worst_ssi.max(ds);

@@ -4,7 +4,8 @@
 mod identify_common;
 
 use enterprise_modal::identify::{
-    Excitation, IdentifyOptions, IdentifyResult, ModeGuide, PhaseRelation, identify,
+    Estimator, Excitation, IdentifyOptions, IdentifyResult, ModeFlag, ModeGuide, PhaseRelation,
+    identify,
 };
 use identify_common::enterprise_like::{SynthTest, enterprise_modes, equal_saddle_modes};
 
@@ -35,12 +36,7 @@ fn check_modes(
     let (mut worst_f, mut worst_z, mut worst_close): (f64, f64, f64) = (0.0, 0.0, 0.0);
     for (m, t) in res.modes.iter().zip(truth) {
         let ef = (m.frequency_hz / t.frequency_hz - 1.0).abs();
-        assert!(
-            ef < fdd_tol,
-            "{} Hz vs {} Hz",
-            m.frequency_hz,
-            t.frequency_hz
-        );
+        assert!(ef < 0.005, "{} Hz vs {} Hz", m.frequency_hz, t.frequency_hz);
         worst_f = worst_f.max(ef);
         let z = m.damping_ratio.expect("a damping estimate");
         let ez = (z / t.damping_ratio - 1.0).abs();
@@ -79,26 +75,34 @@ fn check_modes(
             );
         }
         assert!(
-            m.phase.mpc > 0.95,
+            m.mpc > 0.95,
             "{} Hz: MPC {} {:?}",
             t.frequency_hz,
-            m.phase.mpc,
+            m.mpc,
             m.shape
         );
-        // SSI finds the same mode.
+        // SSI finds the same mode, and its estimate is the reported one.
         let ssi = m.ssi.as_ref().expect("an SSI match");
+        assert_eq!(m.frequency_estimator, Estimator::SsiCov);
+        assert_eq!(m.frequency_hz, ssi.cluster.frequency_hz);
         assert!(
-            (ssi.frequency_hz / t.frequency_hz - 1.0).abs() < 0.005,
+            (ssi.cluster.frequency_hz / t.frequency_hz - 1.0).abs() < 0.005,
             "{ssi:?}"
         );
+        let fdd = m.fdd.as_ref().expect("an FDD estimate");
         assert!(
-            ssi.frequency_difference_rel.abs() < fdd_tol + 0.005,
-            "{ssi:?}"
+            (fdd.frequency_hz / t.frequency_hz - 1.0).abs() < fdd_tol + 0.005,
+            "FDD {} Hz vs {} Hz",
+            fdd.frequency_hz,
+            t.frequency_hz
         );
         assert!(
-            (ssi.damping_ratio / t.damping_ratio - 1.0).abs() < 0.15,
+            (ssi.cluster.damping_ratio / t.damping_ratio - 1.0).abs() < 0.15,
             "{ssi:?}"
         );
+        // A standard deviation that is neither zero nor absurd.
+        let sd = m.frequency_std_hz.expect("a standard deviation");
+        assert!(sd > 0.0 && sd < 0.01 * t.frequency_hz, "{sd}");
     }
     (worst_f, worst_z, worst_close)
 }
@@ -204,17 +208,13 @@ fn the_gondola_swing_of_the_shipped_record_is_flagged_as_no_standing_mode() {
         "{:?}",
         res.modes.iter().map(|m| m.frequency_hz).collect::<Vec<_>>()
     );
-    assert!(
-        swing[0].flags.iter().any(|f| f == "complex_shape"),
-        "{:?}",
-        swing[0].flags
-    );
+    assert!(swing[0].has(ModeFlag::ComplexShape), "{:?}", swing[0].flags);
     assert_eq!(swing[0].nodal.as_ref().and_then(|n| n.nodal_diameter), None);
     let structural: Vec<_> = res.modes.iter().filter(|m| m.frequency_hz > 1.0).collect();
     assert_eq!(structural.len(), 4);
     for m in structural {
         assert!(
-            !m.flags.iter().any(|f| f == "complex_shape"),
+            !m.has(ModeFlag::ComplexShape),
             "{} Hz: {:?}",
             m.frequency_hz,
             m.flags
@@ -246,10 +246,10 @@ fn hard_record_modes_get_their_nodal_diameters_with_the_fdd_fallback_named() {
         let got = m.nodal.as_ref().and_then(|c| c.nodal_diameter);
         assert_eq!(got, Some(n), "{} Hz: {:?}", m.frequency_hz, m.nodal);
         // The fallback is used only where the band-passed shape is not real, and says so.
-        let fallback = m.flags.iter().any(|f| f == "nodal_from_fdd_shape");
+        let fallback = m.has(ModeFlag::NodalFromFddShape);
         assert_eq!(
             fallback,
-            m.phase.mpc < 0.9,
+            m.fdd.as_ref().is_some_and(|f| f.phase.mpc < 0.9),
             "{} Hz: {:?}",
             m.frequency_hz,
             m.flags

@@ -5,11 +5,11 @@
 use std::path::PathBuf;
 
 use enterprise_modal::identify::{
-    Excitation, IdentifyOptions, IdentifyResult, ModeGuide, PreprocessOptions, SsiOptions,
-    WelchSettings, identify, identify_file_streaming, should_stream,
+    Excitation, IdentifyOptions, IdentifyRequest, IdentifyResult, ModeGuide, PreprocessOptions,
+    SsiOptions, StreamMode, WelchSettings, run_identify,
 };
-use enterprise_modal::ingest::sensors::SensorLayout;
-use enterprise_modal::ingest::{IngestOptions, Unit, read_recording};
+use enterprise_modal::ingest::units::parse_channel_units;
+use enterprise_modal::ingest::{IngestOptions, Unit};
 use enterprise_modal::report::identify::write_identify_report;
 use enterprise_modal::signal::{Detrend, Window};
 use enterprise_modal::{Error, Result};
@@ -30,8 +30,9 @@ pub enum UnitsArg {
 /// Arguments of `identify` (boxed: the options are large next to other subcommands').
 #[derive(Debug, clap::Args)]
 #[command(
-    about = "Identify natural frequencies (Hz), damping ratios and mode shapes from an \
-             accelerometer CSV (FDD + enhanced FDD, SSI-cov, phase-based shapes)"
+    about = "Identify natural frequencies (Hz), damping ratios and mode shapes with their \
+             standard deviations from an accelerometer record, CSV or Universal File dataset 58 \
+             (SSI-cov primary, FDD + enhanced FDD beside it, phase-based shapes)"
 )]
 pub struct Args {
     #[command(flatten)]
@@ -42,6 +43,7 @@ pub struct Args {
 #[derive(Debug, clap::Args)]
 pub struct Options {
     /// The recording: CSV with a header row, an optional time column (s) and one column per
+    /// channel; or a Universal File (`.uff`, `.unv`) with one dataset 58 time response per
     /// channel.
     pub file: PathBuf,
 
@@ -65,6 +67,12 @@ pub struct Options {
     /// Unit of the acceleration channels, overriding the header.
     #[arg(long, value_enum, value_name = "g|m/s2")]
     pub units: Option<UnitsArg>,
+
+    /// Units of channels whose header gives none, `NAME=UNIT,...` (e.g.
+    /// `vib_l_vel=m/s,ref_x_acc=m/s2`); velocities are differentiated to acceleration so that
+    /// no shape mixes quantities. Also `unit = "..."` per sensor in the --sensors file.
+    #[arg(long, value_name = "NAME=UNIT,..")]
+    pub channel_units: Option<String>,
 
     /// Resample irregular time stamps onto a uniform grid instead of rejecting them.
     #[arg(long)]
@@ -95,7 +103,8 @@ pub struct Options {
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1000))]
     pub decimate: Option<u32>,
 
-    /// Welch segment length in s (default: the power of two nearest min(record/4, 16 s)).
+    /// Welch segment length in s (default: the power of two nearest
+    /// min(record / 4, max(16 s, 200 periods of the lowest mode of interest))).
     #[arg(long, value_name = "S", value_parser = positive_hz)]
     pub segment_s: Option<f64>,
 
@@ -237,27 +246,36 @@ impl Options {
     }
 }
 
+impl Options {
+    /// The library request these flags ask for.
+    pub fn request(&self) -> Result<IdentifyRequest> {
+        Ok(IdentifyRequest {
+            file: self.file.clone(),
+            sensors: self.sensors.clone(),
+            ingest: self.ingest_options(),
+            channel_units: self
+                .channel_units
+                .as_deref()
+                .map(parse_channel_units)
+                .transpose()?
+                .unwrap_or_default(),
+            stream: if self.stream {
+                StreamMode::Always
+            } else if self.no_stream {
+                StreamMode::Never
+            } else {
+                StreamMode::Auto
+            },
+            options: self.identify_options(),
+        })
+    }
+}
+
 /// Runs `identify`.
 pub fn run(args: &Args, ctx: Context) -> Result<()> {
     let args: &Options = &args.options;
-    let layout = args
-        .sensors
-        .as_deref()
-        .map(SensorLayout::read)
-        .transpose()?;
-    let ingest = args.ingest_options();
-    ingest.validate()?;
-    let result = if !args.no_stream && should_stream(&args.file, args.stream) {
-        identify_file_streaming(
-            &args.file,
-            &ingest,
-            layout.as_ref(),
-            &args.identify_options(),
-        )?
-    } else {
-        let recording = read_recording(&args.file, &ingest)?;
-        identify(&recording, layout.as_ref(), &args.identify_options())?
-    };
+    let outcome = run_identify(&args.request()?)?;
+    let result = &outcome.result;
     let out = args.out.clone().unwrap_or_else(|| {
         let stem = args
             .file
@@ -266,11 +284,11 @@ pub fn run(args: &Args, ctx: Context) -> Result<()> {
             .unwrap_or_else(|| "identify".to_string());
         PathBuf::from("reports").join(stem)
     });
-    let written = write_identify_report(&result, layout.as_ref(), &out)?;
+    let written = write_identify_report(result, outcome.layout.as_ref(), &out)?;
     for w in &result.warnings {
         eprintln!("warning: {w}");
     }
-    print_summary(&result, ctx);
+    print_summary(result, ctx);
     ctx.say(format!(
         "wrote {} files to {}: {}",
         written.len(),
@@ -282,9 +300,23 @@ pub fn run(args: &Args, ctx: Context) -> Result<()> {
             .join(", ")
     ));
     if result.modes.is_empty() {
+        let outliers = if result.input.outliers.is_empty() {
+            String::new()
+        } else {
+            format!(
+                "; the record has outliers ({}) that spread over every spectral line",
+                result
+                    .input
+                    .outliers
+                    .iter()
+                    .map(|o| format!("`{}` at {:.3} s = {:e}", o.channel, o.time_s, o.value))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        };
         return Err(Error::analysis(format!(
-            "no modes identified in {:.3}-{:.3} Hz; see {} (spectra.svg) and try --modes N, \
-             --freqs or --band",
+            "no modes identified in {:.3}-{:.3} Hz{outliers}; see {} (spectra.svg) and try \
+             --modes N, --freqs or --band",
             result.band_hz.0,
             result.band_hz.1,
             out.display()
@@ -341,10 +373,14 @@ fn print_summary(r: &IdentifyResult, ctx: Context) {
         ));
     }
     ctx.say(format!(
-        "{:>3} {:>10} {:>9} {:>10} {:>9} {:>5} {:>3}  shape: channel amplitude/phase (deg) vs {}",
-        "#", "f FDD Hz", "zeta FDD", "f SSI Hz", "zeta SSI", "MPC", "n", r.reference
+        "{:>3} {:>19} {:>17} {:>8} {:>9} {:>5} {:>3}  shape: channel amplitude/phase (deg) vs {}",
+        "#", "f Hz (+-1 std)", "zeta (+-1 std)", "from", "f FDD Hz", "MPC", "n", r.reference
     ));
-    let fmt_z = |z: Option<f64>| z.map_or("-".to_string(), |z| format!("{z:.4}"));
+    let pm = |v: Option<f64>, s: Option<f64>, d: usize| match (v, s) {
+        (Some(v), Some(s)) => format!("{v:.d$}+-{s:.d$}"),
+        (Some(v), None) => format!("{v:.d$}"),
+        _ => "-".to_string(),
+    };
     for (k, m) in r.modes.iter().enumerate() {
         let shape = m
             .shape
@@ -353,15 +389,15 @@ fn print_summary(r: &IdentifyResult, ctx: Context) {
             .collect::<Vec<_>>()
             .join("  ");
         ctx.say(format!(
-            "{:>3} {:>10.4} {:>9} {:>10} {:>9} {:>5.2} {:>3}  {}{}",
+            "{:>3} {:>19} {:>17} {:>8} {:>9} {:>5.2} {:>3}  {}{}",
             k + 1,
-            m.frequency_hz,
-            fmt_z(m.damping_ratio),
-            m.ssi
+            pm(Some(m.frequency_hz), m.frequency_std_hz, 4),
+            pm(m.damping_ratio, m.damping_std, 4),
+            m.frequency_estimator.name(),
+            m.fdd
                 .as_ref()
-                .map_or("-".to_string(), |s| format!("{:.4}", s.frequency_hz)),
-            fmt_z(m.ssi.as_ref().map(|s| s.damping_ratio)),
-            m.phase.mpc,
+                .map_or("-".to_string(), |f| format!("{:.4}", f.frequency_hz)),
+            m.mpc,
             m.nodal
                 .as_ref()
                 .and_then(|n| n.nodal_diameter)
@@ -370,7 +406,14 @@ fn print_summary(r: &IdentifyResult, ctx: Context) {
             if m.flags.is_empty() {
                 String::new()
             } else {
-                format!("  [{}]", m.flags.join(", "))
+                format!(
+                    "  [{}]",
+                    m.flags
+                        .iter()
+                        .map(|f| f.name())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )
             }
         ));
     }

@@ -8,7 +8,7 @@ use enterprise_modal::ingest::sensors::SensorLayout;
 use enterprise_modal::report::output::{ensure_dir, write_atomic};
 use enterprise_modal::synth::csv::recording_to_csv;
 use enterprise_modal::synth::sidecar::SidecarFiles;
-use enterprise_modal::synth::{GondolaSwing, ImpulseTest, Sidecar, spec};
+use enterprise_modal::synth::{AmbientExcitation, GondolaSwing, ImpulseTest, Sidecar, spec};
 use enterprise_modal::{Error, Result};
 
 use super::Context;
@@ -97,6 +97,11 @@ pub struct Overrides {
     /// [default: 0.03].
     #[arg(long, value_name = "M_S2", allow_negative_numbers = true)]
     pub swing_amplitude_m_s2: Option<f64>,
+
+    /// Ambient random loading besides the jumps: RMS of an independent white random vertical
+    /// force at each of the 20 boom tips, N (0: none) [default: none].
+    #[arg(long, value_name = "N", allow_negative_numbers = true)]
+    pub ambient_force_rms_n: Option<f64>,
 }
 
 /// The test the arguments describe: the configuration (or the Enterprise default) with the
@@ -155,6 +160,16 @@ fn resolve(args: &Args) -> Result<ImpulseTest> {
             ..test.gondola_swing().clone()
         };
         test = test.with_gondola_swing(swing)?;
+    }
+    if let Some(v) = o.ambient_force_rms_n {
+        let ambient = match test.ambient() {
+            Some(a) => AmbientExcitation {
+                force_rms_n: v,
+                ..a.clone()
+            },
+            None => AmbientExcitation::at_booms(v)?,
+        };
+        test = test.with_ambient((v > 0.0).then_some(ambient))?;
     }
     test.validate()?;
     Ok(test)

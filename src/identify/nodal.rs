@@ -285,6 +285,7 @@ mod tests {
                 boom_angle_deg: *a,
                 direction: dir,
                 polarity: 1,
+                unit: None,
             })
             .collect();
         (SensorLayout { sensors }, names)

@@ -93,6 +93,11 @@ pub struct PhaseShape {
     pub excerpt_start_s: f64,
     /// The excerpt, one vector per channel.
     pub excerpt: Vec<Vec<f64>>,
+    /// Kurtosis `E[x^4] / E[x^2]^2` of the band-passed channel that moves most in this mode,
+    /// over the analysed range: 3 for Gaussian (random) response, 1.5 for a sinusoid of
+    /// constant amplitude (Brincker, Andersen & Møller 2000, "An indicator for separation of
+    /// structural and harmonic modes in output-only modal testing", Proc. IMAC XVIII).
+    pub kurtosis: f64,
 }
 
 /// The band used around `frequency_hz` given the other modes' frequencies and, if known,
@@ -218,6 +223,10 @@ pub fn phase_shape(
         }
     }
     let v = hermitian_eigen(&cov, l).vector(0);
+    let strongest = (0..l)
+        .max_by(|&a, &b| v[a].norm_sqr().total_cmp(&v[b].norm_sqr()))
+        .unwrap_or(reference);
+    let kurtosis = kurtosis(&filtered[strongest][range.clone()]);
     let shape: Vec<Complex64> = if v[reference].norm() > 1e-12 {
         v.iter().map(|z| z / v[reference]).collect()
     } else {
@@ -237,7 +246,16 @@ pub fn phase_shape(
         shape,
         excerpt_start_s: start as f64 / sample_rate_hz,
         excerpt: filtered.iter().map(|c| c[start..end].to_vec()).collect(),
+        kurtosis,
     })
+}
+
+/// `E[x^4] / E[x^2]^2` of a zero-mean signal (NaN for a silent one).
+pub fn kurtosis(x: &[f64]) -> f64 {
+    let n = x.len().max(1) as f64;
+    let m2 = x.iter().map(|v| v * v).sum::<f64>() / n;
+    let m4 = x.iter().map(|v| (v * v) * (v * v)).sum::<f64>() / n;
+    if m2 > 0.0 { m4 / (m2 * m2) } else { f64::NAN }
 }
 
 #[cfg(test)]
@@ -293,6 +311,14 @@ mod tests {
             assert!(p.mpc > 0.99, "{}", p.mpc);
             assert_eq!(p.excerpt.len(), 3);
         }
+    }
+
+    #[test]
+    fn kurtosis_of_a_sinusoid_and_of_gaussian_noise() {
+        let sine: Vec<f64> = (0..10_000).map(|k| (0.0137 * k as f64).sin()).collect();
+        assert!((kurtosis(&sine) - 1.5).abs() < 0.01);
+        let noise = crate::signal::welch::tests::gaussian_noise(100_000, 1.0, 3);
+        assert!((kurtosis(&noise) - 3.0).abs() < 0.1);
     }
 
     #[test]

@@ -1,58 +1,72 @@
 //! Covariance-driven stochastic subspace identification (SSI-cov) with a stabilisation
-//! diagram and clustering of stable poles.
+//! diagram, clustering of stable poles and first-order uncertainty of every cluster.
 //!
 //! Peeters & De Roeck 1999, "Reference-based stochastic subspace identification for
 //! output-only modal analysis", Mech. Syst. Signal Process. 13(6), and Peeters 2000 (PhD,
 //! KU Leuven), ch. 3:
 //!
-//! 1. Output correlations `R_k` (lags `1..2i-1`) fill the block Toeplitz matrix
-//!    `T = [R_i R_{i-1} .. R_1; R_{i+1} .. R_2; ..; R_{2i-1} .. R_i]` (`l i x l i`), which
-//!    factors as observability times reversed controllability, `T = O C`.
-//! 2. `T = U S V^T`; for model order `n`, `O = U_n S_n^{1/2}`, `C` is its first block row and
-//!    `A = O_up^+ O_down` (shift invariance, least squares).
+//! 1. The block Hankel matrix of output lag products `H` ([`crate::signal::hankel`], `l i`
+//!    square, one common data window for every block) factors as observability times
+//!    controllability, `H = O C`.
+//! 2. `H = U S V^T`; for model order `n`, `O = U_n S_n^{1/2}` and `A = O_up^+ O_down` (shift
+//!    invariance, least squares). One QR of the highest order's `O_up` serves every order:
+//!    the leading `n` columns of a QR factorisation are the QR factorisation of the leading
+//!    `n` columns, so `A_n = R_n^{-1} (Q^T O_down)_n` (the "fast" SSI of Döhler & Mevel 2012).
 //! 3. Eigenvalues `mu` of `A` give continuous poles `lambda = fs ln(mu)`,
 //!    `f = |lambda| / 2 pi`, `zeta = -Re(lambda) / |lambda|`; shapes `phi = C psi`.
-//! 4. Orders `2, 4, .., n_max` are solved from one SVD. A pole is *stable* when the previous
-//!    order has a pole within 1 % in frequency, 5 % in damping and MAC > 0.98 (the defaults
-//!    of pyOMA2 and most commercial tools); only poles with `0 < zeta < 0.2` count.
-//! 5. Stable poles are clustered: sorted by frequency, a pole joins a cluster if it is within
-//!    1 % of the cluster's first pole in frequency and has MAC >= 0.9 with it. A cluster found
-//!    at a quarter of the orders or more (at least 3) is a physical mode; its frequency and
-//!    damping are the medians of its poles.
+//! 4. Orders `2, 4, .., n_max`. A pole is *stable* when the previous order has a pole within
+//!    1 % in frequency, `10 % zeta + 0.002` in damping (an absolute allowance, so that lightly
+//!    damped modes, whose damping estimate jitters by more than 5 % of a small number, are not
+//!    lost) and MAC >= 0.95, and `0 < zeta < 0.2`.
+//! 5. Clustering, order by order: each order's stable poles join the nearest cluster within
+//!    1 % that has no pole of that order yet (a cluster holds at most one pole per order, so
+//!    two modes that one order separates are never merged, even with identical shapes);
+//!    the others start new clusters. Two clusters within 1 % that never share an order are
+//!    one mode seen in two pieces and are joined. A cluster with poles at a quarter of the
+//!    orders or more (at least 3) is a mode; its frequency and damping are the medians of
+//!    its poles, its shape the shape of the pole nearest the median frequency.
+//! 6. Uncertainty ([`super::ssi_uncertainty`]): the spread of the cluster over the orders,
+//!    and the first-order propagation of the Hankel matrix's covariance (estimated from the
+//!    spread of the same lag products over blocks of the record) to the pole nearest the
+//!    median, as in Reynders, Pintelon & De Roeck 2008 (Mech. Syst. Signal Process. 22) and
+//!    Döhler & Mevel 2013 (same journal, 38), which pyOMA2 1.2 implements.
 
 use faer::Mat;
-use faer::linalg::solvers::SolveLstsq;
 use realfft::num_complex::Complex64;
 use serde::Serialize;
 
 use crate::error::{Error, Result};
-use crate::signal::CorrelationMatrix;
+use crate::signal::HankelEstimate;
 
 use super::fdd::normalise_phase;
-use super::mac::mac;
+use super::mac::{mac, mpc};
+use super::ssi_uncertainty::{PoleUncertainty, pole_uncertainty};
 
 /// Options of SSI-cov.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SsiOptions {
-    /// Block rows `i` (the Toeplitz matrix is `l i` square); `None` picks it from the lowest
+    /// Block rows `i` (the Hankel matrix is `l i` square); `None` picks it from the lowest
     /// frequency of interest.
     pub block_rows: Option<usize>,
     /// Highest model order; `None` picks it from the number of expected modes.
     pub max_order: Option<usize>,
     /// Stability: largest relative frequency change between orders.
     pub stable_frequency: f64,
-    /// Stability: largest relative damping change.
+    /// Stability: largest relative damping change between orders ...
     pub stable_damping: f64,
+    /// ... plus this absolute allowance (damping ratio).
+    pub stable_damping_abs: f64,
     /// Stability: least MAC between orders.
     pub stable_mac: f64,
     /// Poles with damping outside `(0, max_damping)` are not physical.
     pub max_damping: f64,
     /// Clustering: largest relative frequency distance to a cluster.
     pub cluster_frequency: f64,
-    /// Clustering: least MAC with a cluster.
-    pub cluster_mac: f64,
     /// A cluster is a mode if it holds at least this fraction of the orders.
     pub cluster_min_fraction: f64,
+    /// Blocks of the record for the covariance of the Hankel matrix (0: no covariance-based
+    /// uncertainty, only the spread over orders).
+    pub uncertainty_blocks: usize,
 }
 
 impl Default for SsiOptions {
@@ -61,12 +75,13 @@ impl Default for SsiOptions {
             block_rows: None,
             max_order: None,
             stable_frequency: 0.01,
-            stable_damping: 0.05,
-            stable_mac: 0.98,
+            stable_damping: 0.1,
+            stable_damping_abs: 0.002,
+            stable_mac: 0.95,
             max_damping: 0.2,
             cluster_frequency: 0.01,
-            cluster_mac: 0.9,
             cluster_min_fraction: 0.25,
+            uncertainty_blocks: 12,
         }
     }
 }
@@ -97,6 +112,9 @@ pub struct Pole {
     /// Mode shape at the outputs (largest component real positive, unit length).
     #[serde(skip)]
     pub shape: Vec<Complex64>,
+    /// Index of the eigenvalue at its order (for the uncertainty).
+    #[serde(skip)]
+    pub eigen_index: usize,
 }
 
 /// A cluster of stable poles: one mode as SSI sees it.
@@ -106,13 +124,30 @@ pub struct SsiMode {
     pub frequency_hz: f64,
     /// Median damping ratio.
     pub damping_ratio: f64,
-    /// Standard deviation of the cluster's frequencies in Hz.
+    /// Standard deviation of the frequency estimate in Hz: the first-order (covariance)
+    /// value and the spread over the orders combined, `sqrt(cov^2 + spread^2)`.
     pub frequency_std_hz: f64,
-    /// Standard deviation of the cluster's damping ratios.
+    /// Standard deviation of the damping ratio, combined the same way.
     pub damping_std: f64,
+    /// Standard deviation of the cluster's frequencies over the orders, Hz.
+    pub frequency_spread_hz: f64,
+    /// Standard deviation of the cluster's damping ratios over the orders.
+    pub damping_spread: f64,
+    /// First-order standard deviations of the pole nearest the median (`None` when the
+    /// record was too short for blocks or the propagation failed).
+    pub covariance: Option<PoleUncertainty>,
     /// Number of stable poles in the cluster.
     pub poles: usize,
-    /// Shape of the pole nearest the median frequency.
+    /// Number of model orders solved.
+    pub orders: usize,
+    /// Lowest model order in the cluster.
+    pub first_order: usize,
+    /// Order of the pole nearest the median (its shape and uncertainty are reported).
+    pub representative_order: usize,
+    /// Modal phase collinearity of the shape.
+    pub mpc: f64,
+    /// Shape of the pole nearest the median frequency (unit length, largest component real
+    /// positive), in the units of the channels (any normalisation undone).
     #[serde(skip)]
     pub shape: Vec<Complex64>,
 }
@@ -128,178 +163,377 @@ pub struct SsiResult {
     pub poles: Vec<Pole>,
     /// Modes (clusters), sorted by frequency.
     pub modes: Vec<SsiMode>,
-    /// Sample rate the correlations were computed at, Hz.
+    /// Sample rate the Hankel matrix was computed at, Hz.
     pub sample_rate_hz: f64,
+    /// Blocks of the record the covariance was estimated from (0: none).
+    pub uncertainty_blocks: usize,
 }
 
-/// Runs SSI-cov on correlations `r` (computed for lags up to at least `2 i - 1`) of signals
-/// sampled at `sample_rate_hz`, keeping poles in `band_hz`.
+/// The factorisation shared by every model order.
+pub(crate) struct Subspace {
+    pub(crate) u: Mat<f64>,
+    pub(crate) v: Mat<f64>,
+    pub(crate) s: Vec<f64>,
+    pub(crate) channels: usize,
+}
+
+impl Subspace {
+    pub(crate) fn size(&self) -> usize {
+        self.u.nrows()
+    }
+
+    /// `O = U_n S_n^{1/2}`.
+    pub(crate) fn observability(&self, n: usize) -> Mat<f64> {
+        let size = self.size();
+        Mat::from_fn(size, n, |r, c| self.u[(r, c)] * self.s[c].max(0.0).sqrt())
+    }
+}
+
+/// The state matrices of one order: `A` and `C` (the first block row of `O`).
+pub(crate) struct OrderModel {
+    pub(crate) a: Mat<f64>,
+    pub(crate) c: Mat<f64>,
+}
+
+/// Continuous pole of a discrete eigenvalue at `fs`: (frequency Hz, damping ratio).
+pub(crate) fn continuous(mu: Complex64, fs: f64) -> (Complex64, f64, f64) {
+    let lambda = mu.ln() * fs;
+    let wn = lambda.norm();
+    (lambda, wn / std::f64::consts::TAU, -lambda.re / wn)
+}
+
+/// Runs SSI-cov on a Hankel estimate of signals sampled at `sample_rate_hz`, keeping poles in
+/// `band_hz`. `channel_scales` are the factors the channels were divided by before the
+/// Hankel matrix was formed (shapes are multiplied back); empty for none.
 pub fn ssi_cov(
-    r: &CorrelationMatrix,
+    estimate: &HankelEstimate,
     sample_rate_hz: f64,
-    block_rows: usize,
     max_order: usize,
     band_hz: (f64, f64),
+    channel_scales: &[f64],
     options: &SsiOptions,
 ) -> Result<SsiResult> {
-    let l = r.channels;
-    let i = block_rows;
-    if i < 2 || r.max_lag < 2 * i - 1 {
+    let h = &estimate.hankel;
+    let (l, i) = (h.channels, h.block_rows);
+    if i < 2 {
         return Err(Error::parameter(
             "ssi block rows",
-            format!(
-                "need at least 2 block rows and correlations to lag 2i-1 = {}, have {}",
-                2 * i - 1,
-                r.max_lag
-            ),
+            format!("need at least 2 block rows, have {i}"),
         ));
     }
     let size = l * i;
     let max_order = max_order.min(size - l).max(2);
-    // Toeplitz block (row rr, col cc) = R_{i + rr - cc}.
-    let toeplitz = Mat::<f64>::from_fn(size, size, |row, col| {
-        let (rr, a) = (row / l, row % l);
-        let (cc, b) = (col / l, col % l);
-        r.get(i + rr - cc, a, b)
-    });
-    let svd = toeplitz
+    let hm = Mat::<f64>::from_fn(size, size, |r, c| h.get(r, c));
+    let svd = hm
         .thin_svd()
-        .map_err(|e| Error::analysis(format!("SSI: SVD of the Toeplitz matrix failed: {e:?}")))?;
-    let u = svd.U();
-    let s = svd.S().column_vector();
+        .map_err(|e| Error::analysis(format!("SSI: SVD of the Hankel matrix failed: {e:?}")))?;
+    let subspace = Subspace {
+        u: svd.U().to_owned(),
+        v: svd.V().to_owned(),
+        s: svd.S().column_vector().iter().copied().collect(),
+        channels: l,
+    };
+    let models = order_models(&subspace, max_order);
     let mut orders = Vec::new();
     let mut poles: Vec<Pole> = Vec::new();
     let mut previous: Vec<Pole> = Vec::new();
-    for n in (2..=max_order).step_by(2) {
-        orders.push(n);
-        let obs = Mat::<f64>::from_fn(size, n, |row, c| u[(row, c)] * s[c].max(0.0).sqrt());
-        let up = obs.subrows(0, size - l).to_owned();
-        let down = obs.subrows(l, size - l).to_owned();
-        let a = up.qr().solve_lstsq(&down);
-        let eig = match a.eigen() {
-            Ok(e) => e,
-            Err(_) => continue,
-        };
-        let vals = eig.S().column_vector();
-        let vecs = eig.U();
-        let mut current = Vec::new();
-        for k in 0..n {
-            let mu = vals[k];
-            if mu.im <= 0.0 || mu.norm() == 0.0 {
-                continue;
-            }
-            let lambda = mu.ln() * sample_rate_hz;
-            let wn = lambda.norm();
-            let f = wn / (2.0 * std::f64::consts::PI);
-            let zeta = -lambda.re / wn;
-            if f < band_hz.0 || f > band_hz.1 {
-                continue;
-            }
-            let shape: Vec<Complex64> = (0..l)
-                .map(|row| (0..n).map(|c| vecs[(c, k)] * obs[(row, c)]).sum())
-                .collect();
-            let norm = shape.iter().map(|z| z.norm_sqr()).sum::<f64>().sqrt();
-            let shape: Vec<Complex64> = if norm > 0.0 {
-                normalise_phase(&shape.iter().map(|z| z / norm).collect::<Vec<_>>())
-            } else {
-                shape
-            };
-            let physical = zeta > 0.0 && zeta < options.max_damping;
-            let status = previous
-                .iter()
-                .min_by(|a, b| {
-                    (a.frequency_hz - f)
-                        .abs()
-                        .total_cmp(&(b.frequency_hz - f).abs())
-                })
-                .map_or(PoleStatus::Unstable, |p| {
-                    let df = (p.frequency_hz - f).abs() / f;
-                    let dz = (p.damping_ratio - zeta).abs() / zeta.abs().max(1e-12);
-                    let m = mac(&p.shape, &shape);
-                    if df < options.stable_frequency
-                        && dz < options.stable_damping
-                        && m > options.stable_mac
-                        && physical
-                    {
-                        PoleStatus::Stable
-                    } else if df < options.stable_frequency {
-                        PoleStatus::StableFrequency
-                    } else {
-                        PoleStatus::Unstable
-                    }
-                });
-            current.push(Pole {
-                order: n,
-                frequency_hz: f,
-                damping_ratio: zeta,
-                status,
-                shape,
-            });
-        }
+    for (n, model) in &models {
+        orders.push(*n);
+        let current = order_poles(*n, model, sample_rate_hz, band_hz, &previous, options);
         poles.extend(current.iter().cloned());
         previous = current;
     }
-    let modes = cluster(&poles, orders.len(), options);
+    let clusters = cluster(&poles, orders.len(), options);
+    let uncertainty_blocks = if options.uncertainty_blocks > 0 {
+        estimate.blocks.len()
+    } else {
+        0
+    };
+    let mut modes: Vec<SsiMode> = clusters
+        .into_iter()
+        .map(|members| {
+            let mut m = summarise(&poles, &members, orders.len());
+            if uncertainty_blocks >= 2 {
+                let rep = &poles[representative(&poles, &members, m.frequency_hz)];
+                m.covariance =
+                    models
+                        .iter()
+                        .find(|(n, _)| *n == rep.order)
+                        .and_then(|(n, model)| {
+                            pole_uncertainty(
+                                &subspace,
+                                *n,
+                                model,
+                                rep.eigen_index,
+                                estimate,
+                                sample_rate_hz,
+                            )
+                        });
+            }
+            if let Some(c) = &m.covariance {
+                m.frequency_std_hz = c.frequency_std_hz.hypot(m.frequency_spread_hz);
+                m.damping_std = c.damping_std.hypot(m.damping_spread);
+            }
+            m.shape = rescale(&m.shape, channel_scales);
+            m.mpc = mpc(&m.shape);
+            m
+        })
+        .collect();
+    modes.sort_by(|a, b| a.frequency_hz.total_cmp(&b.frequency_hz));
+    for p in &mut poles {
+        p.shape = rescale(&p.shape, channel_scales);
+    }
     Ok(SsiResult {
         block_rows: i,
         orders,
         poles,
         modes,
         sample_rate_hz,
+        uncertainty_blocks,
     })
 }
 
-fn cluster(poles: &[Pole], orders: usize, options: &SsiOptions) -> Vec<SsiMode> {
-    let mut stable: Vec<&Pole> = poles
-        .iter()
-        .filter(|p| p.status == PoleStatus::Stable)
-        .collect();
-    stable.sort_by(|a, b| a.frequency_hz.total_cmp(&b.frequency_hz));
-    let mut clusters: Vec<Vec<&Pole>> = Vec::new();
-    for p in stable {
-        let home = clusters.iter_mut().find(|c| {
-            let first = c[0];
-            (p.frequency_hz - first.frequency_hz).abs() / first.frequency_hz
-                <= options.cluster_frequency
-                && mac(&p.shape, &first.shape) >= options.cluster_mac
+/// Multiplies each component by its channel's scale and renormalises.
+fn rescale(shape: &[Complex64], scales: &[f64]) -> Vec<Complex64> {
+    if scales.len() != shape.len() {
+        return shape.to_vec();
+    }
+    let v: Vec<Complex64> = shape.iter().zip(scales).map(|(z, s)| z * s).collect();
+    let norm = v.iter().map(|z| z.norm_sqr()).sum::<f64>().sqrt();
+    if norm > 0.0 {
+        normalise_phase(&v.iter().map(|z| z / norm).collect::<Vec<_>>())
+    } else {
+        v
+    }
+}
+
+/// `A` and `C` for orders `2, 4, .., max_order` from one QR of the highest order's `O_up`.
+pub(crate) fn order_models(subspace: &Subspace, max_order: usize) -> Vec<(usize, OrderModel)> {
+    let (size, l) = (subspace.size(), subspace.channels);
+    let obs = subspace.observability(max_order);
+    let up = obs.subrows(0, size - l).to_owned();
+    let down = obs.subrows(l, size - l).to_owned();
+    let qr = up.qr();
+    let q = qr.compute_thin_Q();
+    let r = qr.thin_R().to_owned();
+    let qtd = q.transpose() * &down;
+    let mut out = Vec::new();
+    for n in (2..=max_order).step_by(2) {
+        // Solve R_n A = (Q^T O_down)_n by back substitution.
+        let mut a = Mat::<f64>::zeros(n, n);
+        for col in 0..n {
+            for row in (0..n).rev() {
+                let mut v = qtd[(row, col)];
+                for k in row + 1..n {
+                    v -= r[(row, k)] * a[(k, col)];
+                }
+                let d = r[(row, row)];
+                a[(row, col)] = if d != 0.0 { v / d } else { 0.0 };
+            }
+        }
+        let c = Mat::<f64>::from_fn(l, n, |row, col| obs[(row, col)]);
+        out.push((n, OrderModel { a, c }));
+    }
+    out
+}
+
+/// The poles of one order in the band, classified against the previous order's.
+fn order_poles(
+    n: usize,
+    model: &OrderModel,
+    fs: f64,
+    band_hz: (f64, f64),
+    previous: &[Pole],
+    options: &SsiOptions,
+) -> Vec<Pole> {
+    let Ok(eig) = model.a.eigen() else {
+        return Vec::new();
+    };
+    let vals = eig.S().column_vector();
+    let vecs = eig.U();
+    let l = model.c.nrows();
+    let mut current = Vec::new();
+    for k in 0..n {
+        let mu = vals[k];
+        if mu.im <= 0.0 || mu.norm() == 0.0 || !mu.re.is_finite() {
+            continue;
+        }
+        let (_, f, zeta) = continuous(mu, fs);
+        if !(f >= band_hz.0 && f <= band_hz.1) {
+            continue;
+        }
+        let shape: Vec<Complex64> = (0..l)
+            .map(|row| (0..n).map(|c| vecs[(c, k)] * model.c[(row, c)]).sum())
+            .collect();
+        let norm = shape.iter().map(|z| z.norm_sqr()).sum::<f64>().sqrt();
+        let shape = if norm > 0.0 {
+            normalise_phase(&shape.iter().map(|z| z / norm).collect::<Vec<_>>())
+        } else {
+            shape
+        };
+        let physical = zeta > 0.0 && zeta < options.max_damping;
+        let status = previous
+            .iter()
+            .min_by(|a, b| {
+                (a.frequency_hz - f)
+                    .abs()
+                    .total_cmp(&(b.frequency_hz - f).abs())
+            })
+            .map_or(PoleStatus::Unstable, |p| {
+                let df = (p.frequency_hz - f).abs() / f;
+                let dz = (p.damping_ratio - zeta).abs();
+                let m = mac(&p.shape, &shape);
+                if df < options.stable_frequency
+                    && dz < options.stable_damping * zeta.abs() + options.stable_damping_abs
+                    && m > options.stable_mac
+                    && physical
+                {
+                    PoleStatus::Stable
+                } else if df < options.stable_frequency {
+                    PoleStatus::StableFrequency
+                } else {
+                    PoleStatus::Unstable
+                }
+            });
+        current.push(Pole {
+            order: n,
+            frequency_hz: f,
+            damping_ratio: zeta,
+            status,
+            shape,
+            eigen_index: k,
         });
-        match home {
-            Some(c) => c.push(p),
-            None => clusters.push(vec![p]),
+    }
+    current
+}
+
+/// Clusters of stable poles (indices into `poles`), at most one pole per order each; see
+/// step 5 of the module docs.
+fn cluster(poles: &[Pole], orders: usize, options: &SsiOptions) -> Vec<Vec<usize>> {
+    let tol = options.cluster_frequency;
+    let mut clusters: Vec<Vec<usize>> = Vec::new();
+    let mut centre: Vec<f64> = Vec::new();
+    let mut by_order: Vec<usize> = (0..poles.len())
+        .filter(|&p| poles[p].status == PoleStatus::Stable)
+        .collect();
+    by_order.sort_by_key(|&p| poles[p].order);
+    let mut start = 0;
+    while start < by_order.len() {
+        let order = poles[by_order[start]].order;
+        let end = by_order[start..]
+            .iter()
+            .position(|&p| poles[p].order != order)
+            .map_or(by_order.len(), |e| start + e);
+        let these = &by_order[start..end];
+        // Closest (pole, cluster) pairs first.
+        let mut pairs: Vec<(f64, usize, usize)> = Vec::new();
+        for (pi, &p) in these.iter().enumerate() {
+            for (ci, c) in centre.iter().enumerate() {
+                let d = (poles[p].frequency_hz - c).abs() / c;
+                if d <= tol {
+                    pairs.push((d, pi, ci));
+                }
+            }
+        }
+        pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut pole_done = vec![false; these.len()];
+        let mut cluster_done = vec![false; clusters.len()];
+        for (_, pi, ci) in pairs {
+            if pole_done[pi] || cluster_done[ci] {
+                continue;
+            }
+            pole_done[pi] = true;
+            cluster_done[ci] = true;
+            clusters[ci].push(these[pi]);
+            centre[ci] = median(
+                &clusters[ci]
+                    .iter()
+                    .map(|&q| poles[q].frequency_hz)
+                    .collect::<Vec<_>>(),
+            );
+        }
+        for (pi, &p) in these.iter().enumerate() {
+            if !pole_done[pi] {
+                clusters.push(vec![p]);
+                centre.push(poles[p].frequency_hz);
+            }
+        }
+        start = end;
+    }
+    // Join pieces of one mode: within the tolerance and never at the same order.
+    let mut joined = true;
+    while joined {
+        joined = false;
+        'outer: for a in 0..clusters.len() {
+            for b in a + 1..clusters.len() {
+                let (ca, cb) = (centre[a], centre[b]);
+                if (ca - cb).abs() / ca.min(cb) > tol {
+                    continue;
+                }
+                let overlap = clusters[a].iter().any(|&p| {
+                    clusters[b]
+                        .iter()
+                        .any(|&q| poles[p].order == poles[q].order)
+                });
+                if !overlap {
+                    let moved = clusters.remove(b);
+                    centre.remove(b);
+                    clusters[a].extend(moved);
+                    centre[a] = median(
+                        &clusters[a]
+                            .iter()
+                            .map(|&q| poles[q].frequency_hz)
+                            .collect::<Vec<_>>(),
+                    );
+                    joined = true;
+                    break 'outer;
+                }
+            }
         }
     }
     let min_poles = ((options.cluster_min_fraction * orders as f64).ceil() as usize).max(3);
-    let mut modes: Vec<SsiMode> = clusters
-        .into_iter()
-        .filter(|c| c.len() >= min_poles)
-        .map(|c| {
-            let f: Vec<f64> = c.iter().map(|p| p.frequency_hz).collect();
-            let z: Vec<f64> = c.iter().map(|p| p.damping_ratio).collect();
-            let fm = median(&f);
-            let rep = c
-                .iter()
-                .min_by(|a, b| {
-                    (a.frequency_hz - fm)
-                        .abs()
-                        .total_cmp(&(b.frequency_hz - fm).abs())
-                })
-                .map(|p| p.shape.clone())
-                .unwrap_or_default();
-            SsiMode {
-                frequency_hz: fm,
-                damping_ratio: median(&z),
-                frequency_std_hz: std_dev(&f),
-                damping_std: std_dev(&z),
-                poles: c.len(),
-                shape: rep,
-            }
-        })
-        .collect();
-    modes.sort_by(|a, b| a.frequency_hz.total_cmp(&b.frequency_hz));
-    modes
+    clusters.retain(|c| c.len() >= min_poles);
+    clusters
 }
 
-fn median(v: &[f64]) -> f64 {
+/// Index (into `poles`) of the member nearest `frequency_hz`.
+fn representative(poles: &[Pole], members: &[usize], frequency_hz: f64) -> usize {
+    members
+        .iter()
+        .copied()
+        .min_by(|&a, &b| {
+            (poles[a].frequency_hz - frequency_hz)
+                .abs()
+                .total_cmp(&(poles[b].frequency_hz - frequency_hz).abs())
+        })
+        .unwrap_or(members[0])
+}
+
+/// Medians, spreads and the representative shape of a cluster.
+fn summarise(poles: &[Pole], members: &[usize], orders: usize) -> SsiMode {
+    let f: Vec<f64> = members.iter().map(|&p| poles[p].frequency_hz).collect();
+    let z: Vec<f64> = members.iter().map(|&p| poles[p].damping_ratio).collect();
+    let fm = median(&f);
+    let rep = &poles[representative(poles, members, fm)];
+    let (fs, zs) = (std_dev(&f), std_dev(&z));
+    SsiMode {
+        frequency_hz: fm,
+        damping_ratio: median(&z),
+        frequency_std_hz: fs,
+        damping_std: zs,
+        frequency_spread_hz: fs,
+        damping_spread: zs,
+        covariance: None,
+        poles: members.len(),
+        orders,
+        first_order: members.iter().map(|&p| poles[p].order).min().unwrap_or(0),
+        representative_order: rep.order,
+        mpc: mpc(&rep.shape),
+        shape: rep.shape.clone(),
+    }
+}
+
+pub(crate) fn median(v: &[f64]) -> f64 {
     let mut s = v.to_vec();
     s.sort_by(f64::total_cmp);
     let n = s.len();
@@ -314,25 +548,29 @@ fn median(v: &[f64]) -> f64 {
 
 fn std_dev(v: &[f64]) -> f64 {
     let n = v.len() as f64;
+    if v.len() < 2 {
+        return 0.0;
+    }
     let m = v.iter().sum::<f64>() / n;
-    (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / n).sqrt()
+    (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt()
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::signal::{CorrelationEstimator, correlation_functions};
+    use crate::signal::block_hankel;
     use std::f64::consts::PI;
 
-    /// Free decays: the correlation functions of a free decay have the same poles.
-    #[test]
-    fn finds_two_modes_of_a_noisy_free_decay() {
-        let fs = 32.0;
-        let modes: [(f64, f64, [f64; 3]); 2] =
-            [(1.6, 0.02, [1.0, 0.5, -0.3]), (4.0, 0.01, [0.4, -1.0, 0.8])];
-        let n = (60.0 * fs) as usize;
-        let noise = crate::signal::welch::tests::gaussian_noise(3 * n, 0.01, 9);
-        let chans: Vec<Vec<f64>> = (0..3)
+    fn decay(
+        fs: f64,
+        seconds: f64,
+        modes: &[(f64, f64, [f64; 3])],
+        noise: f64,
+        seed: u64,
+    ) -> Vec<Vec<f64>> {
+        let n = (seconds * fs) as usize;
+        let e = crate::signal::welch::tests::gaussian_noise(3 * n, noise, seed);
+        (0..3)
             .map(|c| {
                 (0..n)
                     .map(|k| {
@@ -344,23 +582,55 @@ mod tests {
                                 s[c] * (-z * w * t).exp() * (w * (1.0 - z * z).sqrt() * t).sin()
                             })
                             .sum::<f64>()
-                            + noise[c * n + k]
+                            + e[c * n + k]
                     })
                     .collect()
             })
-            .collect();
+            .collect()
+    }
+
+    /// Free decays: the windowed Hankel matrix of a free decay has the decay's poles.
+    #[test]
+    fn finds_two_modes_of_a_noisy_free_decay() {
+        let fs = 32.0;
+        let modes: [(f64, f64, [f64; 3]); 2] =
+            [(1.6, 0.02, [1.0, 0.5, -0.3]), (4.0, 0.01, [0.4, -1.0, 0.8])];
+        let chans = decay(fs, 60.0, &modes, 0.01, 9);
         let refs: Vec<&[f64]> = chans.iter().map(|c| c.as_slice()).collect();
-        // A free decay: the biased estimator keeps the poles exact.
-        let r = correlation_functions(&refs, 2 * 20, CorrelationEstimator::Biased).unwrap();
-        let res = ssi_cov(&r, fs, 20, 30, (0.5, 12.0), &SsiOptions::default()).unwrap();
+        let est = block_hankel(&refs, 20, 8).unwrap();
+        let res = ssi_cov(&est, fs, 30, (0.5, 12.0), &[], &SsiOptions::default()).unwrap();
         assert_eq!(res.modes.len(), 2, "{:?}", res.modes);
         for (m, (f, z, s)) in res.modes.iter().zip(&modes) {
             assert!((m.frequency_hz / f - 1.0).abs() < 0.002, "{m:?}");
             assert!((m.damping_ratio / z - 1.0).abs() < 0.05, "{m:?}");
             let want: Vec<Complex64> = s.iter().map(|v| Complex64::new(*v, 0.0)).collect();
             assert!(mac(&m.shape, &want) > 0.99);
+            assert!(m.mpc > 0.99);
+            assert!(m.frequency_std_hz > 0.0 && m.covariance.is_some());
         }
         assert!(res.poles.iter().any(|p| p.status == PoleStatus::Stable));
-        assert!(ssi_cov(&r, fs, 30, 30, (0.5, 12.0), &SsiOptions::default()).is_err());
+    }
+
+    /// Two modes 1.5 % apart with the same shape: one cluster per mode, never merged.
+    #[test]
+    fn two_close_modes_with_one_shape_stay_two_clusters() {
+        let fs = 32.0;
+        let s = [1.0, -1.0, 1.0];
+        let modes: [(f64, f64, [f64; 3]); 2] = [(4.0, 0.005, s), (4.06, 0.006, s)];
+        let chans = decay(fs, 90.0, &modes, 0.002, 5);
+        let refs: Vec<&[f64]> = chans.iter().map(|c| c.as_slice()).collect();
+        let est = block_hankel(&refs, 30, 8).unwrap();
+        let res = ssi_cov(&est, fs, 30, (0.5, 12.0), &[], &SsiOptions::default()).unwrap();
+        let near: Vec<&SsiMode> = res
+            .modes
+            .iter()
+            .filter(|m| (m.frequency_hz - 4.03).abs() < 0.2)
+            .collect();
+        assert_eq!(near.len(), 2, "{:?}", res.modes);
+        assert!((near[0].frequency_hz / 4.0 - 1.0).abs() < 0.002, "{near:?}");
+        assert!(
+            (near[1].frequency_hz / 4.06 - 1.0).abs() < 0.002,
+            "{near:?}"
+        );
     }
 }

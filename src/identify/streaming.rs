@@ -10,8 +10,8 @@
 //!   the peaks exactly as in memory, and the profile says whether the record is a free decay
 //!   and where its strongest event is.
 //! * Pass 2 streams the file again through the same preprocessing, then through the SSI
-//!   decimator, into a [`LagCorrelationAccumulator`] (the last `2 i - 1` rows only, `i` the
-//!   block rows) and into the *shape buffer*: a copy of the analysed signals for the
+//!   decimator, into a [`HankelAccumulator`] (lag products by block, the first `3 i` and the
+//!   last `2 i - 1` rows only, `i` the block rows) and into the *shape buffer*: a copy of the analysed signals for the
 //!   phase-based shapes, eFDD of a free decay and the time plots. The buffer holds at most
 //!   [`BUFFER_SAMPLES`] channel-samples. If the whole analysed record fits, it is kept at
 //!   the analysed rate (then shapes and damping are computed exactly as in memory);
@@ -23,10 +23,12 @@
 //! Differences from the in-memory analysis (all documented in the report):
 //! the high-pass and decimation filters run twice forward instead of forward and backward
 //! (the same magnitude `|H|^2`, plus a phase lag common to all channels); the global detrend is replaced by
-//! Welch's per-segment mean removal and by mean removal of the correlations from running
-//! sums (`--detrend linear` is applied to the buffer only); the shape buffer may be a
-//! window of the record. On the shipped 60 s example the FDD and SSI frequencies agree with
-//! the in-memory run to better than 0.05 % (test `streaming_matches_in_memory`).
+//! Welch's per-segment mean removal and by the removal of pass 1's channel means from the
+//! SSI Hankel matrix (`--detrend linear` is applied to the buffer only); the default Welch
+//! segment is the 16 s first pass unless `--band` gives the lowest frequency of interest;
+//! outliers (which need medians) are looked for in the shape buffer only; the shape buffer
+//! may be a window of the record. On the shipped 60 s example the FDD and SSI frequencies
+//! agree with the in-memory run to better than 0.05 % (test `streaming_matches_in_memory`).
 
 use std::io::Read;
 use std::path::{Path, PathBuf};
@@ -38,16 +40,21 @@ use crate::ingest::IngestOptions;
 use crate::ingest::sensors::SensorLayout;
 use crate::ingest::stream::{CsvStream, SampleBlock};
 use crate::signal::{
-    CausalDecimator, CausalFilter, LagCorrelationAccumulator, SpectralMatrix, WelchAccumulator,
+    CausalDecimator, CausalFilter, HankelAccumulator, SpectralMatrix, WelchAccumulator,
 };
 
+use super::checks::{InputReport, OffsetDrift, check_sample_rate, check_values};
 use super::energy_profile::EnergyProfile;
+use super::fdd_stage::ModalStageInput;
+use super::options::{Excitation, IdentifyOptions};
 use super::pipeline::{
-    AnalysedSignals, ChannelPlan, Excitation, IdentifyOptions, IdentifyResult, check_ssi_length,
-    correlation_estimator, finish_ssi, modal_stage, plan_channels, preprocess_design,
-    spectral_stage, ssi_from_correlations, ssi_plan, welch_options_for,
+    ChannelPlan, ResultParts, assemble, disparity_scales, modal_and_ssi, plan_channels,
+    preprocess_design,
 };
-use super::ssi_cov::SsiOptions;
+use super::result::{AnalysedSignals, IdentifyResult};
+use super::spectral::{lowest_of_interest, segment_rule_text, spectral_stage, welch_options_for};
+use super::ssi_cov::{SsiOptions, ssi_cov};
+use super::ssi_stage::{SsiPlan, check_ssi_length, ssi_plan};
 
 /// Files at least this large (bytes) are analysed streaming unless asked otherwise:
 /// 64 MiB of CSV is about 6 million values, 50 MB as `f64` in memory plus copies.
@@ -194,6 +201,273 @@ fn rescale_rate(mut g: SpectralMatrix, fs: f64) -> SpectralMatrix {
     g
 }
 
+/// What pass 1 leaves: the plan, the Welch matrix, the energy profile and running sums.
+struct PassOne {
+    source: PathBuf,
+    all_names: Vec<String>,
+    all_units: Vec<crate::ingest::Unit>,
+    plan: ChannelPlan,
+    select: Vec<usize>,
+    fs0_first: f64,
+    factor: usize,
+    rows_estimate: usize,
+    welch_buffer_bytes: usize,
+    full: SpectralMatrix,
+    rows: usize,
+    fs0: f64,
+    start_time_s: f64,
+    /// Analysed samples per channel.
+    n: usize,
+    free_decay: bool,
+    strongest: usize,
+    /// Per response: mean and RMS (about the mean) of the analysed signal.
+    means: Vec<f64>,
+    rms: Vec<f64>,
+    offsets: Vec<OffsetDrift>,
+    warnings: Vec<String>,
+}
+
+/// Pass 1: checks, Welch matrix, energy profile, channel means and drift sums.
+fn pass_one<R: Read, F: FnMut() -> Result<CsvStream<R>>>(
+    open: &mut F,
+    rows_estimate: usize,
+    layout: Option<&SensorLayout>,
+    options: &IdentifyOptions,
+) -> Result<PassOne> {
+    let mut stream = open()?;
+    let source: PathBuf = stream.source().to_path_buf();
+    let all_names = stream.channel_names();
+    let all_units: Vec<_> = stream.channels().iter().map(|c| c.unit.clone()).collect();
+    let mut warnings = Vec::new();
+    let plan = plan_channels(&all_names, &all_units, layout, options, &mut warnings)?;
+    let select: Vec<usize> = plan
+        .force_index
+        .iter()
+        .copied()
+        .chain(plan.outputs.clone())
+        .collect();
+    let first = usize::from(plan.force_index.is_some());
+    let fs0_first = stream.sample_rate_hz();
+    check_sample_rate(fs0_first, &source)?;
+    let mut pre = Preprocessor::new(select.clone(), options, fs0_first)?;
+    let factor = pre.decimator.factor();
+    let fs_first = fs0_first / factor as f64;
+    let welch = welch_options_for(
+        options,
+        fs_first,
+        rows_estimate.max(1) / factor,
+        lowest_of_interest(options),
+        &source,
+    )?;
+    let mut acc = WelchAccumulator::new(select.len(), fs_first, welch)?;
+    let welch_buffer_bytes = acc.buffer_bytes();
+    let l = plan.outputs.len();
+    let mut profile = EnergyProfile::new(l);
+    let mut drift = vec![super::checks::DriftSums::default(); l];
+    let (mut sum, mut sum_sq) = (vec![0.0; l], vec![0.0; l]);
+    let mut block = SampleBlock::default();
+    let mut at = 0;
+    while stream.read_block(BLOCK_ROWS, &mut block)? > 0 {
+        let raw: Vec<&[f64]> = block.channels.iter().map(|c| c.as_slice()).collect();
+        check_values_block(&all_names, &raw, at, fs0_first, &source)?;
+        for (d, &i) in drift.iter_mut().zip(&plan.outputs) {
+            d.push(&block.channels[i]);
+        }
+        at += raw.first().map_or(0, |c| c.len());
+        pre.process(&block);
+        let refs: Vec<&[f64]> = pre.work.iter().map(|c| c.as_slice()).collect();
+        acc.push(&refs)?;
+        profile.push(&refs[first..]);
+        for (c, x) in refs[first..].iter().enumerate() {
+            sum[c] += x.iter().sum::<f64>();
+            sum_sq[c] += x.iter().map(|v| v * v).sum::<f64>();
+        }
+    }
+    let summary = stream.finish()?;
+    warnings.splice(0..0, summary.warnings.iter().cloned());
+    let rows = summary.samples;
+    let n = profile.samples();
+    if rows == 0 {
+        return Err(Error::input(
+            crate::error::Location::file(&source),
+            "the recording has no samples",
+        ));
+    }
+    if acc.segments() == 0 {
+        return Err(Error::input(
+            crate::error::Location::file(&source),
+            format!("the record ({n} samples after preprocessing) is too short for spectra"),
+        ));
+    }
+    let fs0 = summary.sample_rate_hz;
+    check_sample_rate(fs0, &source)?;
+    let fs = fs0 / factor as f64;
+    let means: Vec<f64> = sum.iter().map(|s| s / n.max(1) as f64).collect();
+    let rms: Vec<f64> = sum_sq
+        .iter()
+        .zip(&means)
+        .map(|(s, m)| (s / n.max(1) as f64 - m * m).max(0.0).sqrt())
+        .collect();
+    let offsets = drift
+        .iter()
+        .zip(&plan.names)
+        .filter_map(|(d, name)| d.finish(name, fs0))
+        .collect();
+    Ok(PassOne {
+        full: rescale_rate(acc.finish()?, fs),
+        source,
+        all_names,
+        all_units,
+        plan,
+        select,
+        fs0_first,
+        factor,
+        rows_estimate,
+        welch_buffer_bytes,
+        rows,
+        fs0,
+        start_time_s: summary.start_time_s,
+        n,
+        free_decay: profile.is_free_decay(),
+        strongest: profile.strongest_sample(),
+        means,
+        rms,
+        offsets,
+        warnings,
+    })
+}
+
+/// [`check_values`] on a block starting at sample `first` of the record.
+fn check_values_block(
+    names: &[String],
+    raw: &[&[f64]],
+    first: usize,
+    fs: f64,
+    source: &Path,
+) -> Result<()> {
+    if first == 0 {
+        check_values(names, raw, fs, source)
+    } else {
+        super::checks::check_values_from(names, raw, first, fs, source)
+    }
+}
+
+/// Where the shape buffer sits in the analysed record.
+struct BufferPlan {
+    factor: usize,
+    start: usize,
+    len: usize,
+    whole: bool,
+    fs: f64,
+    cap: usize,
+}
+
+/// The shape buffer for `n` analysed samples of `channels` at `fs` (module docs).
+fn buffer_plan(
+    n: usize,
+    channels: usize,
+    ssi_factor: usize,
+    strongest: usize,
+    fs: f64,
+) -> BufferPlan {
+    let cap = BUFFER_SAMPLES / channels;
+    let factor = if n <= cap { 1 } else { ssi_factor };
+    let len_full = n.div_ceil(factor);
+    let (start, len) = if len_full <= cap {
+        (0, len_full)
+    } else {
+        let start = (strongest / factor)
+            .saturating_sub(cap / 8)
+            .min(len_full - cap);
+        (start, cap)
+    };
+    BufferPlan {
+        factor,
+        start,
+        len,
+        whole: start == 0 && len == len_full,
+        fs: fs / factor as f64,
+        cap,
+    }
+}
+
+/// Pass 2: the shape buffer and, with SSI, the Hankel estimate at the SSI rate.
+fn pass_two<R: Read, F: FnMut() -> Result<CsvStream<R>>>(
+    open: &mut F,
+    p1: &PassOne,
+    options: &IdentifyOptions,
+    plan: &SsiPlan,
+    buffer: &BufferPlan,
+    ssi_scales: Option<&[f64]>,
+) -> Result<(Vec<Vec<f64>>, Option<crate::signal::HankelEstimate>, usize)> {
+    let fs = p1.fs0 / p1.factor as f64;
+    let first = usize::from(p1.plan.force_index.is_some());
+    let l_buf = p1.select.len();
+    let l = p1.plan.outputs.len();
+    let mut stream = open()?;
+    let mut pre = Preprocessor::new(p1.select.clone(), options, p1.fs0_first)?;
+    let mut ssi_decimator = CausalDecimator::new(plan.factor, fs, l_buf)?;
+    let default_ssi = SsiOptions::default();
+    let ssi_options = options.ssi.as_ref().unwrap_or(&default_ssi);
+    let scale = |c: usize| ssi_scales.map_or(1.0, |s| s[c]);
+    let mut hankel = options
+        .ssi
+        .as_ref()
+        .map(|_| {
+            let rows = p1.n / plan.factor;
+            let means = (0..l).map(|c| p1.means[c] / scale(c)).collect();
+            HankelAccumulator::new(l, plan.block_rows, plan.block_len(rows, ssi_options), means)
+        })
+        .transpose()?;
+    let mut kept: Vec<Vec<f64>> = vec![Vec::with_capacity(buffer.len); l_buf];
+    let (mut at_analysed, mut at_decimated) = (0usize, 0usize);
+    let keep = |kept: &mut Vec<Vec<f64>>, data: &[Vec<f64>], at: usize| {
+        let len = data.first().map_or(0, |c| c.len());
+        let lo = buffer.start.max(at).min(at + len);
+        let hi = (buffer.start + buffer.len).min(at + len).max(lo);
+        for (b, c) in kept.iter_mut().zip(data) {
+            b.extend_from_slice(&c[lo - at..hi - at]);
+        }
+    };
+    let mut block = SampleBlock::default();
+    while stream.read_block(BLOCK_ROWS, &mut block)? > 0 {
+        pre.process(&block);
+        if buffer.factor == 1 {
+            keep(&mut kept, &pre.work, at_analysed);
+        }
+        at_analysed += pre.work[0].len();
+        if hankel.is_none() && buffer.factor == 1 {
+            continue;
+        }
+        ssi_decimator.process(&mut pre.work);
+        if buffer.factor > 1 {
+            keep(&mut kept, &pre.work, at_decimated);
+        }
+        at_decimated += pre.work[0].len();
+        if let Some(acc) = &mut hankel {
+            if ssi_scales.is_some() {
+                for (c, w) in pre.work[first..].iter_mut().enumerate() {
+                    let k = scale(c);
+                    w.iter_mut().for_each(|v| *v /= k);
+                }
+            }
+            let refs: Vec<&[f64]> = pre.work[first..].iter().map(|c| c.as_slice()).collect();
+            acc.push(&refs)?;
+        }
+    }
+    stream.finish()?;
+    let bytes = hankel.as_ref().map_or(0, |a| a.buffer_bytes());
+    let estimate = hankel
+        .map(|acc| {
+            check_ssi_length(acc.rows(), plan)?;
+            acc.finish()
+        })
+        .transpose();
+    // An SSI failure is reported, not fatal: the FDD results stand.
+    let estimate: Option<crate::signal::HankelEstimate> = estimate.unwrap_or_default();
+    Ok((kept, estimate, bytes))
+}
+
 /// Streams a record opened (twice) by `open`; `rows_estimate` fixes the default Welch
 /// segment length. See the module docs for what is held in memory.
 pub fn identify_stream<R: Read, F: FnMut() -> Result<CsvStream<R>>>(
@@ -202,244 +476,204 @@ pub fn identify_stream<R: Read, F: FnMut() -> Result<CsvStream<R>>>(
     layout: Option<&SensorLayout>,
     options: &IdentifyOptions,
 ) -> Result<IdentifyResult> {
-    // Pass 1: Welch and the energy profile.
-    let mut stream = open()?;
-    let source: PathBuf = stream.source().to_path_buf();
-    let all_names = stream.channel_names();
-    let all_units: Vec<_> = stream.channels().iter().map(|c| c.unit.clone()).collect();
-    let mut warnings = Vec::new();
-    let ChannelPlan {
-        force_index,
-        outputs,
-        names,
-        reference,
-    } = plan_channels(&all_names, &all_units, layout, options, &mut warnings)?;
-    let select: Vec<usize> = force_index.iter().copied().chain(outputs.clone()).collect();
-    let has_force = force_index.is_some();
-    let first = usize::from(has_force);
-    let fs0_first = stream.sample_rate_hz();
-    let mut pre = Preprocessor::new(select.clone(), options, fs0_first)?;
-    let factor = pre.decimator.factor();
-    let fs_first = fs0_first / factor as f64;
-    let welch = welch_options_for(options, fs_first, rows_estimate.max(1) / factor, &source)?;
-    let mut acc = WelchAccumulator::new(select.len(), fs_first, welch)?;
-    let welch_buffer_bytes = acc.buffer_bytes();
-    let mut profile = EnergyProfile::new(outputs.len());
-    let mut block = SampleBlock::default();
-    while stream.read_block(BLOCK_ROWS, &mut block)? > 0 {
-        pre.process(&block);
-        let refs: Vec<&[f64]> = pre.work.iter().map(|c| c.as_slice()).collect();
-        acc.push(&refs)?;
-        profile.push(&refs[first..]);
-    }
-    let summary = stream.finish()?;
-    warnings.splice(0..0, summary.warnings.iter().cloned());
-    let rows = summary.samples;
-    if rows == 0 {
-        return Err(Error::input(
-            crate::error::Location::file(&source),
-            "the recording has no samples",
-        ));
-    }
-    let fs0 = summary.sample_rate_hz;
-    let fs = fs0 / factor as f64;
-    let n = profile.samples();
-    if acc.segments() == 0 {
-        return Err(Error::input(
-            crate::error::Location::file(&source),
-            format!("the record ({n} samples after preprocessing) is too short for spectra"),
-        ));
-    }
-    let full = rescale_rate(acc.finish()?, fs);
-    let stage = spectral_stage(full, has_force, fs, n, options, &mut warnings)?;
+    let p1 = pass_one(&mut open, rows_estimate, layout, options)?;
+    let mut warnings = p1.warnings.clone();
+    let fs = p1.fs0 / p1.factor as f64;
+    let has_force = p1.plan.force_index.is_some();
+    let mut input = InputReport {
+        channel_rms: p1.rms.clone(),
+        offsets: p1.offsets.clone(),
+        ..InputReport::default()
+    };
+    let (disparity, scales) = disparity_scales(&input.channel_rms);
+    input.scale_disparity = disparity;
+    input.normalised = scales.is_some();
+    let segment_rule =
+        segment_rule_text(options, &p1.full.options, fs, lowest_of_interest(options));
+    let stage = spectral_stage(
+        p1.full.clone(),
+        has_force,
+        p1.n,
+        scales.clone(),
+        options,
+        &mut warnings,
+    )?;
+    input.duplicate_channels = super::checks::spectral_duplicates(&p1.plan.names, &stage.spectra);
     let excitation = match options.excitation {
-        Excitation::Auto if profile.is_free_decay() => Excitation::Impulse,
+        Excitation::Auto if p1.free_decay => Excitation::Impulse,
         Excitation::Auto => Excitation::Ambient,
         e => e,
     };
-    let strongest = profile.strongest_sample();
-    drop(profile);
-
-    // The SSI stream and the buffer.
     let default_ssi = SsiOptions::default();
     let ssi_options = options.ssi.as_ref().unwrap_or(&default_ssi);
-    let plan = ssi_plan(fs, stage.band, &stage.peaks, outputs.len(), ssi_options);
-    let l_buf = select.len();
-    let cap = BUFFER_SAMPLES / l_buf;
-    let buffer_factor = if n <= cap { 1 } else { plan.factor };
-    let buffer_len_full = n.div_ceil(buffer_factor);
-    let (buf_start, buf_len) = if buffer_len_full <= cap {
-        (0, buffer_len_full)
-    } else {
-        let start = (strongest / buffer_factor)
-            .saturating_sub(cap / 8)
-            .min(buffer_len_full - cap);
-        (start, cap)
-    };
-    let whole = buf_start == 0 && buf_len == buffer_len_full;
-    let fs_buf = fs / buffer_factor as f64;
-    if !whole {
+    let plan = ssi_plan(
+        fs,
+        stage.band,
+        &stage.peaks,
+        p1.plan.outputs.len(),
+        ssi_options,
+    );
+    let buffer = buffer_plan(p1.n, p1.select.len(), plan.factor, p1.strongest, fs);
+    if !buffer.whole {
         warnings.push(format!(
             "streaming: mode shapes{} and the time plots use {:.1} s of the record \
-             ({:.1}-{:.1} s, around the strongest event at {:.1} s, at {fs_buf} Hz): the \
+             ({:.1}-{:.1} s, around the strongest event at {:.1} s, at {} Hz): the \
              shape buffer is capped at {BUFFER_SAMPLES} channel-samples",
             if excitation == Excitation::Impulse {
                 ", damping"
             } else {
                 ""
             },
-            buf_len as f64 / fs_buf,
-            buf_start as f64 / fs_buf,
-            (buf_start + buf_len) as f64 / fs_buf,
-            strongest as f64 / fs,
+            buffer.len as f64 / buffer.fs,
+            buffer.start as f64 / buffer.fs,
+            (buffer.start + buffer.len) as f64 / buffer.fs,
+            p1.strongest as f64 / fs,
+            buffer.fs,
         ));
     }
-
-    // Pass 2: correlations and the buffer.
-    let mut stream = open()?;
-    let mut pre = Preprocessor::new(select, options, fs0_first)?;
-    let mut ssi_decimator = CausalDecimator::new(plan.factor, fs, l_buf)?;
-    let mut lags = options
-        .ssi
-        .as_ref()
-        .map(|_| {
-            LagCorrelationAccumulator::new(
-                outputs.len(),
-                plan.max_lag(),
-                correlation_estimator(excitation),
-                true,
-            )
-        })
-        .transpose()?;
-    let correlation_buffer_bytes =
-        lags.as_ref().map_or(0, |a| a.buffer_bytes()) + 8 * plan.max_lag() * outputs.len();
-    let mut buffer: Vec<Vec<f64>> = vec![Vec::with_capacity(buf_len); l_buf];
-    let (mut at_analysed, mut at_decimated) = (0usize, 0usize);
-    let keep = |buffer: &mut Vec<Vec<f64>>, data: &[Vec<f64>], at: usize| {
-        let len = data.first().map_or(0, |c| c.len());
-        let lo = buf_start.max(at).min(at + len);
-        let hi = (buf_start + buf_len).min(at + len).max(lo);
-        for (b, c) in buffer.iter_mut().zip(data) {
-            b.extend_from_slice(&c[lo - at..hi - at]);
-        }
-    };
-    while stream.read_block(BLOCK_ROWS, &mut block)? > 0 {
-        pre.process(&block);
-        if buffer_factor == 1 {
-            keep(&mut buffer, &pre.work, at_analysed);
-        }
-        at_analysed += pre.work[0].len();
-        if lags.is_none() && buffer_factor == 1 {
-            continue;
-        }
-        ssi_decimator.process(&mut pre.work);
-        if buffer_factor > 1 {
-            keep(&mut buffer, &pre.work, at_decimated);
-        }
-        at_decimated += pre.work[0].len();
-        if let Some(acc) = &mut lags {
-            let refs: Vec<&[f64]> = pre.work[first..].iter().map(|c| c.as_slice()).collect();
-            acc.push(&refs)?;
-        }
-    }
-    stream.finish()?;
-
+    let (mut kept, estimate, hankel_bytes) =
+        pass_two(&mut open, &p1, options, &plan, &buffer, scales.as_deref())?;
     // Shapes and damping from the buffer (detrended like the in-memory record).
-    for b in &mut buffer {
+    for b in &mut kept {
         options.preprocess.detrend.apply(b);
     }
-    let force_samples = has_force.then(|| buffer.remove(0));
-    let chans: Vec<&[f64]> = buffer.iter().map(|c| c.as_slice()).collect();
-    let mut modes = modal_stage(
-        &stage,
-        &chans,
-        fs_buf,
+    let force_samples = has_force.then(|| kept.remove(0));
+    for (name, x) in p1.plan.names.iter().zip(&kept) {
+        input
+            .outliers
+            .extend(super::checks::find_outlier(name, x, buffer.fs));
+    }
+    warnings.extend(super::checks::warnings(
+        &input,
+        options.preprocess.detrend == crate::signal::Detrend::Linear
+            || options.preprocess.highpass_hz.is_some(),
+    ));
+    let chans: Vec<&[f64]> = kept.iter().map(|c| c.as_slice()).collect();
+    let modal_input = ModalStageInput {
+        stage: &stage,
+        chans: &chans,
+        fs: buffer.fs,
         excitation,
-        &names,
-        reference,
+        names: &p1.plan.names,
+        reference: p1.plan.reference,
         layout,
         options,
-        &mut warnings,
-    )?;
-    let ssi_result = lags.map(|acc| {
-        check_ssi_length(acc.rows(), &plan)?;
-        let r = acc.finish()?;
-        ssi_from_correlations(&r, &plan, ssi_options)
-    });
-    let (ssi, ssi_unmatched) =
-        finish_ssi(ssi_result, &mut modes, &options.agreement, &mut warnings);
+    };
+    let ssi_run = match (&options.ssi, estimate) {
+        (Some(o), Some(est)) => {
+            let (plan, scales) = (&plan, scales.clone());
+            Some(move || {
+                ssi_cov(
+                    &est,
+                    plan.sample_rate_hz,
+                    plan.max_order,
+                    plan.band,
+                    scales.as_deref().unwrap_or(&[]),
+                    o,
+                )
+            })
+        }
+        (Some(_), None) => {
+            warnings.push(
+                "SSI-cov did not run: the record is too short for its block rows".to_string(),
+            );
+            None
+        }
+        _ => None,
+    };
+    let (merged, ssi) = modal_and_ssi(&modal_input, ssi_run, &mut warnings)?;
+    let report = streaming_report(&p1, options, &plan, &buffer, chans[0].len(), hankel_bytes);
+    let units = p1
+        .plan
+        .outputs
+        .iter()
+        .map(|&i| p1.all_units[i].clone())
+        .collect();
+    Ok(assemble(ResultParts {
+        source: p1.source.clone(),
+        recording_sample_rate_hz: p1.fs0,
+        duration_s: p1.rows as f64 / p1.fs0,
+        channels: p1.all_names.clone(),
+        signals: AnalysedSignals {
+            sample_rate_hz: buffer.fs,
+            start_time_s: p1.start_time_s + buffer.start as f64 / buffer.fs,
+            units,
+            names: p1.plan.names.clone(),
+            samples: kept,
+            force: force_samples,
+        },
+        plan: p1.plan,
+        input,
+        segment_rule,
+        stage,
+        merged,
+        ssi,
+        warnings,
+        excitation,
+        options: options.clone(),
+        streaming: Some(report),
+    }))
+}
 
+/// The `streaming` section of the report; `held` samples per channel are in the buffer.
+fn streaming_report(
+    p1: &PassOne,
+    options: &IdentifyOptions,
+    plan: &SsiPlan,
+    buffer: &BufferPlan,
+    held: usize,
+    hankel_bytes: usize,
+) -> StreamingReport {
+    let strongest_event_s = p1.strongest as f64 * p1.factor as f64 / p1.fs0;
     let mut differences = vec![
         "Welch removes each segment's mean instead of the record's trend".to_string(),
-        "SSI correlations: the record's mean removed from running sums; anti-alias filter run \
-         twice forward (same magnitude as zero-phase)"
+        "SSI Hankel matrix: pass 1's channel means removed; anti-alias filter run twice \
+         forward (same magnitude as zero-phase)"
             .to_string(),
     ];
-    if options.preprocess.highpass_hz.is_some() || factor > 1 {
+    if options.preprocess.highpass_hz.is_some() || p1.factor > 1 {
         differences.push(
             "high-pass / decimation filters run twice forward: the zero-phase magnitude |H|^2, \
              plus a phase lag common to all channels"
                 .to_string(),
         );
     }
-    if !whole {
+    if options.welch.segment_s.is_none() && lowest_of_interest(options).is_none() {
+        differences.push(
+            "default Welch segment from the 16 s first pass (no second pass over the file); \
+             give --band or --segment-s for long segments"
+                .to_string(),
+        );
+    }
+    if !buffer.whole {
         differences.push("mode shapes from a window of the record (see buffer)".to_string());
     }
-    if buffer_factor > 1 {
+    if buffer.factor > 1 {
         differences.push(format!(
-            "mode shapes from the signals decimated by {buffer_factor} (anti-alias filter run twice forward)"
+            "mode shapes from the signals decimated by {} (anti-alias filter run twice forward)",
+            buffer.factor
         ));
     }
-    let duration_s = rows as f64 / fs0;
-    let buffer_report = BufferReport {
-        cap_channel_samples: BUFFER_SAMPLES,
-        cap_s: cap as f64 / fs_buf,
-        channels: l_buf,
-        samples_per_channel: chans[0].len(),
-        sample_rate_hz: fs_buf,
-        decimation: buffer_factor,
-        start_s: buf_start as f64 / fs_buf,
-        duration_s: chans[0].len() as f64 / fs_buf,
-        whole_record: whole,
-        strongest_event_s: strongest as f64 / fs,
-    };
-    let units = outputs.iter().map(|&i| all_units[i].clone()).collect();
-    Ok(IdentifyResult {
-        source,
-        recording_sample_rate_hz: fs0,
-        duration_s,
-        channels: all_names,
-        reference: names[reference].clone(),
-        force: options.force.clone(),
-        signals: AnalysedSignals {
-            sample_rate_hz: fs_buf,
-            start_time_s: summary.start_time_s + buf_start as f64 / fs_buf,
-            units,
-            names,
-            samples: buffer,
-            force: force_samples,
+    StreamingReport {
+        passes: 2,
+        block_rows: BLOCK_ROWS,
+        rows_estimated: p1.rows_estimate,
+        rows: p1.rows,
+        buffer: BufferReport {
+            cap_channel_samples: BUFFER_SAMPLES,
+            cap_s: buffer.cap as f64 / buffer.fs,
+            channels: p1.select.len(),
+            samples_per_channel: held,
+            sample_rate_hz: buffer.fs,
+            decimation: buffer.factor,
+            start_s: buffer.start as f64 / buffer.fs,
+            duration_s: held as f64 / buffer.fs,
+            whole_record: buffer.whole,
+            strongest_event_s,
         },
-        band_hz: stage.band,
-        spectra: stage.spectra,
-        singular_values: stage.sv,
-        floor_log10: stage.floor_log10,
-        modes,
-        ssi,
-        ssi_unmatched,
-        frf: stage.frf,
-        warnings,
-        excitation,
-        options: options.clone(),
-        streaming: Some(StreamingReport {
-            passes: 2,
-            block_rows: BLOCK_ROWS,
-            rows_estimated: rows_estimate,
-            rows,
-            buffer: buffer_report,
-            welch_buffer_bytes,
-            correlation_buffer_bytes,
-            ssi_decimation: plan.factor,
-            differences,
-        }),
-    })
+        welch_buffer_bytes: p1.welch_buffer_bytes,
+        correlation_buffer_bytes: hankel_bytes,
+        ssi_decimation: plan.factor,
+        differences,
+    }
 }

@@ -36,6 +36,7 @@ pub mod sensors;
 pub mod stream;
 pub mod timing;
 mod tokenizer;
+pub mod uff;
 pub mod units;
 
 use std::io::Read;

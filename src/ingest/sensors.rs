@@ -8,6 +8,7 @@
 //! boom_angle_deg = 0.0    # angle around the wheel axis, degrees
 //! direction = "normal"    # normal (out of the wheel plane), radial or tangential
 //! polarity = 1            # optional, +1 or -1 if the sensor was mounted upside down
+//! unit = "m/s2"           # optional: the channel's unit when the CSV header has none
 //! ```
 
 use std::path::Path;
@@ -41,6 +42,10 @@ pub struct Sensor {
     /// +1, or -1 for a sensor mounted the other way round.
     #[serde(default = "default_polarity")]
     pub polarity: i8,
+    /// The channel's unit (`m/s2`, `g`, `m/s`, `mm/s`, ...), for records whose header gives
+    /// none; the same as `--channel-units NAME=UNIT`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub unit: Option<String>,
 }
 
 fn default_polarity() -> i8 {
@@ -101,6 +106,16 @@ impl SensorLayout {
                 return Err(Error::input(
                     Location::file(source),
                     format!("{what}: polarity must be 1 or -1, found {}", s.polarity),
+                ));
+            }
+            if let Some(u) = &s.unit
+                && super::units::channel_unit(u).is_none()
+            {
+                return Err(Error::input(
+                    Location::file(source),
+                    format!(
+                        "{what}: unit `{u}` is not one identify converts (m/s2, g, mg, m/s, mm/s, N, kN, ...)"
+                    ),
                 ));
             }
             if self.sensors[..i].iter().any(|o| o.channel == s.channel) {

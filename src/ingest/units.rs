@@ -53,6 +53,96 @@ pub fn parse_unit(text: &str) -> ParsedUnit {
     }
 }
 
+/// A channel unit identify knows (acceleration, velocity or force) and its factor to SI;
+/// `None` for a time unit or one kept as [`Unit::Other`].
+pub fn channel_unit(text: &str) -> Option<(Unit, f64)> {
+    match parse_unit(text) {
+        ParsedUnit::Channel { unit, to_si } if !matches!(unit, Unit::Other(_) | Unit::Unknown) => {
+            Some((unit, to_si))
+        }
+        _ => None,
+    }
+}
+
+/// Parses `--channel-units s1=m/s,s2=m/s2`: `NAME=UNIT` pairs separated by commas.
+pub fn parse_channel_units(spec: &str) -> crate::error::Result<Vec<(String, String)>> {
+    let mut out: Vec<(String, String)> = Vec::new();
+    for entry in spec.split(',').map(str::trim).filter(|e| !e.is_empty()) {
+        let Some((name, unit)) = entry.rsplit_once('=') else {
+            return Err(crate::error::Error::parameter(
+                "--channel-units",
+                format!("`{entry}`: expected NAME=UNIT, e.g. s1=m/s2"),
+            ));
+        };
+        let (name, unit) = (name.trim(), unit.trim());
+        if channel_unit(unit).is_none() {
+            return Err(crate::error::Error::parameter(
+                "--channel-units",
+                format!(
+                    "`{entry}`: unit `{unit}` is not one identify converts (m/s2, g, mg, Gal, m/s, \
+                     mm/s, N, kN, lbf)"
+                ),
+            ));
+        }
+        if out.iter().any(|(n, _)| n == name) {
+            return Err(crate::error::Error::parameter(
+                "--channel-units",
+                format!("channel `{name}` is given twice"),
+            ));
+        }
+        out.push((name.to_string(), unit.to_string()));
+    }
+    Ok(out)
+}
+
+/// Gives the channels of `recording` the units named in `units` (`(channel, unit text)`):
+/// a channel whose header gave no unit is scaled to SI and takes the unit; one whose header
+/// gave the same quantity in the same unit is left alone; any other disagreement with the
+/// header is an error (the header's unit has already been applied to the samples).
+/// `origin` names where the units came from in messages. Returns notes for the report.
+pub fn apply_channel_units(
+    recording: &mut super::Recording,
+    units: &[(String, String)],
+    origin: &str,
+) -> crate::error::Result<Vec<String>> {
+    let mut notes = Vec::new();
+    for (name, text) in units {
+        let names = recording.channel_names();
+        let Some(ch) = recording.channels.iter_mut().find(|c| &c.name == name) else {
+            return Err(crate::error::Error::parameter(
+                origin,
+                format!("no channel `{name}`; channels are: {}", names.join(", ")),
+            ));
+        };
+        let Some((unit, to_si)) = channel_unit(text) else {
+            return Err(crate::error::Error::parameter(
+                origin,
+                format!("channel `{name}`: unit `{text}` is not one identify converts"),
+            ));
+        };
+        match &ch.unit {
+            Unit::Unknown => {
+                if to_si != 1.0 {
+                    ch.samples.iter_mut().for_each(|v| *v *= to_si);
+                }
+                notes.push(format!("channel `{name}`: unit {text} ({origin})"));
+                ch.unit = unit;
+            }
+            header if *header == unit && to_si == 1.0 => {}
+            header => {
+                return Err(crate::error::Error::parameter(
+                    origin,
+                    format!(
+                        "channel `{name}`: the header gives {header}, {origin} says {text}; give \
+                         the unit in one place only"
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(notes)
+}
+
 /// Lower case, no spaces, `²`/`^2`/`**2` as `2`, `/s/s` as `/s2`.
 fn normalise(text: &str) -> String {
     let mut s: String = text
@@ -174,6 +264,42 @@ mod tests {
         assert_eq!(channel("N"), (Unit::Newton, 1.0));
         assert_eq!(channel("kN"), (Unit::Newton, 1e3));
         assert_eq!(channel(" V "), (Unit::Other("V".into()), 1.0));
+    }
+
+    #[test]
+    fn channel_units_parse_apply_and_refuse_conflicts() {
+        let u = parse_channel_units("vib_l_vel=mm/s, ref_x_acc=m/s2").unwrap();
+        assert_eq!(u[0], ("vib_l_vel".to_string(), "mm/s".to_string()));
+        for (bad, needle) in [
+            ("s1", "NAME=UNIT"),
+            ("s1=furlong", "furlong"),
+            ("s1=g,s1=m/s2", "twice"),
+        ] {
+            let e = parse_channel_units(bad).unwrap_err().to_string();
+            assert!(
+                e.contains("--channel-units") && e.contains(needle),
+                "{bad}: {e}"
+            );
+        }
+        let mut r = crate::ingest::parse_recording(
+            "t,a,b (g)\n0,1,1\n0.1,2,3\n0.2,3,2\n",
+            std::path::Path::new("x.csv"),
+            &crate::ingest::IngestOptions::default(),
+        )
+        .unwrap();
+        let notes = apply_channel_units(&mut r, &u[..0], "--channel-units").unwrap();
+        assert!(notes.is_empty());
+        apply_channel_units(&mut r, &[("a".into(), "mm/s".into())], "--channel-units").unwrap();
+        assert_eq!(r.channels[0].unit, Unit::MetersPerSecond);
+        assert!((r.channels[0].samples[2] - 0.003).abs() < 1e-15);
+        let e = apply_channel_units(&mut r, &[("b".into(), "m/s".into())], "--channel-units")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("header gives"), "{e}");
+        let e = apply_channel_units(&mut r, &[("zz".into(), "m/s".into())], "--channel-units")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("channels are: a, b"), "{e}");
     }
 
     #[test]

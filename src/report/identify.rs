@@ -13,7 +13,10 @@ use plotters::prelude::*;
 use serde::Serialize;
 
 use crate::error::Result;
-use crate::identify::{IdentifiedMode, IdentifyResult, PoleStatus, SsiMode, StreamingReport};
+use crate::identify::{
+    Estimator, IdentifiedMode, IdentifyResult, InputReport, ModeFlag, PoleStatus, ShapeSource,
+    SsiMode, StreamingReport,
+};
 use crate::ingest::Unit;
 use crate::ingest::sensors::SensorLayout;
 
@@ -51,8 +54,10 @@ pub struct ModesDocument {
     pub analysis: AnalysisSection,
     /// Modes sorted by frequency.
     pub modes: Vec<ModeEntry>,
-    /// Stable SSI modes that no FDD mode claimed.
+    /// Stable SSI clusters that are not reported as modes.
     pub ssi_unmatched: Vec<SsiMode>,
+    /// What each flag present in `modes` means.
+    pub flag_meanings: std::collections::BTreeMap<&'static str, &'static str>,
     /// Warnings from ingest and the analysis.
     pub warnings: Vec<String>,
 }
@@ -74,6 +79,9 @@ pub struct InputSection {
     pub force: Option<String>,
     /// Units of the response channels.
     pub units: Vec<String>,
+    /// What the checks of the values found (scales, outliers, offsets, duplicates,
+    /// conversions).
+    pub checks: InputReport,
 }
 
 /// The `analysis` section.
@@ -89,6 +97,8 @@ pub struct AnalysisSection {
     pub welch_segment_samples: usize,
     /// Welch segment length in s.
     pub welch_segment_s: f64,
+    /// How the segment length was chosen.
+    pub welch_segment_rule: String,
     /// Welch overlap fraction.
     pub welch_overlap: f64,
     /// Welch window.
@@ -109,46 +119,86 @@ pub struct AnalysisSection {
     pub ssi_max_order: Option<usize>,
     /// Sample rate SSI ran at, Hz.
     pub ssi_sample_rate_hz: Option<f64>,
+    /// Blocks of the record the SSI covariance was estimated from (0: the standard
+    /// deviations are the spread over model orders only).
+    pub ssi_uncertainty_blocks: Option<usize>,
     /// How a streamed record was analysed (absent when it was held in memory).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub streaming: Option<StreamingReport>,
 }
 
-/// One mode in `modes.json`.
+/// Which estimator gave each reported number.
 #[derive(Debug, Clone, Serialize)]
-pub struct ModeEntry {
-    /// Natural frequency, Hz.
+pub struct EstimatorEntry {
+    /// Of `frequency_hz` (and `frequency_std_hz`).
+    pub frequency: Estimator,
+    /// Of `damping_ratio` (and `damping_std`), if any.
+    pub damping: Option<Estimator>,
+    /// Of `shape`.
+    pub shape: ShapeSource,
+    /// Of the standard deviations: `ssi_first_order_and_order_spread`,
+    /// `ssi_order_spread` or `none`.
+    pub std: &'static str,
+}
+
+/// The FDD estimate of a mode in `modes.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct FddEntry {
+    /// Frequency, Hz.
     pub frequency_hz: f64,
-    /// Damping ratio (fraction of critical), `null` if none could be estimated.
+    /// Its estimator (`efdd` or `fdd_peak`).
+    pub frequency_estimator: Estimator,
+    /// Damping ratio, if estimated.
     pub damping_ratio: Option<f64>,
-    /// `fdd`: frequency and damping come from (enhanced) FDD.
-    pub method: &'static str,
-    /// `efdd` or `half_power`.
-    pub damping_method: crate::identify::DampingMethod,
-    /// Modal phase collinearity of the phase-based shape.
-    pub mpc: f64,
-    /// Nodal diameter, `null` when unknown.
-    pub nodal_diameter: Option<usize>,
-    /// Shape relative to the reference channel.
-    pub shape: Vec<crate::identify::ShapeComponent>,
-    /// SSI-cov estimate of the same mode, `null` if none matched.
-    pub ssi: Option<crate::identify::SsiComparison>,
-    /// Details of the nodal-diameter fit.
-    pub nodal: Option<crate::identify::NodalClassification>,
-    /// FDD singular vector at the peak, relative to the reference.
-    pub fdd_shape: Vec<ComplexComponent>,
-    /// MAC between FDD vector and phase-based shape.
-    pub mac_fdd_phase: f64,
-    /// Band-pass used for the phase-based shape, Hz.
-    pub band_pass_hz: (f64, f64),
     /// The FDD peak.
     pub peak: crate::identify::Peak,
     /// The damping fit.
     pub damping: crate::identify::DampingEstimate,
+    /// Band-pass used for the phase-based shape, Hz.
+    pub band_pass_hz: (f64, f64),
+    /// MPC of the phase-based shape.
+    pub phase_shape_mpc: f64,
+    /// The phase-based shape (when the reported shape is SSI's, it is here).
+    pub phase_shape: Vec<crate::identify::ShapeComponent>,
+    /// FDD singular vector at the peak, relative to the reference.
+    pub fdd_shape: Vec<ComplexComponent>,
+    /// MAC between FDD vector and phase-based shape.
+    pub mac_fdd_phase: f64,
+}
+
+/// One mode in `modes.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct ModeEntry {
+    /// Natural frequency, Hz (the best estimate; see `estimator`).
+    pub frequency_hz: f64,
+    /// Its standard deviation, Hz (`null`: no estimate of it).
+    pub frequency_std_hz: Option<f64>,
+    /// Damping ratio (fraction of critical), `null` if none could be estimated.
+    pub damping_ratio: Option<f64>,
+    /// Its standard deviation.
+    pub damping_std: Option<f64>,
+    /// The estimator of the frequency (kept for readers of earlier files).
+    pub method: Estimator,
+    /// Which estimator gave each number.
+    pub estimator: EstimatorEntry,
+    /// Modal phase collinearity of the reported shape.
+    pub mpc: f64,
+    /// Nodal diameter, `null` when unknown.
+    pub nodal_diameter: Option<usize>,
+    /// Shape relative to the reference channel (see `estimator.shape`).
+    pub shape: Vec<crate::identify::ShapeComponent>,
+    /// Kurtosis of the band-passed signal (3 random, 1.5 sinusoid).
+    pub kurtosis: Option<f64>,
+    /// Remarks (see `flag_meanings`).
+    pub flags: Vec<ModeFlag>,
+    /// The FDD estimate, `null` for SSI-only modes.
+    pub fdd: Option<FddEntry>,
+    /// The SSI-cov estimate (cluster, shape, comparison), `null` if none.
+    pub ssi: Option<crate::identify::SsiEstimate>,
+    /// Details of the nodal-diameter fit.
+    pub nodal: Option<crate::identify::NodalClassification>,
     /// FRF values at the mode, with a force channel.
-    pub frf: Vec<crate::identify::pipeline::FrfAtMode>,
-    /// Remarks.
-    pub flags: Vec<String>,
+    pub frf: Vec<crate::identify::FrfAtMode>,
 }
 
 /// A complex shape component as amplitude and phase.
@@ -170,6 +220,12 @@ pub fn modes_document(r: &IdentifyResult) -> ModesDocument {
         .map(|f| f.to_string_lossy().into_owned())
         .unwrap_or_else(|| r.source.display().to_string());
     let o = &r.spectra.options;
+    let mut flag_meanings = std::collections::BTreeMap::new();
+    for m in &r.modes {
+        for f in &m.flags {
+            flag_meanings.insert(f.name(), f.meaning());
+        }
+    }
     ModesDocument {
         schema: SCHEMA,
         input: InputSection {
@@ -180,6 +236,7 @@ pub fn modes_document(r: &IdentifyResult) -> ModesDocument {
             reference: r.reference.clone(),
             force: r.force.clone(),
             units: r.signals.units.iter().map(unit_label).collect(),
+            checks: r.input.clone(),
         },
         analysis: AnalysisSection {
             analysed_sample_rate_hz: r.spectra.sample_rate_hz,
@@ -187,6 +244,7 @@ pub fn modes_document(r: &IdentifyResult) -> ModesDocument {
             band_hz: r.band_hz,
             welch_segment_samples: o.segment_len,
             welch_segment_s: o.segment_len as f64 / r.spectra.sample_rate_hz,
+            welch_segment_rule: r.segment_rule.clone(),
             welch_overlap: o.overlap,
             welch_window: o.window.name(),
             welch_segments: r.spectra.segments,
@@ -197,43 +255,113 @@ pub fn modes_document(r: &IdentifyResult) -> ModesDocument {
             ssi_block_rows: r.ssi.as_ref().map(|s| s.block_rows),
             ssi_max_order: r.ssi.as_ref().and_then(|s| s.orders.last().copied()),
             ssi_sample_rate_hz: r.ssi.as_ref().map(|s| s.sample_rate_hz),
+            ssi_uncertainty_blocks: r.ssi.as_ref().map(|s| s.uncertainty_blocks),
             streaming: r.streaming.clone(),
         },
         modes: r.modes.iter().map(|m| mode_entry(r, m)).collect(),
         ssi_unmatched: r.ssi_unmatched.clone(),
+        flag_meanings,
         warnings: r.warnings.clone(),
     }
 }
 
 fn mode_entry(r: &IdentifyResult, m: &IdentifiedMode) -> ModeEntry {
+    let std = match &m.ssi {
+        Some(s) if s.cluster.covariance.is_some() => "ssi_first_order_and_order_spread",
+        Some(_) => "ssi_order_spread",
+        None => "none",
+    };
     ModeEntry {
         frequency_hz: m.frequency_hz,
+        frequency_std_hz: m.frequency_std_hz,
         damping_ratio: m.damping_ratio,
-        method: "fdd",
-        damping_method: m.damping.method,
-        mpc: m.phase.mpc,
+        damping_std: m.damping_std,
+        method: m.frequency_estimator,
+        estimator: EstimatorEntry {
+            frequency: m.frequency_estimator,
+            damping: m.damping_estimator,
+            shape: m.shape_source,
+            std,
+        },
+        mpc: m.mpc,
         nodal_diameter: m.nodal.as_ref().and_then(|n| n.nodal_diameter),
         shape: m.shape.clone(),
+        kurtosis: m.kurtosis,
+        flags: m.flags.clone(),
+        fdd: m.fdd.as_ref().map(|f| FddEntry {
+            frequency_hz: f.frequency_hz,
+            frequency_estimator: f.frequency_estimator,
+            damping_ratio: f.damping_ratio,
+            peak: f.peak.clone(),
+            damping: f.damping.clone(),
+            band_pass_hz: f.phase.band_hz,
+            phase_shape_mpc: f.phase.mpc,
+            phase_shape: crate::identify::ShapeComponent::from_complex(
+                &r.signals.names,
+                &f.phase.shape,
+                r.signals
+                    .names
+                    .iter()
+                    .position(|n| *n == r.reference)
+                    .unwrap_or(0),
+            ),
+            fdd_shape: r
+                .signals
+                .names
+                .iter()
+                .zip(&f.fdd_shape)
+                .map(|(c, z)| ComplexComponent {
+                    channel: c.clone(),
+                    amplitude: z.norm(),
+                    phase_deg: z.arg().to_degrees(),
+                })
+                .collect(),
+            mac_fdd_phase: f.mac_fdd_phase,
+        }),
         ssi: m.ssi.clone(),
         nodal: m.nodal.clone(),
-        fdd_shape: r
-            .signals
-            .names
-            .iter()
-            .zip(&m.fdd_shape)
-            .map(|(c, z)| ComplexComponent {
-                channel: c.clone(),
-                amplitude: z.norm(),
-                phase_deg: z.arg().to_degrees(),
-            })
-            .collect(),
-        mac_fdd_phase: m.mac_fdd_phase,
-        band_pass_hz: m.phase.band_hz,
-        peak: m.peak.clone(),
-        damping: m.damping.clone(),
         frf: m.frf.clone(),
-        flags: m.flags.clone(),
     }
+}
+
+/// `modes.csv`: one row per mode for spreadsheets.
+pub fn modes_csv(r: &IdentifyResult) -> String {
+    let mut out = String::from(
+        "mode,frequency_hz,frequency_std_hz,damping_ratio,damping_std,frequency_estimator,\
+         damping_estimator,shape_source,mpc,nodal_diameter,fdd_frequency_hz,fdd_damping_ratio,\
+         ssi_frequency_hz,ssi_damping_ratio,ssi_poles,flags\n",
+    );
+    let num = |v: Option<f64>| v.map_or(String::new(), |x| format!("{x}"));
+    for (k, m) in r.modes.iter().enumerate() {
+        let flags: Vec<&str> = m.flags.iter().map(|f| f.name()).collect();
+        let row = [
+            (k + 1).to_string(),
+            format!("{}", m.frequency_hz),
+            num(m.frequency_std_hz),
+            num(m.damping_ratio),
+            num(m.damping_std),
+            m.frequency_estimator.name().to_string(),
+            m.damping_estimator
+                .map_or(String::new(), |e| e.name().to_string()),
+            m.shape_source.name().to_string(),
+            format!("{}", m.mpc),
+            m.nodal
+                .as_ref()
+                .and_then(|n| n.nodal_diameter)
+                .map_or(String::new(), |n| n.to_string()),
+            num(m.fdd.as_ref().map(|f| f.frequency_hz)),
+            num(m.fdd.as_ref().and_then(|f| f.damping_ratio)),
+            num(m.ssi.as_ref().map(|s| s.cluster.frequency_hz)),
+            num(m.ssi.as_ref().map(|s| s.cluster.damping_ratio)),
+            m.ssi
+                .as_ref()
+                .map_or(String::new(), |s| s.cluster.poles.to_string()),
+            flags.join(" "),
+        ];
+        out.push_str(&row.join(","));
+        out.push('\n');
+    }
+    out
 }
 
 /// Writes every report file into `out_dir` (created if needed); returns the paths written.
@@ -247,6 +375,12 @@ pub fn write_identify_report(
     let path = out_dir.join("modes.json");
     write_json(&path, &modes_document(r))?;
     written.push(path);
+    let path = out_dir.join("modes.csv");
+    write_atomic(&path, modes_csv(r).as_bytes())?;
+    written.push(path);
+    let path = out_dir.join("modes.uff");
+    write_atomic(&path, super::uff::identify_modes_uff(r, layout)?.as_bytes())?;
+    written.push(path);
     let path = out_dir.join("spectra.csv");
     spectra_table(r)?.write(&path)?;
     written.push(path);
@@ -259,6 +393,7 @@ pub fn write_identify_report(
         ("time_signals.svg", time_signals_svg(r)?),
         ("spectra.svg", spectra_svg(r)?),
         ("stabilisation.svg", stabilisation_svg(r)?),
+        ("estimates.svg", estimates_svg(r)?),
         ("modes_bandpassed.svg", bandpassed_svg(r)?),
         ("mode_shapes.svg", mode_shapes_svg(r, layout)?),
     ];
@@ -408,13 +543,23 @@ fn time_signals_svg(r: &IdentifyResult) -> Result<String> {
     render_grid(&charts, 1, 1100, (220 * rows as u32).max(300))
 }
 
-/// Frequency range shown in spectra: the band, a little wider.
-fn shown_range(r: &IdentifyResult) -> (f64, f64) {
-    let nyq = r.signals.sample_rate_hz / 2.0;
+/// Frequency range shown in spectra and the stabilisation diagram: the band given with
+/// `--band`; otherwise from 0 to 1.25 times the highest reported mode (at least ten lines past
+/// it), so that the plot shows the modes rather than the noise floor up to 0.8 x Nyquist.
+pub fn shown_range(r: &IdentifyResult) -> (f64, f64) {
+    let nyq = r.signals.sample_rate_hz.max(r.spectra.sample_rate_hz) / 2.0;
     let (lo, hi) = r.band_hz;
+    if r.options.band_hz.is_some() || r.modes.is_empty() {
+        return (
+            (lo - 0.05 * (hi - lo)).max(0.0),
+            (hi + 0.05 * (hi - lo)).min(nyq),
+        );
+    }
+    let top = r.modes.iter().map(|m| m.frequency_hz).fold(0.0, f64::max);
+    let df = r.spectra.resolution_hz();
     (
-        (lo - 0.05 * (hi - lo)).max(0.0),
-        (hi + 0.05 * (hi - lo)).min(nyq),
+        0.0,
+        (1.25 * top).max(top + 10.0 * df).min(hi).max(lo + 5.0 * df),
     )
 }
 
@@ -435,6 +580,15 @@ fn line_points(freqs: &[f64], y: &[f64], range: (f64, f64)) -> Vec<(f64, f64)> {
         .collect()
 }
 
+/// The marker label of a mode: frequency, and `(SSI)` when only SSI found it.
+fn mode_label(m: &IdentifiedMode) -> String {
+    if m.has(ModeFlag::SsiOnly) {
+        format!("{:.3} (SSI)", m.frequency_hz)
+    } else {
+        format!("{:.3}", m.frequency_hz)
+    }
+}
+
 fn spectra_svg(r: &IdentifyResult) -> Result<String> {
     let range = shown_range(r);
     let f = &r.spectra.frequencies_hz;
@@ -450,23 +604,30 @@ fn spectra_svg(r: &IdentifyResult) -> Result<String> {
         format!("PSD (({unit})^2/Hz)"),
     )
     .with_log_y()
+    .with_legend_outside()
     .with_x_range(range.0, range.1);
     for (i, n) in r.signals.names.iter().enumerate() {
         psd = psd.with_series(
             Series::line(n.clone(), line_points(f, &r.spectra.auto(i), range)).with_size(1),
         );
     }
+    let sv_unit = if r.input.normalised {
+        "normalised, 1/Hz".to_string()
+    } else {
+        format!("({unit})^2/Hz")
+    };
     let mut sv = Chart::new(
-        "FDD singular values with picked peaks",
+        "FDD singular values with the reported modes",
         "frequency (Hz)",
-        format!("singular value (({unit})^2/Hz)"),
+        format!("singular value ({sv_unit})"),
     )
     .with_log_y()
+    .with_legend_outside()
     .with_x_range(range.0, range.1);
     for k in 0..r.singular_values.channels {
         sv = sv.with_series(
             Series::line(
-                format!("s{}", k + 1),
+                format!("SV{} (singular value)", k + 1),
                 line_points(f, &r.singular_values.singular_value(k), range),
             )
             .with_size(if k == 0 { 2 } else { 1 }),
@@ -478,21 +639,31 @@ fn spectra_svg(r: &IdentifyResult) -> Result<String> {
             .with_color(7)
             .with_size(1),
     );
+    // Each reported mode at its frequency on SV1, with +-1 standard deviation.
+    let s1 = r.singular_values.singular_value(0);
+    let df = r.spectra.resolution_hz();
+    let at = |fr: f64| s1[((fr / df).round() as usize).min(s1.len() - 1)];
     let picks: Vec<(f64, f64)> = r
         .modes
         .iter()
-        .map(|m| (m.peak.frequency_hz, m.peak.singular_value))
+        .map(|m| (m.frequency_hz, at(m.frequency_hz)))
+        .collect();
+    let errs: Vec<f64> = r
+        .modes
+        .iter()
+        .map(|m| m.frequency_std_hz.unwrap_or(0.0))
         .collect();
     sv = sv.with_series(
-        Series::points("picked peaks", picks)
+        Series::points("modes (+-1 std)", picks)
             .with_color(1)
-            .with_size(5),
+            .with_size(5)
+            .with_x_errors(errs),
     );
     for m in &r.modes {
-        psd = psd.with_marker(m.frequency_hz, format!("{:.3}", m.frequency_hz));
-        sv = sv.with_marker(m.frequency_hz, format!("{:.3}", m.frequency_hz));
+        psd = psd.with_marker(m.frequency_hz, mode_label(m));
+        sv = sv.with_marker(m.frequency_hz, mode_label(m));
     }
-    render_grid(&[psd, sv], 1, 1100, 900)
+    render_grid(&[psd, sv], 1, 1200, 900)
 }
 
 fn stabilisation_svg(r: &IdentifyResult) -> Result<String> {
@@ -502,6 +673,7 @@ fn stabilisation_svg(r: &IdentifyResult) -> Result<String> {
         "frequency (Hz)",
         "model order",
     )
+    .with_legend_outside()
     .with_x_range(range.0, range.1);
     if let Some(ssi) = &r.ssi {
         let pick = |st: PoleStatus| -> Vec<(f64, f64)> {
@@ -528,22 +700,95 @@ fn stabilisation_svg(r: &IdentifyResult) -> Result<String> {
                     .with_size(4),
             );
         let max_order = ssi.orders.last().copied().unwrap_or(2) as f64;
-        chart = chart.with_y_range(0.0, max_order + 2.0);
+        // Clusters: median frequency +-1 standard deviation, above the highest order.
+        let clusters: Vec<(f64, f64)> = ssi
+            .modes
+            .iter()
+            .map(|s| (s.frequency_hz, max_order + 3.0))
+            .collect();
+        let errs: Vec<f64> = ssi.modes.iter().map(|s| s.frequency_std_hz).collect();
+        chart = chart
+            .with_series(
+                Series::points("clusters (+-1 std)", clusters)
+                    .with_color(1)
+                    .with_size(5)
+                    .with_x_errors(errs),
+            )
+            .with_y_range(0.0, max_order + 6.0);
         for s in &ssi.modes {
-            chart = chart.with_marker(s.frequency_hz, format!("SSI {:.3}", s.frequency_hz));
+            chart = chart.with_marker(s.frequency_hz, format!("{:.3}", s.frequency_hz));
         }
     } else {
         chart.title = "SSI-cov stabilisation diagram (SSI did not run)".to_string();
         chart = chart.with_series(Series::points("", vec![]));
     }
-    chart.to_svg(1100, 600)
+    chart.to_svg(1200, 600)
+}
+
+/// Damping against frequency of every mode, SSI with +-1 standard deviation in both, FDD
+/// beside it: how far apart the estimators are and how certain each number is.
+fn estimates_svg(r: &IdentifyResult) -> Result<String> {
+    let range = shown_range(r);
+    let mut chart = Chart::new(
+        "Reported modes: damping vs frequency (+-1 standard deviation)",
+        "frequency (Hz)",
+        "damping ratio (%)",
+    )
+    .with_legend_outside()
+    .with_x_range(range.0, range.1);
+    let (mut ssi, mut fx, mut zx) = (Vec::new(), Vec::new(), Vec::new());
+    let mut fdd = Vec::new();
+    for m in &r.modes {
+        if let Some(s) = &m.ssi {
+            ssi.push((s.cluster.frequency_hz, 100.0 * s.cluster.damping_ratio));
+            fx.push(s.cluster.frequency_std_hz);
+            zx.push(100.0 * s.cluster.damping_std);
+        }
+        if let Some(f) = &m.fdd
+            && let Some(z) = f.damping_ratio
+        {
+            fdd.push((f.frequency_hz, 100.0 * z));
+        }
+    }
+    chart = chart
+        .with_series(
+            Series::points("SSI-cov (reported where present)", ssi)
+                .with_color(1)
+                .with_size(5)
+                .with_x_errors(fx)
+                .with_y_errors(zx),
+        )
+        .with_series(
+            Series::points("enhanced FDD", fdd)
+                .with_color(0)
+                .with_size(4),
+        );
+    for m in &r.modes {
+        chart = chart.with_marker(m.frequency_hz, mode_label(m));
+    }
+    if r.modes.is_empty() {
+        chart.title = "no modes identified".to_string();
+    }
+    chart.to_svg(1200, 550)
 }
 
 fn bandpassed_svg(r: &IdentifyResult) -> Result<String> {
-    if r.modes.is_empty() {
-        return Chart::new("no modes identified", "time (s)", "band-passed signal")
-            .with_series(Series::points("", vec![]))
-            .to_svg(800, 300);
+    // Only FDD modes have a band-passed shape; SSI-only modes share the band of their
+    // neighbour and are left out here.
+    let with_phase: Vec<(usize, &IdentifiedMode, &crate::identify::FddEstimate)> = r
+        .modes
+        .iter()
+        .enumerate()
+        .filter_map(|(k, m)| m.fdd.as_ref().map(|f| (k, m, f)))
+        .collect();
+    if with_phase.is_empty() {
+        return Chart::new(
+            "no band-passed mode shapes",
+            "time (s)",
+            "band-passed signal",
+        )
+        .with_series(Series::points("", vec![]))
+        .to_svg(800, 300);
     }
     let s = &r.signals;
     let dt = 1.0 / s.sample_rate_hz;
@@ -552,11 +797,10 @@ fn bandpassed_svg(r: &IdentifyResult) -> Result<String> {
         .first()
         .map(unit_label)
         .unwrap_or_else(|| "unit".into());
-    let charts: Vec<Chart> = r
-        .modes
+    let reference = s.names.iter().position(|n| *n == r.reference).unwrap_or(0);
+    let charts: Vec<Chart> = with_phase
         .iter()
-        .enumerate()
-        .map(|(k, m)| {
+        .map(|(k, m, f)| {
             let nd = m
                 .nodal
                 .as_ref()
@@ -567,20 +811,22 @@ fn bandpassed_svg(r: &IdentifyResult) -> Result<String> {
                     "mode {}: {:.3} Hz{nd}, band-pass {:.2}-{:.2} Hz",
                     k + 1,
                     m.frequency_hz,
-                    m.phase.band_hz.0,
-                    m.phase.band_hz.1
+                    f.phase.band_hz.0,
+                    f.phase.band_hz.1
                 ),
                 "time (s)",
                 format!("band-passed ({unit})"),
-            );
-            for (i, (name, y)) in s.names.iter().zip(&m.phase.excerpt).enumerate() {
-                let rel = &m.shape[i];
-                let label = format!("{name} {:+.0} deg", rel.phase_deg);
+            )
+            .with_legend_outside();
+            let rel =
+                crate::identify::ShapeComponent::from_complex(&s.names, &f.phase.shape, reference);
+            for (i, (name, y)) in s.names.iter().zip(&f.phase.excerpt).enumerate() {
+                let label = format!("{name} {:+.0} deg", rel[i].phase_deg);
                 c = c.with_series(
                     Series::line(
                         label,
                         thin_minmax(
-                            s.start_time_s + m.phase.excerpt_start_s,
+                            s.start_time_s + f.phase.excerpt_start_s,
                             dt,
                             y,
                             MAX_PLOT_POINTS,
@@ -594,7 +840,7 @@ fn bandpassed_svg(r: &IdentifyResult) -> Result<String> {
         .collect();
     let cols = if charts.len() > 1 { 2 } else { 1 };
     let rows = charts.len().div_ceil(cols);
-    render_grid(&charts, cols, 1200, (330 * rows as u32).max(330))
+    render_grid(&charts, cols, 1400, (330 * rows as u32).max(330))
 }
 
 fn mode_shapes_svg(r: &IdentifyResult, layout: Option<&SensorLayout>) -> Result<String> {
@@ -657,12 +903,16 @@ fn draw_wheel(
 ) -> Result<()> {
     let nodal = m.nodal.as_ref();
     let title = format!(
-        "mode {}: {:.3} Hz, {}",
+        "mode {}: {:.3} Hz, {} ({})",
         k + 1,
         m.frequency_hz,
         nodal.map_or("no sensors in layout".to_string(), |n| n
             .description
-            .clone())
+            .clone()),
+        match m.shape_source {
+            ShapeSource::PhaseBandpass => "band-passed shape",
+            ShapeSource::SsiModeVector => "SSI mode vector",
+        }
     );
     let mut chart = ChartBuilder::on(area)
         .caption(title, ("sans-serif", TITLE_FONT_PX - 4))
@@ -764,14 +1014,14 @@ fn draw_wheel(
     }
     let legend = match nodal {
         Some(n) => {
-            let mut t = format!("MPC {:.2}", m.phase.mpc);
+            let mut t = format!("MPC {:.2}", m.mpc);
             if let Some(note) = &n.note {
                 t.push_str("; ");
                 t.push_str(note);
             }
             t
         }
-        None => format!("MPC {:.2}", m.phase.mpc),
+        None => format!("MPC {:.2}", m.mpc),
     };
     // Long notes are cut into lines of about 60 characters.
     let mut lines = Vec::new();
@@ -806,18 +1056,25 @@ fn frf_svg(r: &IdentifyResult) -> Result<String> {
     };
     let range = shown_range(r);
     let mut mag = Chart::new(
-        "FRF estimates (response per force)",
+        "FRF magnitude (response per force)",
         "frequency (Hz)",
         "|H| (response unit / N)",
     )
     .with_log_y()
+    .with_legend_outside()
     .with_x_range(range.0, range.1);
-    let mut coh = Chart::new("ordinary coherence", "frequency (Hz)", "coherence (-)")
+    let mut phase = Chart::new("FRF phase (H1)", "frequency (Hz)", "phase (deg)")
+        .with_legend_outside()
+        .with_x_range(range.0, range.1)
+        .with_y_range(-180.0, 180.0);
+    let mut coh = Chart::new("coherence", "frequency (Hz)", "coherence (-)")
+        .with_legend_outside()
         .with_x_range(range.0, range.1)
         .with_y_range(0.0, 1.0);
     for (i, n) in r.signals.names.iter().enumerate() {
         let h1: Vec<f64> = f.h1[i].iter().map(|z| z.norm()).collect();
         let h2: Vec<f64> = f.h2[i].iter().map(|z| z.norm()).collect();
+        let ph: Vec<f64> = f.h1[i].iter().map(|z| z.arg().to_degrees()).collect();
         mag = mag
             .with_series(
                 Series::line(
@@ -834,6 +1091,14 @@ fn frf_svg(r: &IdentifyResult) -> Result<String> {
                 .with_color(2 * i + 1)
                 .with_size(1),
             );
+        phase = phase.with_series(
+            Series::points(
+                format!("H1 {n}"),
+                line_points(&f.frequencies_hz, &ph, range),
+            )
+            .with_color(2 * i)
+            .with_size(1),
+        );
         coh = coh.with_series(
             Series::line(
                 n.clone(),
@@ -844,8 +1109,10 @@ fn frf_svg(r: &IdentifyResult) -> Result<String> {
     }
     for m in &r.modes {
         mag = mag.with_marker(m.frequency_hz, format!("{:.2}", m.frequency_hz));
+        phase = phase.with_marker(m.frequency_hz, format!("{:.2}", m.frequency_hz));
+        coh = coh.with_marker(m.frequency_hz, format!("{:.2}", m.frequency_hz));
     }
-    render_grid(&[mag, coh], 1, 1100, 800)
+    render_grid(&[mag, phase, coh], 1, 1200, 1100)
 }
 
 #[cfg(test)]

@@ -9,4 +9,5 @@ pub mod plot;
 pub mod reduce;
 pub mod ride;
 pub mod ride_frame;
+pub mod uff;
 pub mod update;

@@ -7,6 +7,7 @@
 //! [`palette`] and the sizes here so all figures look alike.
 
 use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
 use crate::error::{Error, Result};
@@ -59,6 +60,11 @@ pub struct Series {
     pub color: Option<usize>,
     /// Line width or marker radius in px.
     pub size: u32,
+    /// Half-lengths of horizontal error bars, one per point (x units).
+    pub x_err: Option<Vec<f64>>,
+    /// Half-lengths of vertical error bars, one per point (y units; for a log axis the bar
+    /// runs from `y - e` to `y + e` before the logarithm, clipped at positive values).
+    pub y_err: Option<Vec<f64>>,
 }
 
 impl Series {
@@ -70,6 +76,8 @@ impl Series {
             style: SeriesStyle::Line,
             color: None,
             size: 2,
+            x_err: None,
+            y_err: None,
         }
     }
 
@@ -81,6 +89,8 @@ impl Series {
             style: SeriesStyle::Points,
             color: None,
             size: 3,
+            x_err: None,
+            y_err: None,
         }
     }
 
@@ -104,6 +114,18 @@ impl Series {
     /// Sets line width / marker radius in px.
     pub fn with_size(mut self, size: u32) -> Self {
         self.size = size;
+        self
+    }
+
+    /// Adds horizontal error bars (half-lengths, one per point).
+    pub fn with_x_errors(mut self, errors: Vec<f64>) -> Self {
+        self.x_err = Some(errors);
+        self
+    }
+
+    /// Adds vertical error bars (half-lengths, one per point).
+    pub fn with_y_errors(mut self, errors: Vec<f64>) -> Self {
+        self.y_err = Some(errors);
         self
     }
 }
@@ -136,6 +158,9 @@ pub struct Chart {
     pub x_range: Option<(f64, f64)>,
     /// Fixed y range; `None` fits the data (for a log axis: in data units, not decades).
     pub y_range: Option<(f64, f64)>,
+    /// Draw the legend to the right of the plot area instead of over its upper right corner
+    /// (nothing is hidden behind it).
+    pub legend_outside: bool,
 }
 
 impl Chart {
@@ -154,6 +179,7 @@ impl Chart {
             log_y: false,
             x_range: None,
             y_range: None,
+            legend_outside: false,
         }
     }
 
@@ -190,6 +216,12 @@ impl Chart {
         self
     }
 
+    /// Puts the legend to the right of the plot area.
+    pub fn with_legend_outside(mut self) -> Self {
+        self.legend_outside = true;
+        self
+    }
+
     /// Renders this chart alone as an SVG document of `width` x `height` px.
     pub fn to_svg(&self, width: u32, height: u32) -> Result<String> {
         render_grid(std::slice::from_ref(self), 1, width, height)
@@ -202,7 +234,7 @@ impl Chart {
         } else if self.log_y {
             (y > 0.0).then(|| y.log10())
         } else {
-            Some(y)
+            Some(y.clamp(-PLOT_LIMIT, PLOT_LIMIT))
         }
     }
 
@@ -211,7 +243,7 @@ impl Chart {
         let mut yr = (f64::INFINITY, f64::NEG_INFINITY);
         for s in &self.series {
             for &(x, y) in &s.points {
-                if !x.is_finite() {
+                if !x.is_finite() || x.abs() > PLOT_LIMIT {
                     continue;
                 }
                 if let Some(x_range) = self.x_range
@@ -233,14 +265,21 @@ impl Chart {
             ),
             None => yr,
         };
-        (widen(x, 0.0), widen(y, 0.05))
+        (axis_range(x, 0.0), axis_range(y, 0.05))
     }
 
     fn draw(&self, area: &DrawingArea<SVGBackend<'_>, Shift>) -> Result<()> {
         let ((x0, x1), (y0, y1)) = self.data_ranges();
+        let labelled = self.series.iter().any(|s| !s.label.is_empty());
+        let right = if self.legend_outside && labelled {
+            LEGEND_WIDTH_PX
+        } else {
+            12
+        };
         let mut chart = ChartBuilder::on(area)
             .caption(&self.title, ("sans-serif", TITLE_FONT_PX))
             .margin(12)
+            .margin_right(right)
             .x_label_area_size(48)
             .y_label_area_size(78)
             .build_cartesian_2d(x0..x1, y0..y1)
@@ -267,75 +306,202 @@ impl Chart {
             .draw()
             .map_err(draw_error)?;
 
-        let mut any_label = false;
         for (i, s) in self.series.iter().enumerate() {
-            let color = palette(s.color.unwrap_or(i));
-            let pts: Vec<(f64, f64)> = s
-                .points
-                .iter()
-                .filter(|(x, _)| x.is_finite() && *x >= x0 && *x <= x1)
-                .filter_map(|&(x, y)| self.plotted_y(y).map(|py| (x, py)))
-                .collect();
-            let size = s.size.max(1);
-            let line_style = ShapeStyle::from(&color).stroke_width(size);
-            if matches!(s.style, SeriesStyle::Line | SeriesStyle::LineAndPoints) {
-                let anno = chart
-                    .draw_series(LineSeries::new(pts.iter().copied(), line_style))
-                    .map_err(draw_error)?;
-                if !s.label.is_empty() {
-                    any_label = true;
-                    anno.label(&s.label).legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 20, y)], line_style)
-                    });
-                }
-            }
-            if matches!(s.style, SeriesStyle::Points | SeriesStyle::LineAndPoints) {
-                let marker_size = if s.style == SeriesStyle::Points {
-                    size
-                } else {
-                    size + 1
-                };
-                let anno = chart
-                    .draw_series(
-                        pts.iter()
-                            .map(|&p| Circle::new(p, marker_size, color.filled())),
-                    )
-                    .map_err(draw_error)?;
-                if s.style == SeriesStyle::Points && !s.label.is_empty() {
-                    any_label = true;
-                    anno.label(&s.label)
-                        .legend(move |(x, y)| Circle::new((x + 10, y), 4, color.filled()));
-                }
-            }
+            self.draw_series(&mut chart, i, s, (x0, x1))?;
         }
-        for m in &self.markers {
-            if m.x < x0 || m.x > x1 {
-                continue;
-            }
-            let style = ShapeStyle::from(&RGBColor(90, 90, 90)).stroke_width(1);
-            chart
-                .draw_series(LineSeries::new([(m.x, y0), (m.x, y1)], style))
-                .map_err(draw_error)?;
-            chart
-                .draw_series(std::iter::once(Text::new(
-                    m.label.clone(),
-                    (m.x, y1),
-                    ("sans-serif", TICK_FONT_PX),
-                )))
-                .map_err(draw_error)?;
-        }
-        if any_label {
+        self.draw_markers(&mut chart, (x0, x1), (y0, y1))?;
+        if labelled {
+            let (w, _) = chart.plotting_area().dim_in_pixel();
+            let position = if self.legend_outside {
+                SeriesLabelPosition::Coordinate(w as i32 + 10, 0)
+            } else {
+                SeriesLabelPosition::UpperRight
+            };
             chart
                 .configure_series_labels()
                 .label_font(("sans-serif", TICK_FONT_PX))
                 .background_style(WHITE.mix(0.85))
                 .border_style(BLACK)
-                .position(SeriesLabelPosition::UpperRight)
+                .position(position)
                 .draw()
                 .map_err(draw_error)?;
         }
         Ok(())
     }
+
+    fn draw_series(
+        &self,
+        chart: &mut ChartContext<'_, SVGBackend<'_>, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+        i: usize,
+        s: &Series,
+        (x0, x1): (f64, f64),
+    ) -> Result<()> {
+        let color = palette(s.color.unwrap_or(i));
+        let keep = |x: f64| x.is_finite() && x >= x0 && x <= x1;
+        let pts: Vec<(f64, f64)> = s
+            .points
+            .iter()
+            .filter(|(x, _)| keep(*x))
+            .filter_map(|&(x, y)| self.plotted_y(y).map(|py| (x, py)))
+            .collect();
+        let size = s.size.max(1);
+        let line_style = ShapeStyle::from(&color).stroke_width(size);
+        if matches!(s.style, SeriesStyle::Line | SeriesStyle::LineAndPoints) {
+            let anno = chart
+                .draw_series(LineSeries::new(pts.iter().copied(), line_style))
+                .map_err(draw_error)?;
+            if !s.label.is_empty() {
+                anno.label(&s.label)
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], line_style));
+            }
+        }
+        if matches!(s.style, SeriesStyle::Points | SeriesStyle::LineAndPoints) {
+            self.draw_error_bars(chart, s, color, (x0, x1))?;
+            let marker_size = if s.style == SeriesStyle::Points {
+                size
+            } else {
+                size + 1
+            };
+            let anno = chart
+                .draw_series(
+                    pts.iter()
+                        .map(|&p| Circle::new(p, marker_size, color.filled())),
+                )
+                .map_err(draw_error)?;
+            if s.style == SeriesStyle::Points && !s.label.is_empty() {
+                anno.label(&s.label)
+                    .legend(move |(x, y)| Circle::new((x + 10, y), 4, color.filled()));
+            }
+        }
+        Ok(())
+    }
+
+    /// Horizontal and vertical error bars of a point series, with short caps.
+    fn draw_error_bars(
+        &self,
+        chart: &mut ChartContext<'_, SVGBackend<'_>, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+        s: &Series,
+        color: RGBColor,
+        (x0, x1): (f64, f64),
+    ) -> Result<()> {
+        let style = ShapeStyle::from(&color).stroke_width(1);
+        let mut segments: Vec<Vec<(f64, f64)>> = Vec::new();
+        for (k, &(x, y)) in s.points.iter().enumerate() {
+            let Some(py) = self.plotted_y(y) else {
+                continue;
+            };
+            if !(x.is_finite() && x >= x0 && x <= x1) {
+                continue;
+            }
+            if let Some(e) = s
+                .x_err
+                .as_ref()
+                .and_then(|e| e.get(k))
+                .filter(|e| e.is_finite() && **e > 0.0)
+            {
+                let (a, b) = ((x - e).max(x0), (x + e).min(x1));
+                segments.push(vec![(a, py), (b, py)]);
+            }
+            if let Some(e) = s
+                .y_err
+                .as_ref()
+                .and_then(|e| e.get(k))
+                .filter(|e| e.is_finite() && **e > 0.0)
+            {
+                let lo = self.plotted_y(y - e).or(self.plotted_y(y * 1e-3));
+                let hi = self.plotted_y(y + e);
+                if let (Some(lo), Some(hi)) = (lo, hi) {
+                    segments.push(vec![(x, lo), (x, hi)]);
+                }
+            }
+        }
+        chart
+            .draw_series(segments.into_iter().map(|p| PathElement::new(p, style)))
+            .map_err(draw_error)?;
+        Ok(())
+    }
+
+    /// Vertical marker lines with their labels in rows that never overlap.
+    fn draw_markers(
+        &self,
+        chart: &mut ChartContext<'_, SVGBackend<'_>, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+        (x0, x1): (f64, f64),
+        (y0, y1): (f64, f64),
+    ) -> Result<()> {
+        let visible: Vec<&Marker> = self
+            .markers
+            .iter()
+            .filter(|m| m.x.is_finite() && m.x >= x0 && m.x <= x1)
+            .collect();
+        let style = ShapeStyle::from(&RGBColor(90, 90, 90)).stroke_width(1);
+        for m in &visible {
+            chart
+                .draw_series(LineSeries::new([(m.x, y0), (m.x, y1)], style))
+                .map_err(draw_error)?;
+        }
+        let (w, h) = chart.plotting_area().dim_in_pixel();
+        let spans: Vec<(f64, f64)> = visible
+            .iter()
+            .map(|m| {
+                let px = (m.x - x0) / (x1 - x0) * w as f64;
+                (px, text_width_px(&m.label, TICK_FONT_PX))
+            })
+            .collect();
+        let rows = label_rows(&spans, w as f64);
+        let line_px = TICK_FONT_PX as f64 * 1.1;
+        for ((m, &(px, width)), row) in visible.iter().zip(&spans).zip(rows) {
+            // Text hangs right and down from its anchor: start half its width left of the
+            // line (kept inside the plot), one line per row down from the top.
+            let left_px = (px - width / 2.0).clamp(0.0, (w as f64 - width).max(0.0));
+            let x = x0 + left_px / w as f64 * (x1 - x0);
+            let y = y1 - (2.0 + row as f64 * line_px) / h.max(1) as f64 * (y1 - y0);
+            chart
+                .draw_series(std::iter::once(Text::new(
+                    m.label.clone(),
+                    (x, y),
+                    ("sans-serif", TICK_FONT_PX),
+                )))
+                .map_err(draw_error)?;
+        }
+        Ok(())
+    }
+}
+
+/// Width of the legend column when the legend is drawn outside the plot area, px.
+pub const LEGEND_WIDTH_PX: u32 = 190;
+
+/// Largest magnitude plotted; beyond it values are clipped (a huge but finite value must not
+/// produce a range whose tick computation cannot step through it).
+pub const PLOT_LIMIT: f64 = 1e290;
+
+/// Estimated width of `text` at `font_px` (plotters draws at about 1/1.24 of the size;
+/// an average glyph of sans-serif is about 0.55 em, digits and punctuation a little less).
+pub fn text_width_px(text: &str, font_px: u32) -> f64 {
+    text.chars().count() as f64 * 0.6 * font_px as f64
+}
+
+/// Rows for labels centred at `x` px with `width` px so that no two labels in a row
+/// overlap (with a 6 px gap); labels are taken left to right and each goes into the first
+/// row where it fits. `plot_width` keeps labels inside the plot.
+pub fn label_rows(spans: &[(f64, f64)], plot_width: f64) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..spans.len()).collect();
+    order.sort_by(|&a, &b| spans[a].0.total_cmp(&spans[b].0));
+    let mut row_end: Vec<f64> = Vec::new();
+    let mut rows = vec![0; spans.len()];
+    for k in order {
+        let (x, w) = spans[k];
+        let left = (x - w / 2.0).clamp(0.0, (plot_width - w).max(0.0));
+        let row = row_end
+            .iter()
+            .position(|&end| left >= end + 6.0)
+            .unwrap_or_else(|| {
+                row_end.push(f64::NEG_INFINITY);
+                row_end.len() - 1
+            });
+        row_end[row] = left + w;
+        rows[k] = row;
+    }
+    rows
 }
 
 /// Renders several charts stacked in a grid of `columns` columns (row-major order) into one
@@ -364,17 +530,27 @@ pub fn draw_error<E: std::fmt::Debug>(e: E) -> Error {
     Error::analysis(format!("drawing a chart failed: {e:?}"))
 }
 
-/// Widens a range by a relative margin and makes a degenerate or empty range usable.
-fn widen((lo, hi): (f64, f64), margin: f64) -> (f64, f64) {
-    if !lo.is_finite() || !hi.is_finite() {
+/// A usable axis range from the data's `(lo, hi)`: non-finite or absurd ends give `(0, 1)`
+/// or are clipped at [`PLOT_LIMIT`], a degenerate or nearly degenerate range (where the tick
+/// step would vanish below the ends' precision) is widened, and a relative `margin` added.
+pub fn axis_range((lo, hi): (f64, f64), margin: f64) -> (f64, f64) {
+    if !lo.is_finite() || !hi.is_finite() || lo > hi {
         return (0.0, 1.0);
     }
-    if hi - lo <= f64::EPSILON * lo.abs().max(hi.abs()).max(1.0) {
-        let d = if lo.abs() > 0.0 { 0.05 * lo.abs() } else { 1.0 };
+    let (lo, hi) = (
+        lo.clamp(-PLOT_LIMIT, PLOT_LIMIT),
+        hi.clamp(-PLOT_LIMIT, PLOT_LIMIT),
+    );
+    let mag = lo.abs().max(hi.abs());
+    if hi - lo <= 1e-9 * mag || hi - lo == 0.0 {
+        let d = if mag > 0.0 { 1e-3 * mag } else { 1.0 };
         return (lo - d, hi + d);
     }
     let d = (hi - lo) * margin;
-    (lo - d, hi + d)
+    (
+        (lo - d).max(-2.0 * PLOT_LIMIT),
+        (hi + d).min(2.0 * PLOT_LIMIT),
+    )
 }
 
 /// A compact tick label: no trailing zeros, scientific notation for very small or large values.
@@ -419,6 +595,58 @@ mod tests {
             Chart::new("empty", "x", "y").with_series(Series::line("flat", vec![(1.0, 2.0)]));
         assert!(chart.to_svg(300, 200).is_ok());
         assert!(render_grid(&[], 1, 300, 200).is_err());
+    }
+
+    #[test]
+    fn absurd_and_non_finite_ranges_render_instead_of_hanging() {
+        for pts in [
+            vec![(0.0, 1.7e308), (1.0, -1.7e308)],
+            vec![(0.0, f64::INFINITY), (1.0, f64::NAN)],
+            vec![(1e20, 1.0), (1e20 + 1.0, 2.0)],
+            vec![(0.0, 1.0e300), (1.0, 1.0e300 * (1.0 + 1e-15))],
+        ] {
+            let chart = Chart::new("x", "x", "y").with_series(Series::line("a", pts.clone()));
+            assert!(chart.to_svg(300, 200).is_ok(), "{pts:?}");
+            let chart = chart.with_log_y().with_marker(0.5, "m");
+            assert!(chart.to_svg(300, 200).is_ok(), "{pts:?}");
+        }
+        assert_eq!(axis_range((f64::NAN, 1.0), 0.0), (0.0, 1.0));
+        let (a, b) = axis_range((1e20, 1e20), 0.0);
+        assert!(b - a > 1e16);
+    }
+
+    #[test]
+    fn marker_labels_never_overlap() {
+        // Five labels 10 px apart, 40 px wide: each needs its own row; a far one shares row 0.
+        let spans: Vec<(f64, f64)> = (0..5)
+            .map(|k| (100.0 + 10.0 * k as f64, 40.0))
+            .chain([(600.0, 40.0)])
+            .collect();
+        let rows = label_rows(&spans, 1000.0);
+        assert_eq!(rows, vec![0, 1, 2, 3, 4, 0]);
+        for a in 0..spans.len() {
+            for b in a + 1..spans.len() {
+                if rows[a] == rows[b] {
+                    let (l1, l2) = (spans[a].0 - 20.0, spans[b].0 - 20.0);
+                    assert!((l1 - l2).abs() >= 40.0, "{a} {b}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn error_bars_and_an_outside_legend_render() {
+        let chart = Chart::new("e", "f (Hz)", "zeta")
+            .with_series(
+                Series::points("SSI", vec![(1.0, 0.02), (2.0, 0.01)])
+                    .with_x_errors(vec![0.01, 0.02])
+                    .with_y_errors(vec![0.002, 0.001]),
+            )
+            .with_legend_outside()
+            .with_log_y();
+        let svg = chart.to_svg(600, 300).unwrap();
+        assert!(svg.contains("SSI"));
+        assert!(svg.matches("<polyline").count() + svg.matches("<path").count() >= 1);
     }
 
     #[test]

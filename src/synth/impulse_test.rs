@@ -28,7 +28,7 @@ use serde::{Deserialize, Serialize};
 use super::force::ForceShape;
 use super::mode::{MAX_DAMPING_RATIO, Mode};
 use super::prng::Xoshiro256PlusPlus;
-use super::sdof::ModalOscillator;
+use super::sdof::{LinearLoadRecurrence, ModalOscillator};
 use super::{GONDOLA_PENDULUM_LENGTH_M, GRAVITY_M_S2};
 use crate::error::{Error, Result};
 use crate::ingest::sensors::{Sensor, SensorDirection, SensorLayout};
@@ -44,6 +44,8 @@ pub const MIN_SAMPLES: usize = 16;
 /// PRNG stream of the gondola-swing phases; noise channel `c` uses `NOISE_STREAM_BASE + c`.
 const SWING_STREAM: u64 = 1;
 const NOISE_STREAM_BASE: u64 = 0x100;
+/// Ambient load point `b` uses `AMBIENT_STREAM_BASE + b`.
+const AMBIENT_STREAM_BASE: u64 = 0x200;
 
 /// One synthetic sensor: where it sits, how it measures, and its errors.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -94,6 +96,7 @@ impl SynthSensor {
             boom_angle_deg: self.boom_angle_deg,
             direction: self.direction,
             polarity: self.polarity,
+            unit: None,
         }
     }
 
@@ -328,6 +331,58 @@ impl GondolaSwing {
     }
 }
 
+/// Stationary random (ambient) loading of the frame, as wind and machinery give: at each of
+/// `load_points` equally spaced boom tips (the first at 0 deg) a vertical force that is white
+/// Gaussian on the sample grid with RMS `force_rms_n` and linear in between, independent from
+/// point to point (one PRNG stream per point). Each mode responds exactly to its modal force
+/// `sum_b -phi_k(theta_b) F_b(t) / m_k` ([`LinearLoadRecurrence`]), from rest at t = 0.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AmbientExcitation {
+    /// RMS of the random force at each load point, N.
+    pub force_rms_n: f64,
+    /// Number of load points around the wheel (default 20, one per boom).
+    #[serde(default = "default_ambient_load_points")]
+    pub load_points: usize,
+}
+
+fn default_ambient_load_points() -> usize {
+    20
+}
+
+impl AmbientExcitation {
+    /// Random forces of RMS `force_rms_n` at the 20 boom tips.
+    pub fn at_booms(force_rms_n: f64) -> Result<Self> {
+        let a = Self {
+            force_rms_n,
+            load_points: default_ambient_load_points(),
+        };
+        a.validate("ambient")?;
+        Ok(a)
+    }
+
+    fn validate(&self, name: &str) -> Result<()> {
+        if !(self.force_rms_n.is_finite() && self.force_rms_n >= 0.0 && self.force_rms_n <= 1e7) {
+            return Err(Error::parameter(
+                format!("{name}.force_rms_n"),
+                format!("must be in [0, 1e7] N, got {}", self.force_rms_n),
+            ));
+        }
+        if !(1..=360).contains(&self.load_points) {
+            return Err(Error::parameter(
+                format!("{name}.load_points"),
+                format!("must be 1 to 360, got {}", self.load_points),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Boom angle of load point `b`, degrees.
+    pub fn load_point_deg(&self, b: usize) -> f64 {
+        360.0 * b as f64 / self.load_points as f64
+    }
+}
+
 /// The separate parts of a generated test, per sensor channel, m/s^2 (see the module docs).
 #[derive(Debug, Clone, PartialEq)]
 pub struct SignalComponents {
@@ -399,6 +454,10 @@ pub struct ImpulseTest {
     #[serde(rename = "jump")]
     jumps: Vec<Jump>,
     gondola_swing: GondolaSwing,
+    /// Random loading besides the jumps (absent: none; files written before it existed
+    /// read and write unchanged).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    ambient: Option<AmbientExcitation>,
 }
 
 impl Default for ImpulseTest {
@@ -461,6 +520,7 @@ impl ImpulseTest {
                 force: ForceShape::default(),
             }],
             gondola_swing: GondolaSwing::default(),
+            ambient: None,
         }
     }
 
@@ -495,6 +555,10 @@ impl ImpulseTest {
     /// The gondola swing.
     pub fn gondola_swing(&self) -> &GondolaSwing {
         &self.gondola_swing
+    }
+    /// The ambient (random) loading, if any.
+    pub fn ambient(&self) -> Option<&AmbientExcitation> {
+        self.ambient.as_ref()
     }
 
     /// Samples per channel: `round(duration_s * sample_rate_hz)`.
@@ -574,6 +638,15 @@ impl ImpulseTest {
         Ok(self)
     }
 
+    /// Sets (or, with `None`, removes) the ambient random loading.
+    pub fn with_ambient(mut self, ambient: Option<AmbientExcitation>) -> Result<Self> {
+        if let Some(a) = &ambient {
+            a.validate("ambient")?;
+        }
+        self.ambient = ambient;
+        Ok(self)
+    }
+
     /// Replaces the gondola swing.
     pub fn with_gondola_swing(mut self, swing: GondolaSwing) -> Result<Self> {
         swing.validate("gondola_swing")?;
@@ -591,6 +664,9 @@ impl ImpulseTest {
         check_noise_rms_m_s2(self.noise_rms_m_s2)?;
         validate_sensors(&self.sensors)?;
         self.gondola_swing.validate("gondola_swing")?;
+        if let Some(a) = &self.ambient {
+            a.validate("ambient")?;
+        }
         let nyquist = self.sample_rate_hz / 2.0;
         for (i, m) in self.modes.iter().enumerate() {
             m.validate(&format!("mode[{i}]"))?;
@@ -666,12 +742,30 @@ impl ImpulseTest {
         self.sensors.iter().map(|_| 360.0 * rng.uniform()).collect()
     }
 
+    /// The random forces of the ambient loading at each load point, N (`None` without one).
+    pub fn ambient_forces(&self) -> Option<Vec<Vec<f64>>> {
+        let a = self.ambient.as_ref().filter(|a| a.force_rms_n > 0.0)?;
+        let n = self.samples_per_channel();
+        Some(
+            (0..a.load_points)
+                .map(|b| {
+                    let mut rng =
+                        Xoshiro256PlusPlus::stream(self.seed, AMBIENT_STREAM_BASE + b as u64);
+                    (0..n)
+                        .map(|_| a.force_rms_n * rng.standard_normal())
+                        .collect()
+                })
+                .collect(),
+        )
+    }
+
     /// The signal components separately (see [`SignalComponents`]).
     pub fn components(&self) -> Result<SignalComponents> {
         self.validate()?;
         let n = self.samples_per_channel();
         let fs = self.sample_rate_hz;
 
+        let ambient_forces = self.ambient_forces();
         let mut modal = Vec::with_capacity(self.modes.len());
         for (k, mode) in self.modes.iter().enumerate() {
             let osc = ModalOscillator::new(mode.frequency_hz, mode.damping_ratio)
@@ -681,6 +775,20 @@ impl ImpulseTest {
                 let scale = jump.participation(mode) / mode.modal_mass_kg;
                 let pieces = jump.force.pieces(jump.time_s)?;
                 osc.add_acceleration(&pieces, scale, 0.0, fs, &mut acc);
+            }
+            if let Some(forces) = &ambient_forces {
+                let recurrence = LinearLoadRecurrence::new(osc, fs)?;
+                let mut modal_force = vec![0.0; n];
+                for (b, f) in forces.iter().enumerate() {
+                    let angle = self.ambient.as_ref().map_or(0.0, |a| a.load_point_deg(b));
+                    let weight = -mode.shape(angle, SensorDirection::Normal);
+                    if weight != 0.0 {
+                        for (m, fi) in modal_force.iter_mut().zip(f) {
+                            *m += weight * fi;
+                        }
+                    }
+                }
+                recurrence.add_acceleration(&modal_force, 1.0 / mode.modal_mass_kg, &mut acc);
             }
             modal.push(acc);
         }

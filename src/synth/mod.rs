@@ -29,14 +29,15 @@ pub mod force;
 pub mod impulse_test;
 pub mod mode;
 pub mod prng;
+pub mod random;
 pub mod sdof;
 pub mod sidecar;
 pub mod spec;
 
 pub use force::ForceShape;
 pub use impulse_test::{
-    ExpectedMode, ExpectedShapeEntry, ForceDirection, GondolaSwing, ImpulseTest, Jump,
-    SignalComponents, SynthSensor,
+    AmbientExcitation, ExpectedMode, ExpectedShapeEntry, ForceDirection, GondolaSwing, ImpulseTest,
+    Jump, SignalComponents, SynthSensor,
 };
 pub use mode::{Mode, ModeKind};
 pub use sidecar::Sidecar;

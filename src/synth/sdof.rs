@@ -394,6 +394,97 @@ impl ModalOscillator {
     }
 }
 
+/// The exact one-step recurrence of a [`ModalOscillator`] for a force that is linear between
+/// the samples of a uniform grid (first-order hold): Nigam & Jennings, Bull. Seism. Soc. Am.
+/// 59, 1969. Over one step `dt` the state moves as
+///
+/// ```text
+/// [q, v]_(i+1) = Phi [q, v]_i + Gamma [F_i, F_(i+1)]
+/// ```
+///
+/// with `Phi` the free decay over `dt` and `Gamma` the response from rest to the two linear
+/// pieces `F_i (1 - tau / dt)` and `F_(i+1) tau / dt`. Both are computed once from the closed
+/// forms of [`ModalOscillator`] (so the recurrence is exact, not a time-stepping scheme); a
+/// random (ambient) load of `n` samples then costs `O(n)` instead of the `O(n^2)` of summing
+/// `n` pieces.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LinearLoadRecurrence {
+    oscillator: ModalOscillator,
+    phi: [[f64; 2]; 2],
+    gamma: [[f64; 2]; 2],
+}
+
+impl LinearLoadRecurrence {
+    /// The recurrence of `oscillator` on a grid of `sample_rate_hz`.
+    pub fn new(oscillator: ModalOscillator, sample_rate_hz: f64) -> Result<Self> {
+        if !(sample_rate_hz.is_finite() && sample_rate_hz > 0.0) {
+            return Err(Error::parameter(
+                "sample_rate_hz",
+                format!("must be a positive finite number, got {sample_rate_hz}"),
+            ));
+        }
+        let dt = 1.0 / sample_rate_hz;
+        let unit_q = oscillator.free_state(
+            ModalState {
+                displacement: 1.0,
+                velocity: 0.0,
+            },
+            dt,
+        );
+        let unit_v = oscillator.free_state(
+            ModalState {
+                displacement: 0.0,
+                velocity: 1.0,
+            },
+            dt,
+        );
+        let falling = ForcePiece::linear(0.0, dt, 1.0, 0.0)?;
+        let rising = ForcePiece::linear(0.0, dt, 0.0, 1.0)?;
+        let (g0, _) = oscillator.forced(&falling, 1.0, dt);
+        let (g1, _) = oscillator.forced(&rising, 1.0, dt);
+        Ok(Self {
+            oscillator,
+            phi: [
+                [unit_q.displacement, unit_v.displacement],
+                [unit_q.velocity, unit_v.velocity],
+            ],
+            gamma: [
+                [g0.displacement, g1.displacement],
+                [g0.velocity, g1.velocity],
+            ],
+        })
+    }
+
+    /// Adds the modal acceleration (m/s^2) caused by the force `force[i]` (N, at the grid's
+    /// sample times, linear in between) scaled by `scale` (1/kg), from rest at sample 0, to
+    /// `out[i]`.
+    pub fn add_acceleration(&self, force: &[f64], scale: f64, out: &mut [f64]) {
+        if scale == 0.0 {
+            return;
+        }
+        let w2 = self.oscillator.omega * self.oscillator.omega;
+        let two_sigma = 2.0 * self.oscillator.sigma;
+        let (mut q, mut v) = (0.0, 0.0);
+        let n = force.len().min(out.len());
+        for i in 0..n {
+            let f = scale * force[i];
+            out[i] += f - two_sigma * v - w2 * q;
+            if i + 1 < n {
+                let f1 = scale * force[i + 1];
+                let qn = self.phi[0][0] * q
+                    + self.phi[0][1] * v
+                    + self.gamma[0][0] * f
+                    + self.gamma[0][1] * f1;
+                v = self.phi[1][0] * q
+                    + self.phi[1][1] * v
+                    + self.gamma[1][0] * f
+                    + self.gamma[1][1] * f1;
+                q = qn;
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
@@ -625,5 +716,56 @@ pub(crate) mod tests {
             .to_string();
         assert!(e.contains("amplitude_n"), "{e}");
         assert!(ForcePiece::step(f64::INFINITY, 1.0).is_err());
+    }
+
+    #[test]
+    fn linear_load_recurrence_matches_the_sum_of_closed_form_pieces_and_runge_kutta() {
+        let fs = 64.0;
+        let osc = ModalOscillator::new(2.3, 0.015).unwrap();
+        let rec = LinearLoadRecurrence::new(osc, fs).unwrap();
+        // A random-looking force on the grid (a fixed sequence), linear between samples.
+        let n = 300;
+        let force: Vec<f64> = (0..n)
+            .map(|i| {
+                let x = i as f64;
+                100.0 * (0.37 * x).sin() + 40.0 * (1.9 * x + 0.3).cos()
+                    - 25.0 * (x * x * 0.013).sin()
+            })
+            .collect();
+        let mut by_recurrence = vec![0.0; n];
+        rec.add_acceleration(&force, 1.0 / 4000.0, &mut by_recurrence);
+        // The same load as n - 1 closed-form linear pieces (O(n^2), only for the test).
+        let pieces: Vec<ForcePiece> = (0..n - 1)
+            .map(|i| {
+                ForcePiece::linear(i as f64 / fs, (i + 1) as f64 / fs, force[i], force[i + 1])
+                    .unwrap()
+            })
+            .collect();
+        let mut by_pieces = vec![0.0; n];
+        osc.add_acceleration(&pieces, 1.0 / 4000.0, 0.0, fs, &mut by_pieces);
+        let peak = max_abs(&by_pieces);
+        // The last sample: the pieces are over there (the force drops to 0), the recurrence
+        // still sees F[n-1]; compare the samples before it.
+        for i in 0..n - 1 {
+            assert!(
+                (by_recurrence[i] - by_pieces[i]).abs() <= 1e-9 * peak,
+                "sample {i}: {} vs {}",
+                by_recurrence[i],
+                by_pieces[i]
+            );
+        }
+        let f = |t: f64| {
+            let k = ((t * fs).floor() as usize).min(n - 2);
+            let tau = t * fs - k as f64;
+            (force[k] * (1.0 - tau) + force[k + 1] * tau) / 4000.0
+        };
+        let rk = rk4_acceleration(2.3, 0.015, &f, 1.0 / (fs * 64.0), 1.0 / fs, n - 1);
+        for i in 1..n - 1 {
+            assert!(
+                (by_recurrence[i] - rk[i]).abs() <= 1e-6 * peak,
+                "sample {i}"
+            );
+        }
+        assert!(LinearLoadRecurrence::new(osc, 0.0).is_err());
     }
 }

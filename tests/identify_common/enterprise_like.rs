@@ -188,6 +188,7 @@ impl SynthTest {
                     boom_angle_deg: *a,
                     direction: SensorDirection::Normal,
                     polarity: 1,
+                    unit: None,
                 })
                 .collect(),
         }

@@ -1,0 +1,162 @@
+//! The remarks `identify` attaches to a mode, with what each means: the glossary printed in
+//! the README is generated from [`ModeFlag::ALL`] and [`ModeFlag::meaning`] (a test checks
+//! they agree).
+
+use serde::Serialize;
+
+/// A remark about one identified mode (`flags` in `modes.json`, the summary table).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ModeFlag {
+    /// Only SSI-cov found the mode; its shape is the SSI mode vector.
+    SsiOnly,
+    /// FDD picked the mode but SSI-cov has no stable cluster near it.
+    NoSsiMatch,
+    /// FDD and SSI frequencies differ by more than the agreement tolerance.
+    SsiFrequencyDisagrees,
+    /// FDD and SSI damping ratios differ by more than the agreement tolerance.
+    SsiDampingDisagrees,
+    /// Another mode lies within the FDD resolution or has the same sensor shape.
+    ClosePair,
+    /// The shape is not a standing mode (MPC below 0.5).
+    ComplexShape,
+    /// The reference channel barely moves in this mode.
+    ReferenceNearNode,
+    /// The nodal diameter comes from the FDD singular vector.
+    NodalFromFddShape,
+    /// The damping is the half-power bandwidth, not enhanced FDD.
+    HalfPowerDamping,
+    /// The enhanced-FDD frequency left the peak by more than two lines.
+    EfddFrequencyOffPeak,
+    /// A `--modes`/`--freqs` pick that fails the automatic peak rule.
+    WeakPeak,
+    /// A harmonic (forced) component rather than a free mode.
+    Harmonic,
+    /// With a measured force: the coherence at the mode is below 0.8.
+    LowCoherence,
+}
+
+impl ModeFlag {
+    /// Every flag, in the glossary's order.
+    pub const ALL: [ModeFlag; 13] = [
+        ModeFlag::SsiOnly,
+        ModeFlag::NoSsiMatch,
+        ModeFlag::SsiFrequencyDisagrees,
+        ModeFlag::SsiDampingDisagrees,
+        ModeFlag::ClosePair,
+        ModeFlag::ComplexShape,
+        ModeFlag::ReferenceNearNode,
+        ModeFlag::NodalFromFddShape,
+        ModeFlag::HalfPowerDamping,
+        ModeFlag::EfddFrequencyOffPeak,
+        ModeFlag::WeakPeak,
+        ModeFlag::Harmonic,
+        ModeFlag::LowCoherence,
+    ];
+
+    /// The name written in `modes.json` and printed.
+    pub fn name(self) -> &'static str {
+        match self {
+            ModeFlag::SsiOnly => "ssi_only",
+            ModeFlag::NoSsiMatch => "no_ssi_match",
+            ModeFlag::SsiFrequencyDisagrees => "ssi_frequency_disagrees",
+            ModeFlag::SsiDampingDisagrees => "ssi_damping_disagrees",
+            ModeFlag::ClosePair => "close_pair",
+            ModeFlag::ComplexShape => "complex_shape",
+            ModeFlag::ReferenceNearNode => "reference_near_node",
+            ModeFlag::NodalFromFddShape => "nodal_from_fdd_shape",
+            ModeFlag::HalfPowerDamping => "half_power_damping",
+            ModeFlag::EfddFrequencyOffPeak => "efdd_frequency_off_peak",
+            ModeFlag::WeakPeak => "weak_peak",
+            ModeFlag::Harmonic => "harmonic",
+            ModeFlag::LowCoherence => "low_coherence",
+        }
+    }
+
+    /// What the flag means, for people (the README glossary).
+    pub fn meaning(self) -> &'static str {
+        match self {
+            ModeFlag::SsiOnly => {
+                "only SSI-cov found this mode (a stable cluster over many model orders); FDD saw \
+                 at most a shoulder, typically the weaker of two modes with the same sensor \
+                 shape. Frequency, damping and shape come from SSI; the shape is the SSI mode \
+                 vector"
+            }
+            ModeFlag::NoSsiMatch => {
+                "FDD picked this peak but SSI-cov has no stable cluster within 5 %; frequency \
+                 and damping come from (enhanced) FDD and are less certain"
+            }
+            ModeFlag::SsiFrequencyDisagrees => {
+                "the FDD and SSI frequencies differ by more than 1 %; the reported (SSI) value \
+                 is the better estimate only if the FDD peak is not distorted by a neighbour"
+            }
+            ModeFlag::SsiDampingDisagrees => {
+                "the FDD and SSI damping ratios differ by more than 50 % of the FDD value \
+                 (short Welch segments and close modes bias FDD damping upwards)"
+            }
+            ModeFlag::ClosePair => {
+                "another reported mode lies within four spectral lines or has the same sensor \
+                 shape (MAC > 0.9); the two were separated by SSI and are never merged, but \
+                 their FDD values and band-passed shapes influence each other"
+            }
+            ModeFlag::ComplexShape => {
+                "the shape's modal phase collinearity is below 0.5: the channels are neither \
+                 in phase nor in anti-phase, so it is not a standing mode shape (on the \
+                 Enterprise: the gondolas' swing travelling round the wheel, or two modes in \
+                 one band)"
+            }
+            ModeFlag::ReferenceNearNode => {
+                "the reference channel moves more than 5 times less than the largest channel \
+                 in this mode; relative amplitudes are uncertain (choose another --reference)"
+            }
+            ModeFlag::NodalFromFddShape => {
+                "the band-passed shape fits no nodal diameter (mixed with a neighbouring mode), \
+                 the FDD singular vector at the peak does: the nodal diameter is classified \
+                 from that vector"
+            }
+            ModeFlag::HalfPowerDamping => {
+                "enhanced FDD found too few extrema in the mode's correlation function; the FDD \
+                 damping is the half-power bandwidth, biased upwards by the window"
+            }
+            ModeFlag::EfddFrequencyOffPeak => {
+                "the enhanced-FDD frequency fell more than two spectral lines from the peak; \
+                 the FDD frequency is the peak's"
+            }
+            ModeFlag::WeakPeak => {
+                "picked because of --modes or --freqs although the peak fails the automatic \
+                 rule (height, prominence); treat with care"
+            }
+            ModeFlag::Harmonic => {
+                "a harmonic (forced, e.g. machinery) component, not a free vibration mode: the \
+                 band-passed signal has the kurtosis of a sinusoid (near 1.5 instead of 3) and \
+                 the peak is no wider than the spectral window, with near-zero damping"
+            }
+            ModeFlag::LowCoherence => {
+                "with a measured force: the coherence at the mode's frequency is below 0.8, so \
+                 the FRF there is dominated by noise or by excitation the force does not explain"
+            }
+        }
+    }
+}
+
+impl std::fmt::Display for ModeFlag {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_are_the_serialised_names_and_unique() {
+        let mut seen = std::collections::HashSet::new();
+        for f in ModeFlag::ALL {
+            let json = serde_json::to_string(&f).unwrap();
+            assert_eq!(json, format!("\"{}\"", f.name()));
+            assert!(seen.insert(f.name()));
+            assert!(f.meaning().len() > 40);
+        }
+    }
+}

@@ -1,0 +1,371 @@
+//! Step 7: one reported estimate per mode. FDD modes and SSI-cov clusters are paired
+//! (closest first, one to one, within [`Agreement::pairing_rel`]); the reported frequency and
+//! damping are SSI's where a cluster exists (the SSI-cov cluster median is the better
+//! estimate: it is not limited by the Welch line spacing nor biased by the window), FDD's
+//! otherwise, and the estimator is named. Stable clusters that no FDD peak claims are
+//! reported as `ssi_only` modes when they pass [`SsiOnlyRule`] (enough orders, positive
+//! damping under a bound, a standing shape), with the SSI mode vector as their shape.
+//! Two reported modes within four spectral lines, or with the same sensor shape (MAC > 0.9)
+//! and within 20 % in frequency, are both flagged `close_pair`; SSI-separated modes are
+//! never merged. Harmonic components are flagged by the kurtosis of the band-passed signal.
+
+use realfft::num_complex::Complex64;
+
+use crate::error::Result;
+use crate::ingest::sensors::SensorLayout;
+
+use super::fdd_stage::{FddMode, ModalStageInput, normalised_channels, physical_phase_shape};
+use super::flags::ModeFlag;
+use super::mac::{mac, mpc};
+use super::nodal::classify_nodal_diameter;
+use super::options::{Agreement, COMPLEX_SHAPE_MPC, SsiOnlyRule};
+use super::phase_shapes::{phase_shape, shape_band};
+use super::result::{Estimator, IdentifiedMode, ShapeComponent, ShapeSource, SsiEstimate};
+use super::ssi_cov::{SsiMode, SsiResult};
+
+/// Kurtosis below which a component counts as harmonic (a sinusoid has 1.5, Gaussian
+/// response 3; a decaying free response more than 3).
+pub const HARMONIC_KURTOSIS: f64 = 2.0;
+
+/// Damping ratio below which a low-kurtosis component is harmonic.
+pub const HARMONIC_DAMPING: f64 = 0.005;
+
+/// Lines within which two modes are a close pair.
+pub const CLOSE_PAIR_LINES: f64 = 4.0;
+
+/// The paired FDD modes, the SSI-only modes and the clusters left over.
+pub(crate) struct Merged {
+    pub(crate) modes: Vec<IdentifiedMode>,
+    pub(crate) unmatched: Vec<SsiMode>,
+}
+
+/// Pairs, reports and flags (see the module docs).
+pub(crate) fn merge(
+    fdd: Vec<FddMode>,
+    ssi: Option<&SsiResult>,
+    input: &ModalStageInput<'_>,
+    warnings: &mut Vec<String>,
+) -> Result<Merged> {
+    let options = input.options;
+    let clusters: &[SsiMode] = ssi.map_or(&[], |s| s.modes.as_slice());
+    let pairs = pair(&fdd, clusters, &options.agreement);
+    let mut claimed = vec![false; clusters.len()];
+    let mut modes = Vec::with_capacity(fdd.len() + clusters.len());
+    for (fi, m) in fdd.into_iter().enumerate() {
+        let cluster = pairs[fi].map(|ci| {
+            claimed[ci] = true;
+            &clusters[ci]
+        });
+        modes.push(fdd_mode_report(m, cluster, ssi.is_some(), input, warnings));
+    }
+    let mut unmatched = Vec::new();
+    for (ci, c) in clusters.iter().enumerate() {
+        if claimed[ci] {
+            continue;
+        }
+        let in_band = c.frequency_hz >= input.stage.band.0 && c.frequency_hz <= input.stage.band.1;
+        let max_order = ssi.and_then(|s| s.orders.last().copied()).unwrap_or(0);
+        if in_band && qualifies(c, &options.ssi_only, max_order) {
+            modes.push(ssi_only_report(c, input)?);
+        } else {
+            warnings.push(format!(
+                "SSI-cov finds a stable mode at {:.3} Hz (damping {:.4}, {} of {} orders) that \
+                 FDD did not pick and that is not clear enough to report alone",
+                c.frequency_hz, c.damping_ratio, c.poles, c.orders
+            ));
+            unmatched.push(c.clone());
+        }
+    }
+    modes.sort_by(|a, b| a.frequency_hz.total_cmp(&b.frequency_hz));
+    let df = input.stage.spectra.resolution_hz();
+    flag_close_pairs(&mut modes, df);
+    for m in &mut modes {
+        flag_harmonic(m, df, warnings);
+        flag_coherence(m);
+    }
+    Ok(Merged { modes, unmatched })
+}
+
+/// For each FDD mode, the index of its SSI cluster (closest pairs first, one to one).
+fn pair(fdd: &[FddMode], clusters: &[SsiMode], tol: &Agreement) -> Vec<Option<usize>> {
+    let mut candidates: Vec<(f64, usize, usize)> = Vec::new();
+    for (fi, m) in fdd.iter().enumerate() {
+        let f = m.estimate.frequency_hz;
+        for (ci, c) in clusters.iter().enumerate() {
+            let d = (c.frequency_hz - f).abs() / f;
+            if d <= tol.pairing_rel {
+                candidates.push((d, fi, ci));
+            }
+        }
+    }
+    candidates.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut out = vec![None; fdd.len()];
+    let mut used = vec![false; clusters.len()];
+    for (_, fi, ci) in candidates {
+        if out[fi].is_none() && !used[ci] {
+            out[fi] = Some(ci);
+            used[ci] = true;
+        }
+    }
+    out
+}
+
+/// Whether an unclaimed cluster is reported on its own ([`SsiOnlyRule`]); `max_order` is
+/// the highest model order solved.
+fn qualifies(c: &SsiMode, rule: &SsiOnlyRule, max_order: usize) -> bool {
+    let fraction = c.poles as f64 / c.orders.max(1) as f64;
+    let early = c.first_order as f64 <= rule.early_first_order_fraction * max_order as f64;
+    let certain = c
+        .covariance
+        .as_ref()
+        .is_some_and(|u| u.frequency_std_hz < rule.early_max_frequency_std_rel * c.frequency_hz);
+    let clear = fraction >= rule.min_fraction_of_orders
+        || (fraction >= rule.early_fraction_of_orders && early && certain);
+    clear && c.damping_ratio > 0.0 && c.damping_ratio < rule.max_damping && c.mpc >= rule.min_mpc
+}
+
+/// An FDD mode with its SSI partner, if any: SSI's numbers reported where they exist.
+fn fdd_mode_report(
+    m: FddMode,
+    cluster: Option<&SsiMode>,
+    ssi_ran: bool,
+    input: &ModalStageInput<'_>,
+    warnings: &mut Vec<String>,
+) -> IdentifiedMode {
+    let FddMode {
+        estimate,
+        nodal,
+        frf,
+        mut flags,
+    } = m;
+    let tol = &input.options.agreement;
+    let ssi = cluster.map(|c| {
+        let df = (c.frequency_hz - estimate.frequency_hz) / estimate.frequency_hz;
+        let dz = estimate
+            .damping_ratio
+            .filter(|z| *z > 0.0)
+            .map(|z| (c.damping_ratio - z) / z);
+        let f_ok = df.abs() <= tol.frequency_rel;
+        let z_ok = dz.is_none_or(|d| d.abs() <= tol.damping_rel);
+        if !f_ok {
+            flags.push(ModeFlag::SsiFrequencyDisagrees);
+            warnings.push(format!(
+                "mode at {:.3} Hz: FDD gives {:.3} Hz ({:+.1} % from SSI)",
+                c.frequency_hz,
+                estimate.frequency_hz,
+                -100.0 * df / (1.0 + df)
+            ));
+        }
+        if !z_ok {
+            flags.push(ModeFlag::SsiDampingDisagrees);
+            warnings.push(format!(
+                "mode at {:.3} Hz: damping {:.4} (SSI) vs {:.4} (FDD)",
+                c.frequency_hz,
+                c.damping_ratio,
+                estimate.damping_ratio.unwrap_or(f64::NAN)
+            ));
+        }
+        SsiEstimate {
+            cluster: c.clone(),
+            shape: ShapeComponent::from_complex(input.names, &c.shape, input.reference),
+            mac_phase: Some(mac(&c.shape, &estimate.phase.shape)),
+            frequency_difference_rel: Some(df),
+            damping_difference_rel: dz,
+            agrees: Some(f_ok && z_ok),
+        }
+    });
+    if ssi.is_none() && ssi_ran {
+        flags.push(ModeFlag::NoSsiMatch);
+        warnings.push(format!(
+            "mode at {:.3} Hz: SSI-cov has no stable mode within {:.0} %; frequency and damping \
+             from FDD",
+            estimate.frequency_hz,
+            100.0 * tol.pairing_rel
+        ));
+    }
+    let fdd_damping_estimator = estimate
+        .damping_ratio
+        .map(|_| match estimate.damping.method {
+            super::efdd::DampingMethod::Efdd => Estimator::Efdd,
+            super::efdd::DampingMethod::HalfPower => Estimator::HalfPower,
+        });
+    let (
+        frequency_hz,
+        frequency_std_hz,
+        frequency_estimator,
+        damping_ratio,
+        damping_std,
+        damping_estimator,
+    ) = match &ssi {
+        Some(s) => (
+            s.cluster.frequency_hz,
+            Some(s.cluster.frequency_std_hz),
+            Estimator::SsiCov,
+            Some(s.cluster.damping_ratio),
+            Some(s.cluster.damping_std),
+            Some(Estimator::SsiCov),
+        ),
+        None => (
+            estimate.frequency_hz,
+            None,
+            estimate.frequency_estimator,
+            estimate.damping_ratio,
+            None,
+            fdd_damping_estimator,
+        ),
+    };
+    let shape_complex = estimate.phase.shape.clone();
+    IdentifiedMode {
+        frequency_hz,
+        frequency_std_hz,
+        frequency_estimator,
+        damping_ratio,
+        damping_std,
+        damping_estimator,
+        shape: ShapeComponent::from_complex(input.names, &shape_complex, input.reference),
+        shape_complex,
+        shape_source: ShapeSource::PhaseBandpass,
+        mpc: estimate.phase.mpc,
+        nodal,
+        kurtosis: Some(estimate.phase.kurtosis),
+        fdd: Some(estimate),
+        ssi,
+        frf,
+        flags,
+    }
+}
+
+/// A mode only SSI found: SSI's numbers and mode vector; the band-pass around it gives the
+/// kurtosis (its band-passed shape would mix in the neighbour FDD saw).
+fn ssi_only_report(c: &SsiMode, input: &ModalStageInput<'_>) -> Result<IdentifiedMode> {
+    let r = input.reference;
+    let rel: Vec<Complex64> = {
+        let big = c.shape.iter().map(|z| z.norm()).fold(0.0, f64::max);
+        if c.shape[r].norm() > 1e-9 * big {
+            c.shape.iter().map(|z| z / c.shape[r]).collect()
+        } else {
+            c.shape.clone()
+        }
+    };
+    let mut flags = vec![ModeFlag::SsiOnly];
+    let nodal = input.layout.and_then(|l: &SensorLayout| {
+        classify_nodal_diameter(input.names, &rel, l, &input.options.nodal)
+    });
+    let scales = input.stage.scales.as_deref();
+    let normalised = normalised_channels(input.chans, scales);
+    let chans: Vec<&[f64]> = match &normalised {
+        Some(n) => n.iter().map(|v| v.as_slice()).collect(),
+        None => input.chans.to_vec(),
+    };
+    let band = shape_band(
+        c.frequency_hz,
+        Some(c.damping_ratio),
+        &[],
+        input.stage.sv.frequencies_hz[1],
+    );
+    let kurtosis = phase_shape(&chans, input.fs, r, band, c.frequency_hz)
+        .ok()
+        .map(|p| physical_phase_shape(p, scales, r).kurtosis);
+    // MPC of the shape of normalised channels when the scales differ.
+    let mpc_value = match scales {
+        Some(s) => mpc(&c
+            .shape
+            .iter()
+            .zip(s)
+            .map(|(z, k)| z / k)
+            .collect::<Vec<_>>()),
+        None => c.mpc,
+    };
+    if input.names.len() > 1 && mpc_value < COMPLEX_SHAPE_MPC {
+        flags.push(ModeFlag::ComplexShape);
+    }
+    Ok(IdentifiedMode {
+        frequency_hz: c.frequency_hz,
+        frequency_std_hz: Some(c.frequency_std_hz),
+        frequency_estimator: Estimator::SsiCov,
+        damping_ratio: Some(c.damping_ratio),
+        damping_std: Some(c.damping_std),
+        damping_estimator: Some(Estimator::SsiCov),
+        shape: ShapeComponent::from_complex(input.names, &rel, r),
+        shape_complex: rel,
+        shape_source: ShapeSource::SsiModeVector,
+        mpc: mpc_value,
+        nodal,
+        fdd: None,
+        ssi: Some(SsiEstimate {
+            cluster: c.clone(),
+            shape: ShapeComponent::from_complex(input.names, &c.shape, r),
+            mac_phase: None,
+            frequency_difference_rel: None,
+            damping_difference_rel: None,
+            agrees: None,
+        }),
+        frf: super::fdd_stage::frf_at(
+            input,
+            (c.frequency_hz / input.stage.spectra.resolution_hz()).round() as usize,
+        ),
+        kurtosis,
+        flags,
+    })
+}
+
+/// The shape used to compare modes: SSI's where there is one (free of band-pass leakage).
+fn comparison_shape(m: &IdentifiedMode) -> &[Complex64] {
+    m.ssi
+        .as_ref()
+        .map_or(&m.shape_complex, |s| &s.cluster.shape)
+}
+
+fn flag_close_pairs(modes: &mut [IdentifiedMode], df: f64) {
+    let n = modes.len();
+    let mut close = vec![false; n];
+    for a in 0..n {
+        for b in a + 1..n {
+            let (fa, fb) = (modes[a].frequency_hz, modes[b].frequency_hz);
+            let near = (fb - fa).abs() <= CLOSE_PAIR_LINES * df;
+            let same_shape = (fb - fa).abs() <= 0.2 * fa.min(fb)
+                && mac(comparison_shape(&modes[a]), comparison_shape(&modes[b])) > 0.9;
+            if near || same_shape {
+                close[a] = true;
+                close[b] = true;
+            }
+        }
+    }
+    for (m, c) in modes.iter_mut().zip(close) {
+        if c {
+            m.flags.push(ModeFlag::ClosePair);
+        }
+    }
+}
+
+fn flag_harmonic(m: &mut IdentifiedMode, df: f64, warnings: &mut Vec<String>) {
+    let Some(k) = m.kurtosis.filter(|k| k.is_finite()) else {
+        return;
+    };
+    // Near-zero damping: SSI's, or, without SSI, an FDD peak no wider than the window's
+    // main lobe (half-power bandwidth 2 zeta f within two lines).
+    let lightly_damped = match (&m.ssi, &m.fdd) {
+        (Some(s), _) => s.cluster.damping_ratio < HARMONIC_DAMPING,
+        (None, Some(f)) => f
+            .damping_ratio
+            .is_none_or(|z| 2.0 * z * f.frequency_hz <= 2.0 * df),
+        (None, None) => true,
+    };
+    if k < HARMONIC_KURTOSIS && lightly_damped {
+        m.flags.push(ModeFlag::Harmonic);
+        warnings.push(format!(
+            "component at {:.3} Hz: kurtosis {k:.2} of the band-passed signal (a sinusoid has \
+             1.5, random response 3) and damping {}: a harmonic (forced) component, not a \
+             free vibration mode",
+            m.frequency_hz,
+            m.damping_ratio
+                .map_or("unknown".to_string(), |z| format!("{z:.4}"))
+        ));
+    }
+}
+
+fn flag_coherence(m: &mut IdentifiedMode) {
+    if !m.frf.is_empty() && m.frf.iter().all(|f| f.coherence < 0.8) {
+        m.flags.push(ModeFlag::LowCoherence);
+    }
+}
