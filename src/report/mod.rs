@@ -10,4 +10,5 @@ pub mod reduce;
 pub mod ride;
 pub mod ride_compare;
 pub mod ride_frame;
+pub mod uff;
 pub mod update;
