@@ -580,3 +580,69 @@ fn band_edges_exactly_on_eigenvalues_give_a_consistent_answer() {
         }
     }
 }
+
+/// A ring of `ring` unit masses (springs `1e6` N/m between neighbours, `1e3` N/m to ground)
+/// carrying `absorbers` equally spaced identical light oscillators (1e-4 kg on 0.3 N/m):
+/// synthetic, with a tight cluster of `absorbers` nearly equal eigenvalues near 3000
+/// rad^2/s^2 (relative spread about 5e-5) between the ring's own modes, like the local boom
+/// modes of the Enterprise frame.
+fn ring_with_absorbers(ring: usize, absorbers: usize) -> (Sparse, Sparse) {
+    let (kr, kg, ka, ma) = (1e6, 1e3, 0.3, 1e-4);
+    let n = ring + absorbers;
+    let mut t = Vec::new();
+    let mut spring = |i: usize, j: usize, k: f64| {
+        t.push(Triplet::new(i, i, k));
+        t.push(Triplet::new(j, j, k));
+        t.push(Triplet::new(i, j, -k));
+        t.push(Triplet::new(j, i, -k));
+    };
+    for i in 0..ring {
+        spring(i, (i + 1) % ring, kr);
+    }
+    for a in 0..absorbers {
+        spring(a * ring / absorbers, ring + a, ka);
+    }
+    for i in 0..ring {
+        t.push(Triplet::new(i, i, kg));
+    }
+    let mass: Vec<_> = (0..n)
+        .map(|i| Triplet::new(i, i, if i < ring { 1.0 } else { ma }))
+        .collect();
+    (sparse(n, &t), sparse(n, &mass))
+}
+
+#[test]
+fn a_tight_cluster_far_from_the_shift_is_found_without_restarting_from_scratch() {
+    let (k, m) = ring_with_absorbers(800, 20);
+    let dense = dense_eigen(k.as_ref(), m.as_ref()).unwrap();
+    let count = 40;
+    // The cluster: 20 eigenvalues among the lowest 40 within 1e-4 of each other.
+    let tight = (1..count)
+        .filter(|&j| relative_error(dense.eigenvalues[j], dense.eigenvalues[j - 1]) < 1e-4)
+        .count();
+    assert!(tight >= 19, "{tight}");
+    let modes = shift_invert_lanczos(
+        k.as_ref(),
+        m.as_ref(),
+        &LanczosOptions::lowest(count).unwrap(),
+    )
+    .unwrap();
+    for j in 0..count {
+        assert!(
+            relative_error(modes.eigenvalues[j], dense.eigenvalues[j]) < 1e-10,
+            "mode {j}: {} vs {}",
+            modes.eigenvalues[j],
+            dense.eigenvalues[j]
+        );
+    }
+    assert!(modes.sturm.unwrap().passed());
+    assert!(m_orthonormality_error(&modes, &m) < 1e-12);
+    assert!(modes.max_residual() < 1e-12, "{}", modes.max_residual());
+    let stats = modes.stats;
+    assert!(
+        stats.runs >= 2,
+        "the cluster should move the shift: {stats:?}"
+    );
+    assert!(stats.block_steps <= 60, "{stats:?}");
+    println!("{stats:?}");
+}

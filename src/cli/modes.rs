@@ -3,10 +3,9 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
+use enterprise_modal::eigen::modal_analysis::{ModesRequest, ModesTarget, modal_analysis};
 use enterprise_modal::fe::model_file::read_model;
-use enterprise_modal::report::fe::{
-    ModesRequest, ModesTarget, ReportOptions, analyse_modes, write_modes_report,
-};
+use enterprise_modal::report::fe::{ReportOptions, write_modes_report};
 use enterprise_modal::{Error, Result};
 
 use super::Context;
@@ -50,8 +49,8 @@ pub struct Args {
     /// Lanczos block size (1..=16; default 4). Larger blocks help with many repeated modes.
     #[arg(long, value_name = "N")]
     pub block_size: Option<usize>,
-    /// Lanczos basis size before a restart (default: the solver's, retried once larger if it
-    /// does not converge).
+    /// Lanczos basis size before a restart (default: 2 x count + 2 x block size, at least
+    /// 8 x block size).
     #[arg(long, value_name = "N")]
     pub basis_size: Option<usize>,
     /// Output directory.
@@ -116,7 +115,7 @@ pub fn run(args: &Args, ctx: Context) -> Result<()> {
         block_size: args.block_size,
         basis_size: args.basis_size,
     };
-    let analysis = analyse_modes(&model, &request).map_err(|e| source.locate(e))?;
+    let analysis = modal_analysis(&model, &request).map_err(|e| source.locate(e))?;
     let t = Instant::now();
     let files = write_modes_report(
         &args.out,

@@ -13,7 +13,10 @@
 //!   ([`lanczos`]);
 //! - [`dense_eigen`]: every mode of a small model, for cross-checks ([`dense`]);
 //! - [`static_solve()`] / [`StaticSolver`]: `K u = f` ([module](mod@static_solve));
-//! - [`SymmetricFactor`]: the shared planned LDL^T factorisation with inertia ([`factor`]).
+//! - [`SymmetricFactor`]: the shared planned LDL^T factorisation with inertia ([`factor`]);
+//! - [`modal_analysis()`]: the modal analysis of a model (assembly, solve, effective masses,
+//!   classification, static gravity deflection) that `modes` reports
+//!   ([module](mod@modal_analysis)).
 //!
 //! Eigenvalues are `omega^2` in rad^2/s^2 when `K` is in N/m and `M` in kg (any consistent
 //! unit system works; the frequency conversion assumes seconds).
@@ -21,12 +24,14 @@
 pub mod dense;
 pub mod factor;
 pub mod lanczos;
+pub mod modal_analysis;
 pub mod pencil;
 pub mod static_solve;
 
 pub use dense::{dense_eigen, dense_eigen_matrices};
 pub use factor::{FactorInfo, Inertia, SymmetricFactor, union_pattern};
 pub use lanczos::{LanczosOptions, ShiftInvertSolver, SolveStats, Target, shift_invert_lanczos};
+pub use modal_analysis::{ModesAnalysis, ModesRequest, ModesTarget, modal_analysis};
 pub use pencil::{AsSparse, SparseMatrix};
 pub use static_solve::{StaticSolver, static_solve};
 

@@ -56,14 +56,10 @@ use serde::{Deserialize, Serialize};
 use crate::eigen::LanczosOptions;
 use crate::error::{Error, Result};
 
-/// Lanczos options for the `count` lowest modes with a basis of `6 count` vectors (at least
-/// 32; for many modes `2 count + 200`, to bound the memory). The eigen module's default basis
-/// (`2 count + 8`) restarted without converging 20 modes of the bare Enterprise frame (hub
-/// fixed, 5.4-19.4 Hz, clusters of nearly equal local member modes) within its 1000 block
-/// steps; a basis of 120 converges them in about 100 steps.
+/// Lanczos options for the `count` lowest modes (the solver's default basis: it moves its
+/// shift to the tight clusters of local boom modes of the Enterprise frame by itself).
 pub(crate) fn lanczos_options(count: usize, tolerance: Option<f64>) -> Result<LanczosOptions> {
-    let basis = (6 * count).min(2 * count + 200).max(32);
-    let options = LanczosOptions::lowest(count)?.with_basis_size(basis)?;
+    let options = LanczosOptions::lowest(count)?;
     match tolerance {
         Some(t) => options.with_tolerance(t),
         None => Ok(options),

@@ -19,8 +19,20 @@
 //! coupling block without extra operator applications.
 //!
 //! When the basis reaches its maximum size the iteration restarts thickly (Wu & Simon,
-//! SIAM J. Matrix Anal. Appl. 22, 2000): the best Ritz vectors are kept, together with the
-//! coupling of the next block to them, and the iteration continues.
+//! SIAM J. Matrix Anal. Appl. 22, 2000): pairs converged to a strict tolerance are *locked*
+//! (kept as fixed basis vectors the new blocks are orthogonalised against, no longer part of
+//! `T`), the best other Ritz vectors are kept together with the coupling of the next block
+//! to them, and the iteration continues. Dominant pairs (rigid-body modes just above a shift
+//! near zero) are locked as soon as they converge, so that `T` is not graded.
+//!
+//! A tight cluster of nearly equal eigenvalues far from the shift (the Enterprise frame's 20
+//! identical boom members: 20 eigenvalues within 2e-5 of each other) converges only once the
+//! Krylov space resolves eigenvalues that close, far beyond any sensible basis. A run whose
+//! convergence frontier stalls therefore ends early, and the next run is shifted just below
+//! the frontier's Ritz value, with every pair found so far deflated (spectrum slicing, as in
+//! Grimes, Lewis & Simon): there the cluster's thetas are large and well separated, and a few
+//! block steps converge it (`driver.rs`). The Sturm counts of the shifts keep the result
+//! honest.
 //!
 //! Converged vectors are purified (`x = Op y / theta` formed from the Lanczos relation at no
 //! cost, Ericsson 1986), which removes components in the null space of a singular mass
@@ -32,7 +44,9 @@
 //!   is then moved slightly and a note says so.
 //! - A Sturm-sequence check (inertia of `K - sigma M` at a second shift just above the
 //!   highest returned eigenvalue) counts the eigenvalues between the shifts independently of
-//!   the iteration; a mismatch means a missed mode and is reported in [`SturmCheck`].
+//!   the iteration. Missed modes (an eigenvalue of multiplicity above the block size) start a
+//!   deflated run from fresh random vectors with a block as wide as the number missed; a
+//!   remaining mismatch is reported in [`SturmCheck`].
 //! - Band mode counts the modes in `[f_lo, f_hi]` by two Sturm checks first.
 //!
 //! # Reuse
@@ -40,10 +54,11 @@
 //! each [`ShiftInvertSolver::solve`] refactorises numerically only, as the model-update loop
 //! needs.
 
-mod iteration;
-
-use iteration::Outcome;
+mod driver;
+mod krylov;
 mod options;
+mod rayleigh_ritz;
+mod run;
 
 pub use options::{LanczosOptions, Target};
 
@@ -90,6 +105,9 @@ pub struct SolveStats {
     pub solves: usize,
     /// Largest basis size used.
     pub basis_size: usize,
+    /// Lanczos runs (the first, runs at moved shifts after a stall, deflated runs after a
+    /// failed Sturm count).
+    pub runs: usize,
 }
 
 /// A shift-invert Lanczos solver planned for one sparsity pattern.
@@ -213,6 +231,7 @@ impl ShiftInvertSolver {
             stats: SolveStats::default(),
             norm_k: norm_inf(stiffness),
             norm_m: norm_inf(mass),
+            rng: krylov::SplitMix64::new(options.seed),
         };
         run.execute()
     }
@@ -254,6 +273,7 @@ impl ShiftInvertSolver {
             stats: SolveStats::default(),
             norm_k: norm_inf(stiffness),
             norm_m: norm_inf(mass),
+            rng: krylov::SplitMix64::new(options.seed),
         };
         let (lower, info) = run.factorize_moving(lower_shift, -1.0)?;
         run.sturm_above(lower, info.inertia.negative, eigenvalues, &[])
@@ -285,6 +305,8 @@ struct Run<'a> {
     stats: SolveStats,
     norm_k: f64,
     norm_m: f64,
+    /// Random start vectors (reseeded by every run).
+    rng: krylov::SplitMix64,
 }
 
 /// Pivot ratio above which a shifted matrix counts as singular (the shift is on an
@@ -305,144 +327,10 @@ impl Run<'_> {
     }
 
     fn execute(&mut self) -> Result<ModeSet> {
-        let n = self.factor.dim();
         match self.options.target {
-            Target::Lowest { count } => {
-                if count > n {
-                    return Err(Error::parameter(
-                        "count",
-                        format!(
-                            "must be at most the number of degrees of freedom ({n}), got {count}"
-                        ),
-                    ));
-                }
-                let (mut modes, shift, below) =
-                    self.lowest_above_robust(self.options.shift, |_| count)?;
-                if self.options.sturm_check {
-                    let mut check =
-                        self.sturm_above(shift, below, &modes.set.eigenvalues, &modes.extra)?;
-                    let mut expansions = 0;
-                    while check.missed() > 0 && expansions < MAX_EXPANSIONS {
-                        // Missed modes (an eigenvalue of multiplicity above the block size,
-                        // or a start block blind to a mode): deflate what was found and search
-                        // again from fresh random vectors.
-                        expansions += 1;
-                        let (missed, below_value) = (check.missed(), check.upper_shift);
-                        self.factorize_at(shift)?;
-                        let prelocked = self.prelocked(&modes.set, shift);
-                        if let Search::Found(found) =
-                            self.lowest_above(shift, count, Some(&prelocked))?
-                        {
-                            modes = *found;
-                        }
-                        check =
-                            self.sturm_above(shift, below, &modes.set.eigenvalues, &modes.extra)?;
-                        self.notes.push(format!(
-                            "the Sturm check found {missed} missed mode(s) below {below_value:.6e} \
-                             rad^2/s^2 (an eigenvalue of multiplicity above the block size {}?); \
-                             a second Lanczos pass with the found modes deflated {}",
-                            self.options.block_size,
-                            if check.passed() {
-                                "recovered them"
-                            } else {
-                                "did not recover all"
-                            }
-                        ));
-                    }
-                    modes.set.sturm = Some(check);
-                }
-                Ok(self.finish(modes.set))
-            }
+            Target::Lowest { count } => self.lowest(count),
             Target::Band { low_hz, high_hz } => self.band(low_hz, high_hz),
         }
-    }
-
-    /// Every mode in the closed band `[low_hz, high_hz]`.
-    ///
-    /// The band is counted by the inertia at `lambda_lo` and `lambda_hi`. An eigenvalue
-    /// within rounding of an edge may fall on either side (an edge shift that is exactly
-    /// singular moves outwards, keeping such an eigenvalue inside); the count and the
-    /// returned modes always agree.
-    /// The Lanczos shift sits a little below the band rather than on its edge, which a user
-    /// may well put exactly on an eigenvalue; the modes between it and the band are found too
-    /// and dropped by rank, so band membership follows the inertia counts.
-    fn band(&mut self, low_hz: f64, high_hz: f64) -> Result<ModeSet> {
-        let n = self.factor.dim();
-        let to_lambda = |f: f64| (2.0 * std::f64::consts::PI * f).powi(2);
-        let (upper, upper_info) = self.factorize_moving(to_lambda(high_hz), 1.0)?;
-        let (lower, lower_info) = if low_hz == 0.0 {
-            // Rigid-body modes sit at zero up to rounding: count from a negative shift.
-            self.factorize_moving(self.options.shift.min(DEFAULT_SHIFT), -1.0)?
-        } else {
-            self.factorize_moving(to_lambda(low_hz), -1.0)?
-        };
-        let (below_lower, below_upper) = (lower_info.inertia.negative, upper_info.inertia.negative);
-        let count = below_upper.saturating_sub(below_lower);
-        let sturm = |returned: usize| SturmCheck {
-            lower_shift: lower,
-            below_lower_shift: below_lower,
-            upper_shift: upper,
-            below_upper_shift: below_upper,
-            returned,
-            known_beyond: 0,
-        };
-        if count == 0 {
-            let set = ModeSet {
-                eigenvalues: Vec::new(),
-                vectors: Mat::zeros(n, 0),
-                residuals: Vec::new(),
-                sturm: Some(sturm(0)),
-                shift: Some(lower),
-                notes: Vec::new(),
-                stats: SolveStats::default(),
-            };
-            return Ok(self.finish(set));
-        }
-        let request = if low_hz == 0.0 {
-            lower
-        } else {
-            lower - BAND_SHIFT_OFFSET * (upper - lower)
-        };
-        // The modes between the Lanczos shift and the band are found too (then dropped).
-        let total = |below_shift: usize| below_upper.saturating_sub(below_shift);
-        let (mut modes, shift, below_shift) = self.lowest_above_robust(request, total)?;
-        let skip = below_lower.saturating_sub(below_shift);
-        let in_band = |set: &ModeSet| {
-            set.eigenvalues
-                .iter()
-                .skip(skip)
-                .filter(|&&l| l <= upper * (1.0 + 1e-12) + f64::MIN_POSITIVE)
-                .count()
-        };
-        let mut expansions = 0;
-        while in_band(&modes.set) < count && expansions < MAX_EXPANSIONS {
-            expansions += 1;
-            let missed = count - in_band(&modes.set);
-            let prelocked = self.prelocked(&modes.set, shift);
-            if let Search::Found(found) =
-                self.lowest_above(shift, total(below_shift), Some(&prelocked))?
-            {
-                modes = *found;
-            }
-            self.notes.push(format!(
-                "{missed} mode(s) in the band were missed by the first Lanczos pass; a second \
-                 pass with the found modes deflated {}",
-                if in_band(&modes.set) == count {
-                    "recovered them"
-                } else {
-                    "did not recover all"
-                }
-            ));
-        }
-        // Keep the band by rank; a mode above the band would mean one inside was missed:
-        // keep the result honest and let the Sturm check report the miss.
-        let set = modes.set;
-        let keep: Vec<usize> = (skip..set.len())
-            .filter(|&j| set.eigenvalues[j] <= upper * (1.0 + 1e-12) + f64::MIN_POSITIVE)
-            .collect();
-        let mut set = select(set, &keep);
-        set.sturm = Some(sturm(set.len()));
-        Ok(self.finish(set))
     }
 
     /// Refactorises at exactly `shift` (known to be nonsingular: it was used before).
@@ -451,17 +339,6 @@ impl Run<'_> {
             .factorize(self.stiffness, Some(self.mass), shift)?;
         self.stats.factorizations += 1;
         Ok(())
-    }
-
-    /// The modes of `set` as locked Lanczos vectors for the shift `shift`.
-    fn prelocked(&self, set: &ModeSet, shift: f64) -> Prelocked {
-        let mut mass_vectors = Mat::<f64>::zeros(set.vectors.nrows(), set.vectors.ncols());
-        self.mass_product(mass_vectors.as_mut(), set.vectors.as_ref());
-        Prelocked {
-            vectors: set.vectors.clone(),
-            mass_vectors,
-            theta: set.eigenvalues.iter().map(|l| 1.0 / (l - shift)).collect(),
-        }
     }
 
     /// Sturm check of `eigenvalues` (ascending, all above `lower`, where `below_lower`
@@ -570,67 +447,6 @@ impl Run<'_> {
         Ok(())
     }
 
-    /// The `count` lowest eigenpairs above `shift`, with the factor of `K - shift M` current.
-    fn lowest_above(
-        &mut self,
-        shift: f64,
-        count: usize,
-        prelocked: Option<&Prelocked>,
-    ) -> Result<Search> {
-        let ritz = match self.block_lanczos(shift, count, prelocked)? {
-            Outcome::Converged(ritz) => ritz,
-            Outcome::Exhausted { found, basis } => {
-                return Ok(Search::Exhausted { found, basis });
-            }
-        };
-        let mut set = self.rayleigh_ritz(ritz.vectors, ritz.mass_vectors)?;
-        set.shift = Some(shift);
-        Ok(Search::Found(Box::new(Found {
-            set,
-            extra: ritz.extra_eigenvalues,
-        })))
-    }
-
-    /// [`Self::lowest_above`] at the shift `requested` (factorised here), retrying once with
-    /// a slightly lower shift if the Krylov space is exhausted early: a shift within rounding
-    /// of an eigenvalue makes that one eigenvector swamp every start vector. Returns the
-    /// modes, the shift used and the number of eigenvalues below it.
-    fn lowest_above_robust(
-        &mut self,
-        requested: f64,
-        count_for: impl Fn(usize) -> usize,
-    ) -> Result<(Found, f64, usize)> {
-        let (mut shift, mut info) = self.factorize_moving(requested, -1.0)?;
-        self.check_indefinite_solve(shift, &info)?;
-        let mut retried = false;
-        loop {
-            let count = count_for(info.inertia.negative);
-            match self.lowest_above(shift, count, None)? {
-                Search::Found(found) => return Ok((*found, shift, info.inertia.negative)),
-                Search::Exhausted { found, basis } if retried => {
-                    return Err(Error::analysis(format!(
-                        "only {found} eigenvalues exist above the shift {shift:e} rad^2/s^2 \
-                         (the Krylov space is exhausted at dimension {basis}), {count} were \
-                         requested"
-                    )));
-                }
-                Search::Exhausted { basis, .. } => {
-                    retried = true;
-                    let step =
-                        EXHAUSTION_SHIFT_STEP * shift.abs().max(1e-9 * self.spectral_scale());
-                    let moved = shift - step;
-                    self.notes.push(format!(
-                        "the Krylov space was exhausted at dimension {basis} with the shift \
-                         {shift:e} rad^2/s^2 (within rounding of an eigenvalue?); retried with \
-                         {moved:e}"
-                    ));
-                    (shift, info) = self.factorize_moving(moved, -1.0)?;
-                    self.check_indefinite_solve(shift, &info)?;
-                }
-            }
-        }
-    }
-
     /// `||K|| / ||M||`, an upper estimate of the eigenvalue magnitudes.
     fn spectral_scale(&self) -> f64 {
         if self.norm_m > 0.0 {
@@ -656,49 +472,12 @@ impl Run<'_> {
     }
 }
 
-/// Modes found by an earlier pass, locked from the start of a deflated second pass.
-struct Prelocked {
-    /// M-orthonormal vectors.
-    vectors: Mat<f64>,
-    /// `M` times the vectors.
-    mass_vectors: Mat<f64>,
-    /// `1 / (lambda - sigma)` of each.
-    theta: Vec<f64>,
-}
-
-/// Deflated second passes after a failed Sturm check.
-const MAX_EXPANSIONS: usize = 2;
-
 /// Offset of the band search's Lanczos shift below the band, relative to the band width in
 /// rad^2/s^2.
 const BAND_SHIFT_OFFSET: f64 = 1e-3;
 
 /// Relative step by which the shift moves after an early exhaustion.
 const EXHAUSTION_SHIFT_STEP: f64 = 1e-5;
-
-/// Result of [`Run::lowest_above`].
-enum Search {
-    Found(Box<Found>),
-    Exhausted { found: usize, basis: usize },
-}
-
-/// A lowest-mode result and the converged eigenvalues beyond it.
-struct Found {
-    set: ModeSet,
-    extra: Vec<f64>,
-}
-
-/// The modes of `set` at the indices `keep`.
-fn select(set: ModeSet, keep: &[usize]) -> ModeSet {
-    let n = set.vectors.nrows();
-    let vectors = Mat::from_fn(n, keep.len(), |i, j| set.vectors[(i, keep[j])]);
-    ModeSet {
-        eigenvalues: keep.iter().map(|&j| set.eigenvalues[j]).collect(),
-        vectors,
-        residuals: keep.iter().map(|&j| set.residuals[j]).collect(),
-        ..set
-    }
-}
 
 #[cfg(test)]
 mod tests {
