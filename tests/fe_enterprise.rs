@@ -4,9 +4,10 @@
 
 mod fe_support;
 
+use enterprise_modal::eigen::modal_analysis::classify_modes;
 use enterprise_modal::eigen::{self, LanczosOptions, ModeSet};
 use enterprise_modal::fe::enterprise::{EnterpriseConfig, generate, groups, names};
-use enterprise_modal::fe::modal::{ModeKind, RingGeometry, classify, max_translation};
+use enterprise_modal::fe::modal::ModeKind;
 use enterprise_modal::fe::{AssemblyOptions, Model, System};
 use fe_support::rel;
 
@@ -29,27 +30,11 @@ fn lanczos(system: &System, count: usize) -> ModeSet {
 }
 
 fn kinds(model: &Model, system: &System, modes: &ModeSet) -> Vec<(ModeKind, usize)> {
-    let sym = model.cyclic_symmetry.clone().unwrap();
-    let ids = model.node_set("interface").unwrap().nodes.clone();
-    let idx: Vec<usize> = ids
-        .iter()
-        .map(|id| system.node_index(*id).unwrap())
-        .collect();
-    let pos: Vec<[f64; 3]> = idx.iter().map(|&i| system.coordinates_m()[i]).collect();
-    let ring = RingGeometry::new(&sym, &pos).unwrap();
-    (0..modes.len())
-        .map(|j| {
-            let q = modes.vectors.col_as_slice(j);
-            let tr: Vec<[f64; 3]> = idx
-                .iter()
-                .map(|&i| {
-                    let u = system.dofs().node_values(i, q);
-                    [u[0], u[1], u[2]]
-                })
-                .collect();
-            let c = classify(&ring, &tr, max_translation(system, q));
-            (c.kind, c.nodal_diameters)
-        })
+    classify_modes(model, system, modes)
+        .unwrap()
+        .expect("the Enterprise model declares cyclic symmetry")
+        .into_iter()
+        .map(|c| (c.kind, c.nodal_diameters))
         .collect()
 }
 
