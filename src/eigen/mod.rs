@@ -24,6 +24,7 @@
 pub mod dense;
 pub mod factor;
 pub mod lanczos;
+pub mod matrix_market;
 pub mod modal_analysis;
 pub mod pencil;
 pub mod static_solve;

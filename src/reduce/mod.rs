@@ -32,6 +32,7 @@ pub mod check;
 pub mod craig_bampton;
 pub mod damping;
 pub mod export;
+pub mod file;
 pub mod frame;
 pub mod guyan;
 pub mod partition;

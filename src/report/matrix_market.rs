@@ -1,146 +1,29 @@
-//! MatrixMarket exchange format (NIST, Boisvert, Pozo & Remington 1996): writing sparse and
-//! dense matrices so that anyone can check them in scipy (`scipy.io.mmread`), MATLAB or Julia,
-//! and reading them back.
-//!
-//! - Sparse matrices are written in `coordinate real` format, either `symmetric` (only the
-//!   lower triangle, `i >= j`, as the format requires; the reader restores both triangles) or
-//!   `general` (every stored entry).
-//! - Dense matrices are written in `array real general` format (column-major).
-//! - Indices are 1-based in the file. Numbers use Rust's shortest round-trip representation,
-//!   so a written file reads back bit-identically.
-//!
-//! Files are written atomically through [`crate::report::output::write_atomic`].
+//! MatrixMarket files (the format itself is [`crate::eigen::matrix_market`]): writing sparse
+//! and dense matrices atomically through [`crate::report::output::write_atomic`], and reading
+//! them back.
 
-use std::fmt::Write as _;
 use std::path::Path;
 
-use faer::Mat;
-use faer::sparse::{SparseColMat, Triplet};
-
 use crate::eigen::pencil::AsSparse;
-
-use crate::error::{Error, Location, Result};
+use crate::error::{Error, Result};
 use crate::report::output::write_atomic;
 
-/// How a sparse matrix is stored in the file.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Symmetry {
-    /// `symmetric`: the lower triangle only; the matrix must be symmetric.
-    Symmetric,
-    /// `general`: every stored entry.
-    General,
-}
+pub use crate::eigen::matrix_market::{MatrixMarket, Symmetry, parse};
+use crate::eigen::matrix_market::{dense_text, sparse_text};
 
-/// A matrix read from a MatrixMarket file.
-#[derive(Debug, Clone)]
-pub enum MatrixMarket {
-    /// A `coordinate` file; a `symmetric` one is expanded to both triangles.
-    Sparse(SparseColMat<usize, f64>),
-    /// An `array` file.
-    Dense(Mat<f64>),
-}
-
-impl MatrixMarket {
-    /// The matrix as sparse (a dense one is converted, dropping exact zeros).
-    pub fn into_sparse(self) -> Result<SparseColMat<usize, f64>> {
-        match self {
-            Self::Sparse(a) => Ok(a),
-            Self::Dense(a) => {
-                let mut t = Vec::new();
-                for j in 0..a.ncols() {
-                    for i in 0..a.nrows() {
-                        if a[(i, j)] != 0.0 {
-                            t.push(Triplet::new(i, j, a[(i, j)]));
-                        }
-                    }
-                }
-                SparseColMat::try_new_from_triplets(a.nrows(), a.ncols(), &t)
-                    .map_err(|e| Error::analysis(format!("cannot build sparse matrix: {e:?}")))
-            }
-        }
-    }
-
-    /// The matrix as dense.
-    pub fn into_dense(self) -> Mat<f64> {
-        match self {
-            Self::Sparse(a) => a.to_dense(),
-            Self::Dense(a) => a,
-        }
-    }
-}
-
-/// Writes a sparse matrix in coordinate format. `comment` lines (may be empty) go after the
-/// header, each prefixed with `%`; use them for units and the DOF map's file name.
-///
-/// With [`Symmetry::Symmetric`] the matrix must be square and symmetric to the tolerance of
-/// [`crate::eigen::pencil::check_symmetric`] (it is checked); only `i >= j` is written.
+/// Writes a sparse matrix in coordinate format (see [`sparse_text`]).
 pub fn write_sparse(
     path: &Path,
     matrix: impl AsSparse,
     symmetry: Symmetry,
     comment: &str,
 ) -> Result<()> {
-    let matrix = matrix.as_sparse();
-    if symmetry == Symmetry::Symmetric {
-        crate::eigen::pencil::check_symmetric("matrix", matrix)?;
-    }
-    let mut entries: Vec<(usize, usize, f64)> = Vec::with_capacity(matrix.row_idx().len());
-    for j in 0..matrix.ncols() {
-        let range = matrix.col_range(j);
-        for (&i, &v) in matrix.row_idx()[range.clone()]
-            .iter()
-            .zip(&matrix.val()[range])
-        {
-            if symmetry == Symmetry::General || i >= j {
-                entries.push((i, j, v));
-            }
-        }
-    }
-    // Rows sorted within each column: deterministic output for an unsorted input.
-    entries.sort_by_key(|e| (e.1, e.0));
-    let kind = match symmetry {
-        Symmetry::Symmetric => "symmetric",
-        Symmetry::General => "general",
-    };
-    let mut text = String::with_capacity(entries.len() * 32 + 128);
-    text.push_str(&format!("%%MatrixMarket matrix coordinate real {kind}\n"));
-    push_comment(&mut text, comment);
-    let _ = writeln!(
-        text,
-        "{} {} {}",
-        matrix.nrows(),
-        matrix.ncols(),
-        entries.len()
-    );
-    for (i, j, v) in entries {
-        let _ = writeln!(text, "{} {} {:e}", i + 1, j + 1, v);
-    }
-    write_atomic(path, text.as_bytes())
+    write_atomic(path, sparse_text(matrix, symmetry, comment)?.as_bytes())
 }
 
 /// Writes a dense matrix in `array real general` format (column-major).
 pub fn write_dense(path: &Path, matrix: faer::MatRef<'_, f64>, comment: &str) -> Result<()> {
-    let mut text = String::with_capacity(matrix.nrows() * matrix.ncols() * 24 + 128);
-    text.push_str("%%MatrixMarket matrix array real general\n");
-    push_comment(&mut text, comment);
-    let _ = writeln!(text, "{} {}", matrix.nrows(), matrix.ncols());
-    for j in 0..matrix.ncols() {
-        for i in 0..matrix.nrows() {
-            let _ = writeln!(text, "{:e}", matrix[(i, j)]);
-        }
-    }
-    write_atomic(path, text.as_bytes())
-}
-
-fn push_comment(text: &mut String, comment: &str) {
-    for line in comment.lines() {
-        text.push('%');
-        if !line.is_empty() {
-            text.push(' ');
-            text.push_str(line);
-        }
-        text.push('\n');
-    }
+    write_atomic(path, dense_text(matrix, comment).as_bytes())
 }
 
 /// Reads a MatrixMarket file: `coordinate` (`real`, `integer` or `pattern`; `general`,
@@ -152,231 +35,11 @@ pub fn read(path: &Path) -> Result<MatrixMarket> {
     parse(&text, path)
 }
 
-/// Parses MatrixMarket text; `path` is only used in error messages.
-pub fn parse(text: &str, path: &Path) -> Result<MatrixMarket> {
-    let at = |line: usize| Location::file(path).line(line);
-    let mut lines = text.lines().enumerate().map(|(i, l)| (i + 1, l));
-    let (_, header) = lines
-        .next()
-        .ok_or_else(|| Error::input(at(1), "empty file, expected a %%MatrixMarket header"))?;
-    let words: Vec<String> = header.split_whitespace().map(str::to_lowercase).collect();
-    if words.len() != 5 || words[0] != "%%matrixmarket" || words[1] != "matrix" {
-        return Err(Error::input(
-            at(1),
-            format!(
-                "expected `%%MatrixMarket matrix <coordinate|array> <field> <symmetry>`, found \
-                 `{header}`"
-            ),
-        ));
-    }
-    let format = words[2].as_str();
-    let field = words[3].as_str();
-    let symmetry = words[4].as_str();
-    if !matches!(format, "coordinate" | "array") {
-        return Err(Error::input(
-            at(1).column(3),
-            format!("format must be `coordinate` or `array`, found `{format}`"),
-        ));
-    }
-    let allowed_fields: &[&str] = if format == "coordinate" {
-        &["real", "integer", "pattern"]
-    } else {
-        &["real", "integer"]
-    };
-    if !allowed_fields.contains(&field) {
-        return Err(Error::input(
-            at(1).column(4),
-            format!(
-                "field must be one of {} for `{format}` files, found `{field}`",
-                allowed_fields.join(", ")
-            ),
-        ));
-    }
-    let allowed_sym: &[&str] = if format == "coordinate" {
-        &["general", "symmetric", "skew-symmetric"]
-    } else {
-        &["general", "symmetric"]
-    };
-    if !allowed_sym.contains(&symmetry) {
-        return Err(Error::input(
-            at(1).column(5),
-            format!(
-                "symmetry must be one of {} for `{format}` files, found `{symmetry}`",
-                allowed_sym.join(", ")
-            ),
-        ));
-    }
-    // Skip comments and blank lines up to the size line.
-    let mut data = lines.filter(|(_, l)| {
-        let t = l.trim();
-        !t.is_empty() && !t.starts_with('%')
-    });
-    let (size_line, size) = data
-        .next()
-        .ok_or_else(|| Error::input(at(1), "missing the size line after the header"))?;
-    let dims: Vec<usize> = size
-        .split_whitespace()
-        .enumerate()
-        .map(|(c, w)| {
-            w.parse::<usize>().map_err(|_| {
-                Error::input(
-                    at(size_line).column(c + 1),
-                    format!("expected a non-negative integer, found `{w}`"),
-                )
-            })
-        })
-        .collect::<Result<_>>()?;
-    let expected = if format == "coordinate" { 3 } else { 2 };
-    if dims.len() != expected {
-        return Err(Error::input(
-            at(size_line),
-            format!(
-                "the size line of a `{format}` file has {expected} integers, found {}",
-                dims.len()
-            ),
-        ));
-    }
-    let (nrows, ncols) = (dims[0], dims[1]);
-    if symmetry != "general" && nrows != ncols {
-        return Err(Error::input(
-            at(size_line),
-            format!("a {symmetry} matrix must be square, the size is {nrows} x {ncols}"),
-        ));
-    }
-    let number = |w: &str, line: usize, col: usize| -> Result<f64> {
-        let v: f64 = w.parse().map_err(|_| {
-            Error::input(
-                at(line).column(col),
-                format!("expected a number, found `{w}`"),
-            )
-        })?;
-        if !v.is_finite() {
-            return Err(Error::input(
-                at(line).column(col),
-                format!("value `{w}` is not finite"),
-            ));
-        }
-        Ok(v)
-    };
-    if format == "array" {
-        let mut a = Mat::<f64>::zeros(nrows, ncols);
-        // Column-major; a symmetric array lists the lower triangle only.
-        let positions: Vec<(usize, usize)> = if symmetry == "symmetric" {
-            (0..ncols)
-                .flat_map(|j| (j..nrows).map(move |i| (i, j)))
-                .collect()
-        } else {
-            (0..ncols)
-                .flat_map(|j| (0..nrows).map(move |i| (i, j)))
-                .collect()
-        };
-        let mut k = 0;
-        for (line, l) in data {
-            for (c, w) in l.split_whitespace().enumerate() {
-                if k >= positions.len() {
-                    return Err(Error::input(
-                        at(line).column(c + 1),
-                        format!(
-                            "more than the {} values the size line announces",
-                            positions.len()
-                        ),
-                    ));
-                }
-                let (i, j) = positions[k];
-                let v = number(w, line, c + 1)?;
-                a[(i, j)] = v;
-                if symmetry == "symmetric" {
-                    a[(j, i)] = v;
-                }
-                k += 1;
-            }
-        }
-        if k != positions.len() {
-            return Err(Error::input(
-                Location::file(path),
-                format!("expected {} values, found {k}", positions.len()),
-            ));
-        }
-        return Ok(MatrixMarket::Dense(a));
-    }
-    let nnz = dims[2];
-    let mut triplets = Vec::with_capacity(if symmetry == "general" { nnz } else { 2 * nnz });
-    let mut count = 0;
-    for (line, l) in data {
-        let w: Vec<&str> = l.split_whitespace().collect();
-        let want = if field == "pattern" { 2 } else { 3 };
-        if w.len() != want {
-            return Err(Error::input(
-                at(line),
-                format!(
-                    "expected {want} fields (row column{}), found {}",
-                    if want == 3 { " value" } else { "" },
-                    w.len()
-                ),
-            ));
-        }
-        let index = |c: usize, limit: usize| -> Result<usize> {
-            let v: usize = w[c].parse().map_err(|_| {
-                Error::input(
-                    at(line).column(c + 1),
-                    format!("expected a 1-based index, found `{}`", w[c]),
-                )
-            })?;
-            if v == 0 || v > limit {
-                return Err(Error::input(
-                    at(line).column(c + 1),
-                    format!("index {v} outside 1..={limit}"),
-                ));
-            }
-            Ok(v - 1)
-        };
-        let i = index(0, nrows)?;
-        let j = index(1, ncols)?;
-        let v = if field == "pattern" {
-            1.0
-        } else {
-            number(w[2], line, 3)?
-        };
-        if symmetry != "general" && i < j {
-            return Err(Error::input(
-                at(line),
-                format!(
-                    "a {symmetry} file lists the lower triangle only, found entry ({}, {})",
-                    i + 1,
-                    j + 1
-                ),
-            ));
-        }
-        if symmetry == "skew-symmetric" && i == j {
-            return Err(Error::input(
-                at(line),
-                "a skew-symmetric matrix has no diagonal entries",
-            ));
-        }
-        triplets.push(Triplet::new(i, j, v));
-        if i != j {
-            match symmetry {
-                "symmetric" => triplets.push(Triplet::new(j, i, v)),
-                "skew-symmetric" => triplets.push(Triplet::new(j, i, -v)),
-                _ => {}
-            }
-        }
-        count += 1;
-    }
-    if count != nnz {
-        return Err(Error::input(
-            Location::file(path),
-            format!("the size line announces {nnz} entries, found {count}"),
-        ));
-    }
-    SparseColMat::try_new_from_triplets(nrows, ncols, &triplets)
-        .map(MatrixMarket::Sparse)
-        .map_err(|e| Error::analysis(format!("cannot build the sparse matrix: {e:?}")))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use faer::Mat;
+    use faer::sparse::{SparseColMat, Triplet};
 
     fn sample() -> SparseColMat<usize, f64> {
         let t = [

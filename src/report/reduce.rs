@@ -1,6 +1,7 @@
 //! Files of the `reduce` command: the exported reduced model (MatrixMarket `K`, `M`, `C` and
-//! the `enterprise-modal/reduced/v1` sidecar, see `models/REDUCED.md`), its reader, and the
-//! reduction-error report (JSON, CSV, SVG convergence plot, terminal table).
+//! the `enterprise-modal/reduced/v1` sidecar, see `models/REDUCED.md`; the reader is
+//! [`crate::reduce::file`], re-exported here), and the reduction-error report (JSON, CSV, SVG
+//! convergence plot, terminal table).
 //!
 //! The matrices are written first and the sidecar last, each atomically, so a reader that
 //! finds a sidecar also finds complete matrices.
@@ -17,13 +18,12 @@ use crate::error::{Error, Result};
 use crate::reduce::Method;
 use crate::reduce::ReducedModel;
 use crate::reduce::check::{FrequencyCase, StaticCase};
-use crate::reduce::export::{MatrixFiles, Sidecar};
+use crate::reduce::export::MatrixFiles;
 use crate::report::matrix_market::{self, Symmetry};
 use crate::report::output::{CsvTable, ensure_dir, write_atomic, write_json};
 use crate::report::plot::{Chart, Series, SeriesStyle, render_grid};
 
-/// File name of the sidecar inside an export directory.
-pub const SIDECAR_FILE: &str = "reduced.json";
+pub use crate::reduce::file::{SIDECAR_FILE, read_reduced_model};
 
 /// Schema of the reduction report.
 pub const REPORT_FORMAT: &str = "enterprise-modal/reduction-check/v1";
@@ -92,41 +92,6 @@ pub fn write_reduced_model(dir: &Path, model: &ReducedModel) -> Result<Vec<PathB
     write_json(&path, &sidecar)?;
     written.push(path);
     Ok(written)
-}
-
-/// Reads a reduced model: `path` is the sidecar or a directory containing [`SIDECAR_FILE`];
-/// the matrices are found relative to the sidecar.
-pub fn read_reduced_model(path: &Path) -> Result<ReducedModel> {
-    let sidecar_path = if path.is_dir() {
-        path.join(SIDECAR_FILE)
-    } else {
-        path.to_path_buf()
-    };
-    let text = std::fs::read_to_string(&sidecar_path).map_err(|e| Error::io(&sidecar_path, e))?;
-    let sidecar: Sidecar = serde_json::from_str(&text).map_err(|e| {
-        Error::input(
-            crate::error::Location::file(&sidecar_path)
-                .line(e.line())
-                .column(e.column()),
-            e.to_string(),
-        )
-    })?;
-    let dir = sidecar_path
-        .parent()
-        .map(Path::to_path_buf)
-        .unwrap_or_default();
-    let read = |file: &str| -> Result<Mat<f64>> {
-        let p = dir.join(file);
-        Ok(matrix_market::read(&p)?.into_dense())
-    };
-    let stiffness = read(&sidecar.matrices.stiffness)?;
-    let mass = read(&sidecar.matrices.mass)?;
-    let damping = match &sidecar.matrices.damping {
-        Some(f) => Some(read(f)?),
-        None => None,
-    };
-    let context = sidecar_path.display().to_string();
-    ReducedModel::from_sidecar(sidecar, stiffness, mass, damping, &context)
 }
 
 /// The reduction-error report (`reduction.json`).
