@@ -37,7 +37,7 @@ fn end_to_end(single_start: bool) -> (f64, usize, u64) {
         job.starts.clear();
     }
     let out = run_job(&job, Box::new(|_| {})).expect("update");
-    write_update_report(&job, &out, &dir).expect("report");
+    write_update_report(&out, &dir).expect("report");
     let s = t0.elapsed().as_secs_f64();
     let _ = std::fs::remove_dir_all(&dir);
     let iterations = out.runs.iter().map(|r| r.iterations).sum();

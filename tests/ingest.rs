@@ -166,7 +166,10 @@ fn phone_recording_with_slight_jitter_is_accepted_and_strong_jitter_needs_resamp
         e.starts_with("phone.csv, line ") && e.contains("column 1 (Time (s)): irregular sampling"),
         "{e}"
     );
-    assert!(e.contains("Rerun with --resample"), "{e}");
+    assert!(
+        e.contains("or resample it (`resample` interpolates all channels"),
+        "{e}"
+    );
 
     let options = IngestOptions {
         resample: true,
@@ -209,7 +212,7 @@ fn file_without_time_column_needs_a_sample_rate() {
         .unwrap_err()
         .to_string();
     assert!(
-        e.starts_with("r.csv, line 1:") && e.contains("--sample-rate"),
+        e.starts_with("r.csv, line 1:") && e.contains("`sample_rate_hz = HZ`"),
         "{e}"
     );
     let options = IngestOptions {

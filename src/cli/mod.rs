@@ -9,6 +9,7 @@
 
 mod demo;
 mod equilibrium;
+mod flags;
 mod generate;
 mod identify;
 mod modes;
@@ -220,9 +221,10 @@ fn plan(command: &Command) -> Option<Plan> {
     Some(Plan { targets, inputs })
 }
 
+/// Runs the command; its errors name options by their flags.
 fn dispatch(cli: &Cli) -> Result<()> {
     let ctx = Context { quiet: cli.quiet };
-    match &cli.command {
+    let result = match &cli.command {
         Command::Identify(args) => identify::run(args, ctx),
         Command::Synth(args) => synth::run(args, ctx),
         Command::Generate(args) => generate::run(args, ctx),
@@ -232,5 +234,6 @@ fn dispatch(cli: &Cli) -> Result<()> {
         Command::Simulate(args) => simulate::run(args, ctx),
         Command::Equilibrium(args) => equilibrium::run(args, ctx),
         Command::Demo(args) => demo::run(args, ctx),
-    }
+    };
+    result.map_err(|e| flags::name_flags(&cli.command, e))
 }

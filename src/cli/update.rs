@@ -1,12 +1,14 @@
-//! `enterprise-modal update`: run a model update job. Reads the job file, applies the
-//! command-line overrides, runs the library driver with a progress printer, writes the report
-//! and prints a summary table.
+//! `enterprise-modal update`: run a model update job. Turns the flags into an
+//! [`UpdateRequest`], runs [`update`] with a progress printer, writes the report and prints a
+//! summary table. The flags' library names (for error messages) are in [`super::flags`].
 
 use std::path::PathBuf;
 
+use enterprise_modal::Result;
 use enterprise_modal::report::update::write_update_report;
-use enterprise_modal::update::{JobOverrides, Method, Progress, read_job_with, run_job};
-use enterprise_modal::{Error, Result};
+use enterprise_modal::update::{
+    JobOverrides, Method, Progress, UpdateOutcome, UpdateRequest, update,
+};
 
 use super::Context;
 
@@ -75,102 +77,102 @@ fn fmt_opt(v: Option<f64>, f: impl Fn(f64) -> String) -> String {
     v.map_or_else(|| "-".to_string(), f)
 }
 
+impl MethodArg {
+    fn method(self) -> Method {
+        match self {
+            Self::LevenbergMarquardt => Method::LevenbergMarquardt,
+            Self::Lbfgs => Method::Lbfgs,
+            Self::NelderMead => Method::NelderMead,
+        }
+    }
+}
+
+/// The library request of the command line `args`.
+fn request(args: &Args) -> UpdateRequest {
+    UpdateRequest {
+        job: args.job.clone(),
+        overrides: JobOverrides {
+            modes_json: args.modes_json.clone(),
+            start: args.start.clone(),
+            method: args.method.map(MethodArg::method),
+            max_iterations: args.max_iterations,
+            single_start: args.single_start,
+        },
+    }
+}
+
+/// Prints the job and the progress of every run (nothing with `--quiet`).
+fn progress_printer(ctx: Context) -> Box<dyn FnMut(&Progress)> {
+    Box::new(move |p: &Progress| match p {
+        Progress::Job {
+            name,
+            parameters,
+            targets,
+            sensors,
+            method,
+            runs,
+            notes,
+        } => {
+            ctx.say(format!(
+                "update job `{name}`: {parameters} parameter(s), {targets} target(s), {sensors} \
+                 sensor(s), {method} from {runs} start(s)"
+            ));
+            for note in notes {
+                ctx.say(format!("note: {note}"));
+            }
+        }
+        Progress::Start {
+            run,
+            runs,
+            parameters,
+            names,
+        } => {
+            let values: Vec<String> = names
+                .iter()
+                .zip(parameters)
+                .map(|(n, v)| format!("{n} = {v:.4e}"))
+                .collect();
+            ctx.say(format!(
+                "run {}/{}: start {}",
+                run + 1,
+                runs,
+                values.join(", ")
+            ));
+        }
+        Progress::Iteration {
+            iteration,
+            cost,
+            parameters,
+            evaluations,
+            ..
+        } => {
+            let values: Vec<String> = parameters.iter().map(|v| format!("{v:.5e}")).collect();
+            ctx.say(format!(
+                "  iter {iteration:3}  J = {cost:.4e}  solves {evaluations:3}  [{}]",
+                values.join(", ")
+            ));
+        }
+        Progress::Finished { reason, cost, .. } => {
+            ctx.say(format!("  done: {reason}; J = {cost:.4e}"));
+        }
+    })
+}
+
 /// Runs `update`.
 pub fn run(args: &Args, ctx: Context) -> Result<()> {
-    let mut job = read_job_with(
-        &args.job,
-        &JobOverrides {
-            modes_json: args.modes_json.clone(),
-        },
-    )?;
-    for (name, value) in &args.start {
-        let Some(p) = job.parameters.iter_mut().find(|p| &p.name == name) else {
-            return Err(Error::parameter(
-                "--start",
-                format!(
-                    "`{name}` is not tuned by the job; it tunes: {}",
-                    job.parameters
-                        .iter()
-                        .map(|p| p.name.as_str())
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                ),
-            ));
-        };
-        p.start = *value;
-        p.validate().map_err(|e| match e {
-            Error::InvalidParameter { message, .. } => {
-                Error::parameter(format!("--start {name}"), message)
-            }
-            other => other,
-        })?;
-    }
-    if let Some(m) = args.method {
-        job.optimiser.method = match m {
-            MethodArg::LevenbergMarquardt => Method::LevenbergMarquardt,
-            MethodArg::Lbfgs => Method::Lbfgs,
-            MethodArg::NelderMead => Method::NelderMead,
-        };
-    }
-    if let Some(n) = args.max_iterations {
-        job.optimiser.max_iterations = n;
-    }
-    if args.single_start {
-        job.starts.clear();
-    }
-
+    let outcome = update(&request(args), progress_printer(ctx))?;
+    let files = write_update_report(&outcome, &args.out)?;
+    print_summary(&outcome, ctx);
     ctx.say(format!(
-        "update job `{}`: {} parameter(s), {} target(s), {} sensor(s), {} from {} start(s)",
-        job.name,
-        job.parameters.len(),
-        job.targets.len(),
-        job.sensors.len(),
-        job.optimiser.method.name(),
-        1 + job.starts.len()
+        "wrote {} files to {}",
+        files.len(),
+        args.out.display()
     ));
-    for note in &job.notes {
-        ctx.say(format!("note: {note}"));
-    }
-    let quiet = ctx.quiet;
-    let sink = Box::new(move |p: &Progress| {
-        if quiet {
-            return;
-        }
-        match p {
-            Progress::Start {
-                run,
-                runs,
-                parameters,
-                names,
-            } => {
-                let values: Vec<String> = names
-                    .iter()
-                    .zip(parameters)
-                    .map(|(n, v)| format!("{n} = {v:.4e}"))
-                    .collect();
-                println!("run {}/{}: start {}", run + 1, runs, values.join(", "));
-            }
-            Progress::Iteration {
-                iteration,
-                cost,
-                parameters,
-                evaluations,
-                ..
-            } => {
-                let values: Vec<String> = parameters.iter().map(|v| format!("{v:.5e}")).collect();
-                println!(
-                    "  iter {iteration:3}  J = {cost:.4e}  solves {evaluations:3}  [{}]",
-                    values.join(", ")
-                );
-            }
-            Progress::Finished { reason, cost, .. } => {
-                println!("  done: {reason}; J = {cost:.4e}");
-            }
-        }
-    });
-    let outcome = run_job(&job, sink)?;
-    let files = write_update_report(&job, &outcome, &args.out)?;
+    Ok(())
+}
 
+/// The result tables: parameters, targets, identifiability, warnings.
+fn print_summary(outcome: &UpdateOutcome, ctx: Context) {
     ctx.say(format!(
         "\nbest run {} of {}: J {:.3e} -> {:.3e}, {} iterations, {} eigen solves in total, {:.2} s",
         outcome.best_run + 1,
@@ -234,10 +236,4 @@ pub fn run(args: &Args, ctx: Context) -> Result<()> {
     for w in &outcome.warnings {
         ctx.say(format!("warning: {w}"));
     }
-    ctx.say(format!(
-        "wrote {} files to {}",
-        files.len(),
-        args.out.display()
-    ));
-    Ok(())
 }

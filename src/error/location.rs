@@ -39,6 +39,41 @@ pub fn line_column(text: &[u8], offset: usize) -> (usize, usize) {
     (line, column)
 }
 
+/// The start of every line of a text, for many line look-ups in one large text (a model file
+/// with thousands of items): counts lines exactly as [`line_column`] does.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct LineIndex {
+    /// Byte offset of the first byte of each line; `starts[0] == 0`.
+    starts: Vec<usize>,
+    /// Length of the text in bytes (offsets past it are clamped).
+    len: usize,
+}
+
+impl LineIndex {
+    /// Indexes the lines of `text`.
+    pub fn new(text: &[u8]) -> Self {
+        let mut starts = vec![0];
+        for (i, &b) in text.iter().enumerate() {
+            let ends_line = b == b'\n' || (b == b'\r' && text.get(i + 1) != Some(&b'\n'));
+            if ends_line {
+                starts.push(i + 1);
+            }
+        }
+        Self {
+            starts,
+            len: text.len(),
+        }
+    }
+
+    /// 1-based line of byte `offset` (the same as `line_column(text, offset).0`).
+    pub fn line(&self, offset: usize) -> usize {
+        let offset = offset.min(self.len);
+        // The number of line starts at or before `offset`; a line end at the very end of the
+        // text starts no line that an offset can reach beyond the clamp.
+        self.starts.partition_point(|&s| s <= offset)
+    }
+}
+
 impl Location {
     /// The location of byte `offset` of `text`, read from `file`: file, line and column.
     pub fn in_text(file: impl AsRef<Path>, text: &[u8], offset: usize) -> Self {
@@ -85,6 +120,27 @@ mod tests {
     #[test]
     fn offsets_past_the_end_are_clamped() {
         assert_eq!(line_column(b"ab\ncd", 99), (2, 3));
+    }
+
+    #[test]
+    fn the_line_index_counts_lines_as_line_column_does() {
+        for text in [
+            &b"a = 1\nb = 2\nc = x\n"[..],
+            b"a\r\nb\rc\r\n\r\nd",
+            b"",
+            b"\n\n",
+            b"\r",
+            "x = \"m/s\u{b2}\"\ny".as_bytes(),
+        ] {
+            let index = LineIndex::new(text);
+            for offset in 0..=text.len() + 2 {
+                assert_eq!(
+                    index.line(offset),
+                    line_column(text, offset).0,
+                    "{text:?} at {offset}"
+                );
+            }
+        }
     }
 
     #[test]

@@ -164,6 +164,12 @@ fn check_assembly_memory(model: &Model, excluded: &dyn Fn(&Option<String>) -> bo
     )
 }
 
+/// A dense element block in row-major order (nalgebra stores columns; the blocks are
+/// symmetric, so this is the transpose for clarity, not for correctness).
+fn flatten<const N: usize>(block: &nalgebra::SMatrix<f64, N, N>) -> Vec<f64> {
+    block.transpose().iter().copied().collect()
+}
+
 /// A `Value` resolved against the parameters: (parameter, factor, numeric value now).
 type Resolver<'a> = dyn Fn(&Value) -> (Option<usize>, f64, f64) + 'a;
 
@@ -216,86 +222,140 @@ fn check_point_masses(
     .into_error())
 }
 
-fn item_error(list: &'static str, index: usize, field: &str, e: Error) -> Error {
-    let message = match e {
-        Error::InvalidParameter { name, message } if name == field => message,
-        Error::InvalidParameter { name, message } => format!("{name}: {message}"),
-        other => other.to_string(),
-    };
-    ModelError::new(list, index, field, message).into_error()
+/// The error of item `list[index]` from an element builder: a parameter error names the
+/// item's field (`elements[4].orientation`); any other error passes through.
+fn item_error(list: &'static str, index: usize, e: Error) -> Error {
+    match e {
+        Error::InvalidParameter { name, message } => {
+            ModelError::new(list, index, name, message).into_error()
+        }
+        other => other,
+    }
 }
 
-impl System {
-    /// Numbers the equations and assembles the parameter groups of `model`.
-    pub fn build(model: &Model, options: &AssemblyOptions) -> Result<Self> {
-        model.check()?;
-        let known = model.groups();
-        for g in &options.exclude_groups {
-            if !known.contains(g) {
-                return Err(Error::parameter(
-                    "exclude_groups",
-                    format!(
-                        "the model has no group `{g}`; its groups are: {}",
-                        known.iter().cloned().collect::<Vec<_>>().join(", ")
-                    ),
-                ));
+/// The model as the assembly reads it: node indices, coordinates, parameter values and the
+/// groups left out.
+struct Assembler<'a> {
+    model: &'a Model,
+    exclude: &'a [String],
+    index: HashMap<NodeId, usize>,
+    coords: Vec<[f64; 3]>,
+    param_values: Vec<f64>,
+}
+
+/// Step 1: which DOFs something gives stiffness to, which are fixed, which are slaves.
+struct DofMarks {
+    active: Vec<[bool; 6]>,
+    fixed: Vec<[bool; 6]>,
+    /// Parameters that were `inf` (rigid springs to ground).
+    rigid_params: Vec<bool>,
+    /// The remote point each node is a slave of.
+    slave_of: Vec<Option<usize>>,
+    /// Remote points applied.
+    remote_points: usize,
+}
+
+/// Step 5: the contributions on their equations, and the pattern entries they need.
+struct ReducedBlocks {
+    /// Per equation (column): the rows with an entry, unsorted, with repeats.
+    columns: Vec<Vec<u32>>,
+    /// Per contribution: its sorted equations, its dense block on them (row-major) and its
+    /// value-array slot (`2 group + is_mass`).
+    blocks: Vec<(Vec<u32>, Vec<f64>, u32)>,
+    /// The parameter of each group (group 0: constant).
+    group_params: Vec<Option<usize>>,
+}
+
+impl<'a> Assembler<'a> {
+    fn new(model: &'a Model, options: &'a AssemblyOptions) -> Self {
+        Self {
+            model,
+            exclude: &options.exclude_groups,
+            index: model.node_index_map(),
+            coords: model.nodes.iter().map(|n| n.xyz_m).collect(),
+            param_values: model.parameters.iter().map(|p| p.value).collect(),
+        }
+    }
+
+    fn excluded(&self, g: &Option<String>) -> bool {
+        g.as_ref()
+            .is_some_and(|g| self.exclude.iter().any(|x| x == g))
+    }
+
+    /// Resolved value of a `Value`: (parameter, factor, numeric value now).
+    fn resolve(&self, v: &Value) -> (Option<usize>, f64, f64) {
+        match v.parameter() {
+            None => (None, v.factor(), v.factor()),
+            Some(name) => {
+                // Validated: the parameter exists.
+                let i = self.model.parameter_index(name).unwrap_or(usize::MAX);
+                let value = self.param_values.get(i).copied().unwrap_or(f64::NAN);
+                (Some(i), v.factor(), v.factor() * value)
             }
         }
-        let excluded = |g: &Option<String>| {
-            g.as_ref()
-                .is_some_and(|g| options.exclude_groups.iter().any(|x| x == g))
-        };
-        let index = model.node_index_map();
-        let n_nodes = model.nodes.len();
-        let coords: Vec<[f64; 3]> = model.nodes.iter().map(|n| n.xyz_m).collect();
-        let param_values: Vec<f64> = model.parameters.iter().map(|p| p.value).collect();
-        // Resolved value of a `Value`: (parameter, factor, numeric value now).
-        let resolve = |v: &Value| -> (Option<usize>, f64, f64) {
-            match v.parameter() {
-                None => (None, v.factor(), v.factor()),
-                Some(name) => {
-                    // Validated above: the parameter exists.
-                    let i = model.parameter_index(name).unwrap_or(usize::MAX);
-                    let value = param_values.get(i).copied().unwrap_or(f64::NAN);
-                    (Some(i), v.factor(), v.factor() * value)
-                }
-            }
-        };
-        let scale_of = |group: &Option<String>, target: ScaleTarget| -> Option<usize> {
-            let g = group.as_ref()?;
-            model
-                .parameters
-                .iter()
-                .position(|p| p.scales == Some(target) && p.groups.iter().any(|x| x == g))
-        };
+    }
 
-        // 1. Which DOFs something gives stiffness to, which are fixed, which are slaves.
-        let mut active = vec![[false; 6]; n_nodes];
-        let mut fixed = vec![[false; 6]; n_nodes];
-        let mut stats = SystemStats {
-            nodes: n_nodes,
-            nominal_dofs: 6 * n_nodes,
-            ..SystemStats::default()
+    /// The scale parameter of `target` acting on `group`.
+    fn scale_of(&self, group: &Option<String>, target: ScaleTarget) -> Option<usize> {
+        let g = group.as_ref()?;
+        self.model
+            .parameters
+            .iter()
+            .position(|p| p.scales == Some(target) && p.groups.iter().any(|x| x == g))
+    }
+
+    /// Step 1.
+    fn mark_dofs(&self) -> Result<DofMarks> {
+        let n_nodes = self.model.nodes.len();
+        let mut marks = DofMarks {
+            active: vec![[false; 6]; n_nodes],
+            fixed: vec![[false; 6]; n_nodes],
+            rigid_params: vec![false; self.model.parameters.len()],
+            slave_of: vec![None; n_nodes],
+            remote_points: 0,
         };
-        for e in model.elements.iter().filter(|e| !excluded(&e.group)) {
+        for e in self
+            .model
+            .elements
+            .iter()
+            .filter(|e| !self.excluded(&e.group))
+        {
             let comps = match e.kind {
                 ElementType::Beam => 6,
                 ElementType::Bar => 3,
             };
             for id in e.nodes {
-                for a in active[index[&id]].iter_mut().take(comps) {
+                for a in marks.active[self.index[&id]].iter_mut().take(comps) {
                     *a = true;
                 }
             }
         }
-        let mut rigid_params = vec![false; model.parameters.len()];
-        for (si, s) in model.springs.iter().enumerate() {
-            if excluded(&s.group) {
+        self.mark_springs(&mut marks)?;
+        for (si, s) in self.model.supports.iter().enumerate() {
+            if self.excluded(&s.group) {
+                continue;
+            }
+            let comps = parse_dofs(&s.dofs)
+                .map_err(|m| ModelError::new("supports", si, "dofs", m).into_error())?;
+            for c in comps {
+                marks.fixed[self.index[&s.node]][c.index()] = true;
+            }
+        }
+        // Rigid-parameter uses other than springs to ground were rejected by validation
+        // (point masses) or by `mark_springs` (node-to-node springs).
+        self.mark_remote_points(&mut marks)?;
+        Ok(marks)
+    }
+
+    /// Springs: a finite stiffness activates its DOFs, an infinite one (to ground) fixes it.
+    fn mark_springs(&self, marks: &mut DofMarks) -> Result<()> {
+        for (si, s) in self.model.springs.iter().enumerate() {
+            if self.excluded(&s.group) {
                 continue;
             }
             for (c, v) in s.components().iter().enumerate() {
                 let Some(v) = v else { continue };
-                let (p, _, value) = resolve(v);
+                let (p, _, value) = self.resolve(v);
                 if value.is_infinite() {
                     if s.nodes.len() != 1 {
                         return Err(ModelError::new(
@@ -306,129 +366,83 @@ impl System {
                         )
                         .into_error());
                     }
-                    fixed[index[&s.nodes[0]]][c] = true;
+                    marks.fixed[self.index[&s.nodes[0]]][c] = true;
                     if let Some(p) = p {
-                        rigid_params[p] = true;
+                        marks.rigid_params[p] = true;
                     }
                 } else if value != 0.0 || p.is_some() {
                     for id in &s.nodes {
-                        active[index[id]][c] = true;
+                        marks.active[self.index[id]][c] = true;
                     }
                 }
             }
         }
-        for (si, s) in model.supports.iter().enumerate() {
-            if excluded(&s.group) {
-                continue;
-            }
-            let comps = parse_dofs(&s.dofs)
-                .map_err(|m| ModelError::new("supports", si, "dofs", m).into_error())?;
-            for c in comps {
-                fixed[index[&s.node]][c.index()] = true;
-            }
-        }
-        // Rigid-parameter uses other than springs to ground were rejected by validation
-        // (point masses) or just above (node-to-node springs).
-        let mut slave_of: Vec<Option<usize>> = vec![None; n_nodes];
+        Ok(())
+    }
+
+    /// Remote points: the master gets all 6 DOFs, each slave (coupled once, not supported)
+    /// is marked.
+    fn mark_remote_points(&self, marks: &mut DofMarks) -> Result<()> {
+        let model = self.model;
         for (ri, r) in model.remote_points.iter().enumerate() {
-            if excluded(&r.group) {
+            if self.excluded(&r.group) {
                 continue;
             }
-            stats.remote_points += 1;
-            active[index[&r.node]] = [true; 6];
+            marks.remote_points += 1;
+            marks.active[self.index[&r.node]] = [true; 6];
             for s in &r.slaves {
-                let si = index[s];
-                if let Some(other) = slave_of[si] {
-                    return Err(ModelError::new(
-                        "remote_points",
-                        ri,
-                        "slaves",
-                        format!(
-                            "node {s} is already coupled to remote point `{}`",
-                            model.remote_points[other].name
-                        ),
+                let si = self.index[s];
+                let problem = if let Some(other) = marks.slave_of[si] {
+                    format!(
+                        "node {s} is already coupled to remote point `{}`",
+                        model.remote_points[other].name
                     )
-                    .into_error());
-                }
-                if fixed[si].iter().any(|f| *f) {
-                    return Err(ModelError::new(
-                        "remote_points",
-                        ri,
-                        "slaves",
-                        format!(
-                            "node {s} has a support or rigid spring; put it on the remote point's node instead"
-                        ),
+                } else if marks.fixed[si].iter().any(|f| *f) {
+                    format!(
+                        "node {s} has a support or rigid spring; put it on the remote point's node instead"
                     )
-                    .into_error());
-                }
-                slave_of[si] = Some(ri);
-            }
-        }
-
-        // 2. Equation numbers, in node order.
-        let mut status = vec![[DofStatus::Unused; 6]; n_nodes];
-        let mut next = 0;
-        for n in 0..n_nodes {
-            for c in 0..6 {
-                status[n][c] = if slave_of[n].is_some() {
-                    DofStatus::Slave
-                } else if fixed[n][c] {
-                    DofStatus::Fixed
-                } else if active[n][c] {
-                    next += 1;
-                    DofStatus::Free(next - 1)
                 } else {
-                    DofStatus::Unused
+                    marks.slave_of[si] = Some(ri);
+                    continue;
                 };
+                return Err(ModelError::new("remote_points", ri, "slaves", problem).into_error());
             }
         }
+        Ok(())
+    }
 
-        // 3. Rows: free DOFs map to themselves, slaves to the rigid combination of their
-        // master's rows (resolved through chains of remote points).
+    /// Step 3: rows. Free DOFs map to themselves, slaves to the rigid combination of their
+    /// master's rows (resolved through chains of remote points).
+    fn dof_rows(
+        &self,
+        status: &[[DofStatus; 6]],
+        slave_of: &[Option<usize>],
+    ) -> Result<Vec<Vec<(usize, f64)>>> {
+        let n_nodes = status.len();
         let mut rows: Vec<Vec<(usize, f64)>> = vec![Vec::new(); 6 * n_nodes];
-        let mut done = vec![true; n_nodes];
+        let mut done: Vec<bool> = slave_of.iter().map(Option::is_none).collect();
         for n in 0..n_nodes {
-            if slave_of[n].is_some() {
-                done[n] = false;
-            }
             for c in 0..6 {
                 if let DofStatus::Free(eq) = status[n][c] {
                     rows[6 * n + c] = vec![(eq, 1.0)];
                 }
             }
         }
+        let model = self.model;
         let mut pending: Vec<usize> = (0..model.remote_points.len())
-            .filter(|&r| !excluded(&model.remote_points[r].group))
+            .filter(|&r| !self.excluded(&model.remote_points[r].group))
             .collect();
         while !pending.is_empty() {
             let before = pending.len();
             pending.retain(|&ri| {
                 let r = &model.remote_points[ri];
-                let m = index[&r.node];
+                let m = self.index[&r.node];
                 if !done[m] {
                     return true;
                 }
-                let master: Vec<Vec<(usize, f64)>> =
-                    (0..6).map(|c| rows[6 * m + c].clone()).collect();
                 for s in &r.slaves {
-                    let si = index[s];
-                    let d = [
-                        coords[si][0] - coords[m][0],
-                        coords[si][1] - coords[m][1],
-                        coords[si][2] - coords[m][2],
-                    ];
-                    // u_s = u_m + theta_m x d; theta_s = theta_m.
-                    let combos: [Vec<(usize, f64)>; 3] = [
-                        vec![(0, 1.0), (4, d[2]), (5, -d[1])],
-                        vec![(1, 1.0), (5, d[0]), (3, -d[2])],
-                        vec![(2, 1.0), (3, d[1]), (4, -d[0])],
-                    ];
-                    for (c, combo) in combos.iter().enumerate() {
-                        rows[6 * si + c] = combine(&master, combo);
-                    }
-                    for c in 3..6 {
-                        rows[6 * si + c] = master[c].clone();
-                    }
+                    let si = self.index[s];
+                    self.couple_rigidly(&mut rows, m, si);
                     done[si] = true;
                 }
                 false
@@ -447,22 +461,46 @@ impl System {
                 ));
             }
         }
-        let dofs = DofMap::new(status, rows);
-        let mut warnings = Vec::new();
-        check_point_masses(model, &index, &dofs, &excluded, &resolve)?;
-        check_assembly_memory(model, &excluded)?;
-        let parts = topology::parts(model, &excluded);
-        let held = parts.iter().any(|p| p.held);
-        warnings.extend(topology::parts_warning(&parts));
+        Ok(rows)
+    }
 
-        // 4. Element, spring and mass contributions.
-        let mut contributions = Vec::new();
+    /// The rows of slave node `si` from those of its master `m`:
+    /// `u_s = u_m + theta_m x d`, `theta_s = theta_m`, with `d = x_s - x_m`.
+    fn couple_rigidly(&self, rows: &mut [Vec<(usize, f64)>], m: usize, si: usize) {
+        let coords = &self.coords;
+        let master: Vec<Vec<(usize, f64)>> = (0..6).map(|c| rows[6 * m + c].clone()).collect();
+        let d = [
+            coords[si][0] - coords[m][0],
+            coords[si][1] - coords[m][1],
+            coords[si][2] - coords[m][2],
+        ];
+        let combos: [Vec<(usize, f64)>; 3] = [
+            vec![(0, 1.0), (4, d[2]), (5, -d[1])],
+            vec![(1, 1.0), (5, d[0]), (3, -d[2])],
+            vec![(2, 1.0), (3, d[1]), (4, -d[0])],
+        ];
+        for (c, combo) in combos.iter().enumerate() {
+            rows[6 * si + c] = combine(&master, combo);
+        }
+        for c in 3..6 {
+            rows[6 * si + c] = master[c].clone();
+        }
+    }
+
+    /// Step 4a: the stiffness and mass blocks of every beam and bar; returns the mass of the
+    /// members.
+    fn element_contributions(
+        &self,
+        stats: &mut SystemStats,
+        out: &mut Vec<Contribution>,
+    ) -> Result<f64> {
+        let model = self.model;
         let mut structural_mass_kg = 0.0;
         for (ei, e) in model.elements.iter().enumerate() {
-            if excluded(&e.group) {
+            if self.excluded(&e.group) {
                 continue;
             }
-            let (a, b) = (index[&e.nodes[0]], index[&e.nodes[1]]);
+            let (a, b) = (self.index[&e.nodes[0]], self.index[&e.nodes[1]]);
             // Validated: the section and material exist.
             let section = model
                 .sections
@@ -476,11 +514,11 @@ impl System {
                 .ok_or_else(|| Error::parameter("material", "unknown"))?;
             let props = section
                 .properties()
-                .map_err(|err| item_error("elements", ei, "section", err))?;
-            let start = Vector3::from(coords[a]);
-            let end = Vector3::from(coords[b]);
+                .map_err(|err| item_error("elements", ei, err))?;
+            let start = Vector3::from(self.coords[a]);
+            let end = Vector3::from(self.coords[b]);
             structural_mass_kg += material.density_kg_m3 * props.area_m2 * (end - start).norm();
-            let (node_dofs, k, m): (Vec<usize>, Vec<f64>, Vec<f64>) = match e.kind {
+            let (comps, k, m) = match e.kind {
                 ElementType::Beam => {
                     stats.beams += 1;
                     let beam = BeamElement {
@@ -493,13 +531,8 @@ impl System {
                     };
                     let (k, m) = beam
                         .global_matrices()
-                        .map_err(|err| item_error("elements", ei, "orientation", err))?;
-                    let d = (0..6).map(|c| 6 * a + c).chain((0..6).map(|c| 6 * b + c));
-                    (
-                        d.collect(),
-                        k.transpose().iter().copied().collect(),
-                        m.transpose().iter().copied().collect(),
-                    )
+                        .map_err(|err| item_error("elements", ei, err))?;
+                    (6, flatten(&k), flatten(&m))
                 }
                 ElementType::Bar => {
                     stats.bars += 1;
@@ -512,56 +545,84 @@ impl System {
                     };
                     let (k, m) = bar
                         .global_matrices()
-                        .map_err(|err| item_error("elements", ei, "nodes", err))?;
-                    let d = (0..3).map(|c| 6 * a + c).chain((0..3).map(|c| 6 * b + c));
-                    (
-                        d.collect(),
-                        k.transpose().iter().copied().collect(),
-                        m.transpose().iter().copied().collect(),
-                    )
+                        .map_err(|err| item_error("elements", ei, err))?;
+                    (3, flatten(&k), flatten(&m))
                 }
             };
-            contributions.push(Contribution {
+            let node_dofs: Vec<usize> = (0..comps)
+                .map(|c| 6 * a + c)
+                .chain((0..comps).map(|c| 6 * b + c))
+                .collect();
+            out.push(Contribution {
                 dofs: node_dofs.clone(),
                 values: k,
-                parameter: scale_of(&e.group, ScaleTarget::Stiffness),
+                parameter: self.scale_of(&e.group, ScaleTarget::Stiffness),
                 is_mass: false,
             });
-            contributions.push(Contribution {
+            out.push(Contribution {
                 dofs: node_dofs,
                 values: m,
-                parameter: scale_of(&e.group, ScaleTarget::Mass),
+                parameter: self.scale_of(&e.group, ScaleTarget::Mass),
                 is_mass: true,
             });
         }
-        for s in model.springs.iter().filter(|s| !excluded(&s.group)) {
+        Ok(structural_mass_kg)
+    }
+
+    /// Step 4b: the stiffness of every finite spring component.
+    fn spring_contributions(&self, stats: &mut SystemStats, out: &mut Vec<Contribution>) {
+        for s in self
+            .model
+            .springs
+            .iter()
+            .filter(|s| !self.excluded(&s.group))
+        {
             stats.springs += 1;
             for (c, v) in s.components().iter().enumerate() {
                 let Some(v) = v else { continue };
-                let (p, factor, value) = resolve(v);
+                let (p, factor, value) = self.resolve(v);
                 if value.is_infinite() || (value == 0.0 && p.is_none()) {
                     continue;
                 }
-                let (dofs_s, values) = if s.nodes.len() == 1 {
-                    (vec![6 * index[&s.nodes[0]] + c], vec![factor])
+                let (dofs, values) = if s.nodes.len() == 1 {
+                    (vec![6 * self.index[&s.nodes[0]] + c], vec![factor])
                 } else {
                     (
-                        vec![6 * index[&s.nodes[0]] + c, 6 * index[&s.nodes[1]] + c],
+                        vec![
+                            6 * self.index[&s.nodes[0]] + c,
+                            6 * self.index[&s.nodes[1]] + c,
+                        ],
                         vec![factor, -factor, -factor, factor],
                     )
                 };
-                contributions.push(Contribution {
-                    dofs: dofs_s,
+                out.push(Contribution {
+                    dofs,
                     values,
                     parameter: p,
                     is_mass: false,
                 });
             }
         }
-        for m in model.point_masses.iter().filter(|m| !excluded(&m.group)) {
+    }
+
+    /// Step 4c: point masses and rotary inertias, with a warning for each part that lands on
+    /// a DOF nothing gives stiffness to.
+    fn mass_contributions(
+        &self,
+        dofs: &DofMap,
+        stats: &mut SystemStats,
+        out: &mut Vec<Contribution>,
+        warnings: &mut Vec<String>,
+    ) {
+        for m in self
+            .model
+            .point_masses
+            .iter()
+            .filter(|m| !self.excluded(&m.group))
+        {
             stats.point_masses += 1;
-            let n = index[&m.node];
-            let (p, factor, value) = resolve(&m.mass_kg);
+            let n = self.index[&m.node];
+            let (p, factor, value) = self.resolve(&m.mass_kg);
             if value > 0.0 || p.is_some() {
                 for c in 0..3 {
                     if dofs.row(n, Component::ALL[c]).is_empty()
@@ -573,7 +634,7 @@ impl System {
                             Component::ALL[c].name()
                         ));
                     }
-                    contributions.push(Contribution {
+                    out.push(Contribution {
                         dofs: vec![6 * n + c],
                         values: vec![factor],
                         parameter: p,
@@ -581,143 +642,240 @@ impl System {
                     });
                 }
             }
-            if let Some(j) = m.inertia_kg_m2 {
-                for (c, &inertia) in j.iter().enumerate() {
-                    if inertia == 0.0 {
-                        continue;
+            for (c, &inertia) in m.inertia_kg_m2.iter().flatten().enumerate() {
+                if inertia == 0.0 {
+                    continue;
+                }
+                if dofs.status(n, Component::ALL[3 + c]) == DofStatus::Unused {
+                    warnings.push(format!(
+                        "point mass on node {}: its rotation {} is unused (no beam or rotational spring), the rotary inertia is ignored",
+                        m.node,
+                        Component::ALL[3 + c].name()
+                    ));
+                }
+                out.push(Contribution {
+                    dofs: vec![6 * n + 3 + c],
+                    values: vec![inertia],
+                    parameter: None,
+                    is_mass: true,
+                });
+            }
+        }
+    }
+}
+
+/// Step 2: equation numbers, in node order.
+fn number_equations(marks: &DofMarks) -> Vec<[DofStatus; 6]> {
+    let mut status = vec![[DofStatus::Unused; 6]; marks.active.len()];
+    let mut next = 0;
+    for (n, node_status) in status.iter_mut().enumerate() {
+        for (c, st) in node_status.iter_mut().enumerate() {
+            *st = if marks.slave_of[n].is_some() {
+                DofStatus::Slave
+            } else if marks.fixed[n][c] {
+                DofStatus::Fixed
+            } else if marks.active[n][c] {
+                next += 1;
+                DofStatus::Free(next - 1)
+            } else {
+                DofStatus::Unused
+            };
+        }
+    }
+    status
+}
+
+/// Step 5: maps each contribution through the DOF rows, `R = T^T V T`, onto the sorted set
+/// of equations it touches, and records its non-zero entries in the pattern.
+fn reduce_contributions(dofs: &DofMap, contributions: &[Contribution]) -> ReducedBlocks {
+    let neq = dofs.equation_count();
+    let mut group_of: HashMap<Option<usize>, usize> = HashMap::new();
+    group_of.insert(None, 0);
+    let mut group_params = vec![None];
+    let mut columns: Vec<Vec<u32>> = (0..neq).map(|i| vec![i as u32]).collect();
+    let mut local = vec![u32::MAX; neq];
+    let mut blocks: Vec<(Vec<u32>, Vec<f64>, u32)> = Vec::with_capacity(contributions.len());
+    for c in contributions {
+        let g = *group_of.entry(c.parameter).or_insert_with(|| {
+            group_params.push(c.parameter);
+            group_params.len() - 1
+        });
+        let slot = (2 * g + usize::from(c.is_mass)) as u32;
+        let mut eqs: Vec<u32> = c
+            .dofs
+            .iter()
+            .flat_map(|&d| dofs_row(dofs, d).iter().map(|&(e, _)| e as u32))
+            .collect();
+        eqs.sort_unstable();
+        eqs.dedup();
+        if eqs.is_empty() {
+            continue;
+        }
+        for (k, &e) in eqs.iter().enumerate() {
+            local[e as usize] = k as u32;
+        }
+        let reduced = reduce_block(dofs, c, &local, eqs.len());
+        // Only entries that are non-zero for unit parameter values enter the pattern:
+        // every entry is linear in its parameter, so a zero stays zero for any value.
+        // Both (a, b) and (b, a) are recorded so that round-off in the sums can never
+        // make the stored pattern unsymmetric.
+        let m = eqs.len();
+        for (jb, &b) in eqs.iter().enumerate() {
+            for (ia, &a) in eqs.iter().enumerate().skip(jb) {
+                if reduced[ia * m + jb] != 0.0 || reduced[jb * m + ia] != 0.0 {
+                    columns[b as usize].push(a);
+                    if a != b {
+                        columns[a as usize].push(b);
                     }
-                    if dofs.status(n, Component::ALL[3 + c]) == DofStatus::Unused {
-                        warnings.push(format!(
-                            "point mass on node {}: its rotation {} is unused (no beam or rotational spring), the rotary inertia is ignored",
-                            m.node,
-                            Component::ALL[3 + c].name()
-                        ));
-                    }
-                    contributions.push(Contribution {
-                        dofs: vec![6 * n + 3 + c],
-                        values: vec![inertia],
-                        parameter: None,
-                        is_mass: true,
-                    });
                 }
             }
         }
+        for &e in &eqs {
+            local[e as usize] = u32::MAX;
+        }
+        blocks.push((eqs, reduced, slot));
+    }
+    ReducedBlocks {
+        columns,
+        blocks,
+        group_params,
+    }
+}
 
-        // 5. Map each contribution through the DOF rows, `R = T^T V T`, onto the sorted set
-        // of equations it touches, and record its non-zero entries in the pattern.
-        let neq = dofs.equation_count();
-        let mut group_of: HashMap<Option<usize>, usize> = HashMap::new();
-        group_of.insert(None, 0);
-        let mut group_params = vec![None];
-        let mut columns: Vec<Vec<u32>> = (0..neq).map(|i| vec![i as u32]).collect();
-        let mut local = vec![u32::MAX; neq];
-        let mut blocks: Vec<(Vec<u32>, Vec<f64>, u32)> = Vec::with_capacity(contributions.len());
-        for c in &contributions {
-            let g = *group_of.entry(c.parameter).or_insert_with(|| {
-                group_params.push(c.parameter);
-                group_params.len() - 1
-            });
-            let slot = (2 * g + usize::from(c.is_mass)) as u32;
-            let mut eqs: Vec<u32> = c
-                .dofs
-                .iter()
-                .flat_map(|&d| dofs_row(&dofs, d).iter().map(|&(e, _)| e as u32))
-                .collect();
-            eqs.sort_unstable();
-            eqs.dedup();
-            if eqs.is_empty() {
+/// `T^T V T` of one contribution on its `m` equations (`local`: equation -> position).
+fn reduce_block(dofs: &DofMap, c: &Contribution, local: &[u32], m: usize) -> Vec<f64> {
+    let n = c.dofs.len();
+    let mut reduced = vec![0.0; m * m];
+    for i in 0..n {
+        let ri = dofs_row(dofs, c.dofs[i]);
+        for j in 0..n {
+            let v = c.values[i * n + j];
+            if v == 0.0 {
                 continue;
             }
-            for (k, &e) in eqs.iter().enumerate() {
-                local[e as usize] = k as u32;
-            }
-            let m = eqs.len();
-            let n = c.dofs.len();
-            let mut reduced = vec![0.0; m * m];
-            for i in 0..n {
-                let ri = dofs_row(&dofs, c.dofs[i]);
-                for j in 0..n {
-                    let v = c.values[i * n + j];
-                    if v == 0.0 {
-                        continue;
-                    }
-                    for &(a, wa) in ri {
-                        let la = local[a] as usize;
-                        for &(b, wb) in dofs_row(&dofs, c.dofs[j]) {
-                            reduced[la * m + local[b] as usize] += wa * wb * v;
-                        }
-                    }
+            for &(a, wa) in ri {
+                let la = local[a] as usize;
+                for &(b, wb) in dofs_row(dofs, c.dofs[j]) {
+                    reduced[la * m + local[b] as usize] += wa * wb * v;
                 }
             }
-            // Only entries that are non-zero for unit parameter values enter the pattern:
-            // every entry is linear in its parameter, so a zero stays zero for any value.
-            // Both (a, b) and (b, a) are recorded so that round-off in the sums can never
-            // make the stored pattern unsymmetric.
-            for (jb, &b) in eqs.iter().enumerate() {
-                for (ia, &a) in eqs.iter().enumerate().skip(jb) {
-                    if reduced[ia * m + jb] != 0.0 || reduced[jb * m + ia] != 0.0 {
-                        columns[b as usize].push(a);
-                        if a != b {
-                            columns[a as usize].push(b);
-                        }
-                    }
-                }
-            }
-            for &e in &eqs {
-                local[e as usize] = u32::MAX;
-            }
-            blocks.push((eqs, reduced, slot));
         }
+    }
+    reduced
+}
 
-        // 6. Pattern (both triangles, sorted rows, full diagonal) and group values.
-        let mut col_ptr = Vec::with_capacity(neq + 1);
-        let mut row_idx = Vec::new();
-        col_ptr.push(0usize);
-        for col in &mut columns {
-            col.sort_unstable();
-            col.dedup();
-            row_idx.extend(col.iter().map(|&r| r as usize));
-            col_ptr.push(row_idx.len());
-        }
-        drop(columns);
-        let nnz = row_idx.len();
-        let mut groups: Vec<Group> = group_params
-            .iter()
-            .map(|&parameter| Group {
-                parameter,
-                stiffness: vec![0.0; nnz],
-                mass: vec![0.0; nnz],
-            })
-            .collect();
-        for (eqs, reduced, slot) in &blocks {
-            let m = eqs.len();
-            let g = &mut groups[(*slot / 2) as usize];
-            let target = if slot % 2 == 0 {
-                &mut g.stiffness
-            } else {
-                &mut g.mass
-            };
-            for (jb, &b) in eqs.iter().enumerate() {
-                // Merge-walk the sorted block rows against the sorted column.
-                let (start, end) = (col_ptr[b as usize], col_ptr[b as usize + 1]);
-                let mut p = start;
-                for (ia, &a) in eqs.iter().enumerate() {
-                    let v = reduced[ia * m + jb];
-                    if v == 0.0 {
-                        continue;
-                    }
-                    while p < end && row_idx[p] < a as usize {
-                        p += 1;
-                    }
-                    if p == end || row_idx[p] != a as usize {
-                        return Err(Error::analysis(
-                            "internal: assembly entry outside the pattern",
-                        ));
-                    }
-                    target[p] += v;
+/// Step 6a: the pattern, both triangles, sorted rows, full diagonal: `(col_ptr, row_idx)`.
+fn pattern_of(columns: Vec<Vec<u32>>) -> (Vec<usize>, Vec<usize>) {
+    let mut col_ptr = Vec::with_capacity(columns.len() + 1);
+    let mut row_idx = Vec::new();
+    col_ptr.push(0usize);
+    for mut col in columns {
+        col.sort_unstable();
+        col.dedup();
+        row_idx.extend(col.iter().map(|&r| r as usize));
+        col_ptr.push(row_idx.len());
+    }
+    (col_ptr, row_idx)
+}
+
+/// Step 6b: the value arrays of every parameter group on the pattern.
+fn group_values(
+    reduced: &ReducedBlocks,
+    col_ptr: &[usize],
+    row_idx: &[usize],
+) -> Result<Vec<Group>> {
+    let nnz = row_idx.len();
+    let mut groups: Vec<Group> = reduced
+        .group_params
+        .iter()
+        .map(|&parameter| Group {
+            parameter,
+            stiffness: vec![0.0; nnz],
+            mass: vec![0.0; nnz],
+        })
+        .collect();
+    for (eqs, block, slot) in &reduced.blocks {
+        let m = eqs.len();
+        let g = &mut groups[(*slot / 2) as usize];
+        let target = if slot % 2 == 0 {
+            &mut g.stiffness
+        } else {
+            &mut g.mass
+        };
+        for (jb, &b) in eqs.iter().enumerate() {
+            // Merge-walk the sorted block rows against the sorted column.
+            let (start, end) = (col_ptr[b as usize], col_ptr[b as usize + 1]);
+            let mut p = start;
+            for (ia, &a) in eqs.iter().enumerate() {
+                let v = block[ia * m + jb];
+                if v == 0.0 {
+                    continue;
                 }
+                while p < end && row_idx[p] < a as usize {
+                    p += 1;
+                }
+                if p == end || row_idx[p] != a as usize {
+                    return Err(Error::analysis(
+                        "internal: assembly entry outside the pattern",
+                    ));
+                }
+                target[p] += v;
             }
         }
+    }
+    Ok(groups)
+}
+
+/// Refuses groups to exclude that the model does not have.
+fn check_excluded_groups(model: &Model, options: &AssemblyOptions) -> Result<()> {
+    let known = model.groups();
+    match options.exclude_groups.iter().find(|g| !known.contains(*g)) {
+        None => Ok(()),
+        Some(g) => Err(Error::parameter(
+            "exclude_groups",
+            format!(
+                "the model has no group `{g}`; its groups are: {}",
+                known.iter().cloned().collect::<Vec<_>>().join(", ")
+            ),
+        )),
+    }
+}
+
+impl System {
+    /// Numbers the equations and assembles the parameter groups of `model`.
+    pub fn build(model: &Model, options: &AssemblyOptions) -> Result<Self> {
+        model.check()?;
+        check_excluded_groups(model, options)?;
+        let asm = Assembler::new(model, options);
+        let excluded = |g: &Option<String>| asm.excluded(g);
+        let marks = asm.mark_dofs()?;
+        let status = number_equations(&marks);
+        let rows = asm.dof_rows(&status, &marks.slave_of)?;
+        let dofs = DofMap::new(status, rows);
+        check_point_masses(model, &asm.index, &dofs, &excluded, &|v| asm.resolve(v))?;
+        check_assembly_memory(model, &excluded)?;
+        let parts = topology::parts(model, &excluded);
+        let held = parts.iter().any(|p| p.held);
+        let mut warnings: Vec<String> = topology::parts_warning(&parts).into_iter().collect();
+
+        let n_nodes = model.nodes.len();
+        let mut stats = SystemStats {
+            nodes: n_nodes,
+            nominal_dofs: 6 * n_nodes,
+            remote_points: marks.remote_points,
+            ..SystemStats::default()
+        };
+        let mut contributions = Vec::new();
+        let structural_mass_kg = asm.element_contributions(&mut stats, &mut contributions)?;
+        asm.spring_contributions(&mut stats, &mut contributions);
+        asm.mass_contributions(&dofs, &mut stats, &mut contributions, &mut warnings);
+
+        let mut reduced = reduce_contributions(&dofs, &contributions);
+        drop(contributions);
+        let neq = dofs.equation_count();
+        let (col_ptr, row_idx) = pattern_of(std::mem::take(&mut reduced.columns));
+        let groups = group_values(&reduced, &col_ptr, &row_idx)?;
+        let nnz = row_idx.len();
         let symbolic = SymbolicSparseColMat::new_checked(neq, neq, col_ptr, None, row_idx);
         let (_, n_fixed, n_unused, n_slave) = dofs.counts();
         stats.equations = neq;
@@ -725,26 +883,11 @@ impl System {
         stats.unused_dofs = n_unused;
         stats.slave_dofs = n_slave;
         stats.nonzeros = nnz;
-        let parameters = model
-            .parameters
-            .iter()
-            .enumerate()
-            .map(|(i, p)| SystemParameter {
-                name: p.name.clone(),
-                value: p.value,
-                rigid: rigid_params[i],
-                in_stiffness: groups
-                    .iter()
-                    .any(|g| g.parameter == Some(i) && g.stiffness.iter().any(|v| *v != 0.0)),
-                in_mass: groups
-                    .iter()
-                    .any(|g| g.parameter == Some(i) && g.mass.iter().any(|v| *v != 0.0)),
-            })
-            .collect();
+        let parameters = system_parameters(model, &marks.rigid_params, &groups);
         Ok(Self {
             dofs,
             node_ids: model.nodes.iter().map(|n| n.id).collect(),
-            coordinates_m: coords,
+            coordinates_m: asm.coords,
             symbolic,
             groups,
             parameters,
@@ -974,6 +1117,28 @@ impl System {
             .map(|n| self.dofs.node_values(n, q))
             .collect()
     }
+}
+
+/// The parameters as the system sees them: value, rigid, and which matrices depend on them.
+fn system_parameters(model: &Model, rigid: &[bool], groups: &[Group]) -> Vec<SystemParameter> {
+    let depends = |i: usize, mass: bool| {
+        groups.iter().any(|g| {
+            let values = if mass { &g.mass } else { &g.stiffness };
+            g.parameter == Some(i) && values.iter().any(|v| *v != 0.0)
+        })
+    };
+    model
+        .parameters
+        .iter()
+        .enumerate()
+        .map(|(i, p)| SystemParameter {
+            name: p.name.clone(),
+            value: p.value,
+            rigid: rigid[i],
+            in_stiffness: depends(i, false),
+            in_mass: depends(i, true),
+        })
+        .collect()
 }
 
 fn dofs_row(dofs: &DofMap, physical: usize) -> &[(usize, f64)] {

@@ -282,6 +282,15 @@ impl ModelError {
         }
     }
 
+    /// The error of item `list[index]` from a builder that validates it: a parameter error
+    /// names the field (`materials[0].poisson_ratio`), any other error is the message.
+    pub fn of(list: &'static str, index: usize, e: Error) -> Self {
+        match e {
+            Error::InvalidParameter { name, message } => Self::new(list, index, name, message),
+            other => Self::new(list, index, "", other.to_string()),
+        }
+    }
+
     /// As a crate error naming the item as a parameter (for models built in code).
     pub fn into_error(self) -> Error {
         Error::parameter(self.item.to_string(), self.message)
@@ -406,12 +415,70 @@ impl Model {
 
     /// Checks every reference and range. The first problem found is returned.
     pub fn validate(&self) -> std::result::Result<(), ModelError> {
-        use std::collections::{HashMap, HashSet};
+        self.check_names()?;
+        if !finite3(&self.gravity_m_s2) {
+            return Err(ModelError::new(
+                "model",
+                0,
+                "gravity_m_s2",
+                "must be finite",
+            ));
+        }
+        for (i, m) in self.materials.iter().enumerate() {
+            m.validate()
+                .map_err(|e| ModelError::of("materials", i, e))?;
+        }
+        for (i, s) in self.sections.iter().enumerate() {
+            s.shape
+                .properties()
+                .map_err(|e| ModelError::of("sections", i, e))?;
+        }
+        self.check_parameters()?;
+        let refs = References::new(self)?;
+        for (i, e) in self.elements.iter().enumerate() {
+            refs.check_element(i, e)?;
+        }
+        for (i, m) in self.point_masses.iter().enumerate() {
+            refs.check_point_mass(i, m)?;
+        }
+        for (i, s) in self.springs.iter().enumerate() {
+            refs.check_spring(i, s)?;
+        }
+        for (i, s) in self.supports.iter().enumerate() {
+            refs.node("supports", i, "node", s.node)?;
+            let dofs =
+                parse_dofs(&s.dofs).map_err(|m| ModelError::new("supports", i, "dofs", m))?;
+            if dofs.is_empty() {
+                return Err(ModelError::new(
+                    "supports",
+                    i,
+                    "dofs",
+                    "list at least one DOF",
+                ));
+            }
+        }
+        for (i, r) in self.remote_points.iter().enumerate() {
+            refs.check_remote_point(i, r)?;
+        }
+        for (i, s) in self.node_sets.iter().enumerate() {
+            for &n in &s.nodes {
+                refs.node("node_sets", i, "nodes", n)?;
+            }
+        }
+        match &self.cyclic_symmetry {
+            Some(c) => self.check_cyclic_symmetry(c),
+            None => Ok(()),
+        }
+    }
+
+    /// Names of parameters, materials, sections, remote points and node sets: present and
+    /// unique in their list.
+    fn check_names(&self) -> std::result::Result<(), ModelError> {
         fn unique<'a>(
             list: &'static str,
             names: impl Iterator<Item = &'a str>,
         ) -> std::result::Result<(), ModelError> {
-            let mut seen = HashSet::new();
+            let mut seen = std::collections::HashSet::new();
             for (i, n) in names.enumerate() {
                 if n.is_empty() {
                     return Err(ModelError::new(
@@ -442,24 +509,11 @@ impl Model {
             "remote_points",
             self.remote_points.iter().map(|p| p.name.as_str()),
         )?;
-        unique("node_sets", self.node_sets.iter().map(|p| p.name.as_str()))?;
-        if !finite3(&self.gravity_m_s2) {
-            return Err(ModelError::new(
-                "model",
-                0,
-                "gravity_m_s2",
-                "must be finite",
-            ));
-        }
-        for (i, m) in self.materials.iter().enumerate() {
-            m.validate()
-                .map_err(|e| ModelError::new("materials", i, "", plain(e)))?;
-        }
-        for (i, s) in self.sections.iter().enumerate() {
-            s.shape
-                .properties()
-                .map_err(|e| ModelError::new("sections", i, "", plain(e)))?;
-        }
+        unique("node_sets", self.node_sets.iter().map(|p| p.name.as_str()))
+    }
+
+    /// Parameter values, bounds and the groups scale parameters act on.
+    fn check_parameters(&self) -> std::result::Result<(), ModelError> {
         // Scale parameters act on element groups only: a point mass already takes a value
         // parameter, and a product of two parameters would make K non-linear in them.
         let groups: std::collections::BTreeSet<&str> = self
@@ -467,74 +521,95 @@ impl Model {
             .iter()
             .filter_map(|e| e.group.as_deref())
             .collect();
-        let mut scaled: HashMap<(&str, ScaleTarget), &str> = HashMap::new();
+        let mut scaled: std::collections::HashMap<(&str, ScaleTarget), &str> =
+            std::collections::HashMap::new();
         for (i, p) in self.parameters.iter().enumerate() {
-            check_parameter_value(p, p.value)
-                .map_err(|m| ModelError::new("parameters", i, "value", m))?;
+            let err =
+                |field: &str, message: String| ModelError::new("parameters", i, field, message);
+            check_parameter_value(p, p.value).map_err(|m| err("value", m))?;
             for (field, b) in [("min", p.min), ("max", p.max)] {
-                if let Some(b) = b
-                    && b.is_nan()
-                {
-                    return Err(ModelError::new("parameters", i, field, "must be a number"));
+                if b.is_some_and(f64::is_nan) {
+                    return Err(err(field, "must be a number".into()));
                 }
             }
             if let (Some(lo), Some(hi)) = (p.min, p.max)
                 && lo > hi
             {
-                return Err(ModelError::new(
-                    "parameters",
-                    i,
-                    "min",
-                    format!("min {lo} > max {hi}"),
+                return Err(err("min", format!("min {lo} > max {hi}")));
+            }
+            let Some(target) = p.scales else {
+                if !p.groups.is_empty() {
+                    return Err(err(
+                        "groups",
+                        "groups are only allowed with `scales = \"stiffness\"` or `\"mass\"`"
+                            .into(),
+                    ));
+                }
+                continue;
+            };
+            if p.groups.is_empty() {
+                return Err(err(
+                    "groups",
+                    "a scale parameter must list the groups it scales".into(),
                 ));
             }
-            match p.scales {
-                Some(target) => {
-                    if p.groups.is_empty() {
-                        return Err(ModelError::new(
-                            "parameters",
-                            i,
-                            "groups",
-                            "a scale parameter must list the groups it scales",
-                        ));
-                    }
-                    for g in &p.groups {
-                        if !groups.contains(g.as_str()) {
-                            return Err(ModelError::new(
-                                "parameters",
-                                i,
-                                "groups",
-                                format!("no element belongs to group `{g}`"),
-                            ));
-                        }
-                        if let Some(other) = scaled.insert((g.as_str(), target), p.name.as_str()) {
-                            return Err(ModelError::new(
-                                "parameters",
-                                i,
-                                "groups",
-                                format!(
-                                    "group `{g}` is already scaled by parameter `{other}` (one scale parameter per group and matrix keeps K linear in each parameter)"
-                                ),
-                            ));
-                        }
-                    }
+            for g in &p.groups {
+                if !groups.contains(g.as_str()) {
+                    return Err(err("groups", format!("no element belongs to group `{g}`")));
                 }
-                None => {
-                    if !p.groups.is_empty() {
-                        return Err(ModelError::new(
-                            "parameters",
-                            i,
-                            "groups",
-                            "groups are only allowed with `scales = \"stiffness\"` or `\"mass\"`",
-                        ));
-                    }
+                if let Some(other) = scaled.insert((g.as_str(), target), p.name.as_str()) {
+                    return Err(err(
+                        "groups",
+                        format!(
+                            "group `{g}` is already scaled by parameter `{other}` (one scale parameter per group and matrix keeps K linear in each parameter)"
+                        ),
+                    ));
                 }
             }
         }
-        let mut ids = HashMap::new();
-        let mut names = HashSet::new();
-        for (i, n) in self.nodes.iter().enumerate() {
-            if ids.insert(n.id, i).is_some() {
+        Ok(())
+    }
+
+    fn check_cyclic_symmetry(&self, c: &CyclicSymmetry) -> std::result::Result<(), ModelError> {
+        let err =
+            |field: &str, message: String| ModelError::new("cyclic_symmetry", 0, field, message);
+        if c.sectors < 2 {
+            return Err(err("sectors", "must be at least 2".into()));
+        }
+        if !finite3(&c.axis_point_m) {
+            return Err(err("axis_point_m", "must be finite".into()));
+        }
+        if !finite3(&c.axis_direction) || c.axis_direction.iter().all(|x| *x == 0.0) {
+            return Err(err("axis_direction", "must be finite and non-zero".into()));
+        }
+        if self.node_set(&c.node_set).is_none() {
+            return Err(err(
+                "node_set",
+                format!("unknown node set `{}`", c.node_set),
+            ));
+        }
+        Ok(())
+    }
+
+    /// [`Model::validate`] as a crate error.
+    pub fn check(&self) -> Result<()> {
+        self.validate().map_err(ModelError::into_error)
+    }
+}
+
+/// The checks of the items that refer to nodes and parameters, once the nodes are known.
+struct References<'a> {
+    model: &'a Model,
+    ids: std::collections::HashSet<NodeId>,
+}
+
+impl<'a> References<'a> {
+    /// Checks the nodes (unique ids and names, finite coordinates) and indexes their ids.
+    fn new(model: &'a Model) -> std::result::Result<Self, ModelError> {
+        let mut ids = std::collections::HashSet::new();
+        let mut names = std::collections::HashSet::new();
+        for (i, n) in model.nodes.iter().enumerate() {
+            if !ids.insert(n.id) {
                 return Err(ModelError::new(
                     "nodes",
                     i,
@@ -561,306 +636,183 @@ impl Model {
                 ));
             }
         }
-        let node = |list: &'static str, i: usize, field: &str, id: NodeId| {
-            if ids.contains_key(&id) {
-                Ok(())
-            } else {
-                Err(ModelError::new(
-                    list,
-                    i,
-                    field,
-                    format!("unknown node id {id}"),
-                ))
-            }
-        };
-        let value_param = |list: &'static str,
-                           i: usize,
-                           field: &str,
-                           v: &Value,
-                           allow_inf: bool| {
-            let factor = v.factor();
-            if factor.is_nan() || factor < 0.0 || (factor.is_infinite() && !allow_inf) {
-                return Err(ModelError::new(
-                    list,
-                    i,
-                    field,
-                    format!(
-                        "must be {} and >= 0, got {factor}",
-                        if allow_inf {
-                            "a number or inf"
-                        } else {
-                            "finite"
-                        }
-                    ),
-                ));
-            }
-            if let Some(p) = v.parameter() {
-                match self.parameter(p) {
-                    None => {
-                        return Err(ModelError::new(
-                            list,
-                            i,
-                            field,
-                            format!("unknown parameter `{p}`"),
-                        ));
-                    }
-                    Some(par) if par.scales.is_some() => {
-                        return Err(ModelError::new(
-                            list,
-                            i,
-                            field,
-                            format!(
-                                "parameter `{p}` is a scale parameter and cannot be used as a value"
-                            ),
-                        ));
-                    }
-                    Some(par) if par.value.is_infinite() && !allow_inf => {
-                        return Err(ModelError::new(
-                            list,
-                            i,
-                            field,
-                            format!(
-                                "parameter `{p}` is inf, which is only allowed for springs to ground"
-                            ),
-                        ));
-                    }
-                    Some(_) => {}
-                }
-                if factor.is_infinite() {
-                    return Err(ModelError::new(
-                        list,
-                        i,
-                        field,
-                        "a parameter factor must be finite",
-                    ));
-                }
-            }
+        Ok(Self { model, ids })
+    }
+
+    /// The node `id` that `list[i].field` refers to exists.
+    fn node(
+        &self,
+        list: &'static str,
+        i: usize,
+        field: &str,
+        id: NodeId,
+    ) -> std::result::Result<(), ModelError> {
+        if self.ids.contains(&id) {
             Ok(())
+        } else {
+            Err(ModelError::new(
+                list,
+                i,
+                field,
+                format!("unknown node id {id}"),
+            ))
+        }
+    }
+
+    /// A stiffness or mass value: a non-negative number (`inf` only where `allow_inf`), or a
+    /// factor times an existing value parameter.
+    fn value(
+        &self,
+        item: (&'static str, usize, &str),
+        v: &Value,
+        allow_inf: bool,
+    ) -> std::result::Result<(), ModelError> {
+        let (list, i, field) = item;
+        let err = |message: String| ModelError::new(list, i, field, message);
+        let factor = v.factor();
+        if factor.is_nan() || factor < 0.0 || (factor.is_infinite() && !allow_inf) {
+            return Err(err(format!(
+                "must be {} and >= 0, got {factor}",
+                if allow_inf {
+                    "a number or inf"
+                } else {
+                    "finite"
+                }
+            )));
+        }
+        let Some(p) = v.parameter() else {
+            return Ok(());
         };
-        for (i, e) in self.elements.iter().enumerate() {
-            node("elements", i, "nodes", e.nodes[0])?;
-            node("elements", i, "nodes", e.nodes[1])?;
-            if e.nodes[0] == e.nodes[1] {
-                return Err(ModelError::new(
-                    "elements",
-                    i,
-                    "nodes",
-                    "the two nodes must differ",
-                ));
+        match self.model.parameter(p) {
+            None => return Err(err(format!("unknown parameter `{p}`"))),
+            Some(par) if par.scales.is_some() => {
+                return Err(err(format!(
+                    "parameter `{p}` is a scale parameter and cannot be used as a value"
+                )));
             }
-            if !self.sections.iter().any(|s| s.name == e.section) {
-                return Err(ModelError::new(
-                    "elements",
-                    i,
-                    "section",
-                    format!("unknown section `{}`", e.section),
-                ));
+            Some(par) if par.value.is_infinite() && !allow_inf => {
+                return Err(err(format!(
+                    "parameter `{p}` is inf, which is only allowed for springs to ground"
+                )));
             }
-            if !self.materials.iter().any(|s| s.name == e.material) {
-                return Err(ModelError::new(
-                    "elements",
-                    i,
-                    "material",
-                    format!("unknown material `{}`", e.material),
-                ));
-            }
-            match e.kind {
-                ElementType::Beam => {
-                    let Some(o) = e.orientation else {
-                        return Err(ModelError::new(
-                            "elements",
-                            i,
-                            "orientation",
-                            "a beam needs a reference vector (the direction of its section height)",
-                        ));
-                    };
-                    if !finite3(&o) || o.iter().all(|x| *x == 0.0) {
-                        return Err(ModelError::new(
-                            "elements",
-                            i,
-                            "orientation",
-                            "must be finite and non-zero",
-                        ));
-                    }
-                    if e.mass.is_some() {
-                        return Err(ModelError::new(
-                            "elements",
-                            i,
-                            "mass",
-                            "only bars take a mass option",
-                        ));
-                    }
-                }
-                ElementType::Bar => {
-                    if e.orientation.is_some() {
-                        return Err(ModelError::new(
-                            "elements",
-                            i,
-                            "orientation",
-                            "a bar takes no orientation",
-                        ));
-                    }
-                    if e.theory.is_some() {
-                        return Err(ModelError::new(
-                            "elements",
-                            i,
-                            "theory",
-                            "a bar takes no beam theory",
-                        ));
-                    }
-                }
-            }
+            Some(_) => {}
         }
-        for (i, m) in self.point_masses.iter().enumerate() {
-            node("point_masses", i, "node", m.node)?;
-            value_param("point_masses", i, "mass_kg", &m.mass_kg, false)?;
-            if let Some(j) = m.inertia_kg_m2
-                && !j.iter().all(|x| x.is_finite() && *x >= 0.0)
-            {
-                return Err(ModelError::new(
-                    "point_masses",
-                    i,
-                    "inertia_kg_m2",
-                    "must be finite and >= 0",
-                ));
-            }
+        if factor.is_infinite() {
+            return Err(err("a parameter factor must be finite".into()));
         }
-        for (i, s) in self.springs.iter().enumerate() {
-            match s.nodes.len() {
-                1 | 2 => {}
-                n => {
-                    return Err(ModelError::new(
-                        "springs",
-                        i,
-                        "nodes",
-                        format!("expected 1 node (to ground) or 2 nodes, got {n}"),
+        Ok(())
+    }
+
+    fn check_element(&self, i: usize, e: &Element) -> std::result::Result<(), ModelError> {
+        let err = |field: &str, message: String| ModelError::new("elements", i, field, message);
+        self.node("elements", i, "nodes", e.nodes[0])?;
+        self.node("elements", i, "nodes", e.nodes[1])?;
+        if e.nodes[0] == e.nodes[1] {
+            return Err(err("nodes", "the two nodes must differ".into()));
+        }
+        if !self.model.sections.iter().any(|s| s.name == e.section) {
+            return Err(err("section", format!("unknown section `{}`", e.section)));
+        }
+        if !self.model.materials.iter().any(|s| s.name == e.material) {
+            return Err(err(
+                "material",
+                format!("unknown material `{}`", e.material),
+            ));
+        }
+        match e.kind {
+            ElementType::Beam => {
+                let Some(o) = e.orientation else {
+                    return Err(err(
+                        "orientation",
+                        "a beam needs a reference vector (the direction of its section height)"
+                            .into(),
                     ));
+                };
+                if !finite3(&o) || o.iter().all(|x| *x == 0.0) {
+                    return Err(err("orientation", "must be finite and non-zero".into()));
+                }
+                if e.mass.is_some() {
+                    return Err(err("mass", "only bars take a mass option".into()));
                 }
             }
-            for &n in &s.nodes {
-                node("springs", i, "nodes", n)?;
-            }
-            if s.nodes.len() == 2 && s.nodes[0] == s.nodes[1] {
-                return Err(ModelError::new(
-                    "springs",
-                    i,
-                    "nodes",
-                    "the two nodes must differ",
-                ));
-            }
-            let mut any = false;
-            for (c, v) in Component::ALL.iter().zip(s.components()) {
-                if let Some(v) = v {
-                    any = true;
-                    value_param("springs", i, c.name(), v, s.nodes.len() == 1)?;
+            ElementType::Bar => {
+                if e.orientation.is_some() {
+                    return Err(err("orientation", "a bar takes no orientation".into()));
                 }
-            }
-            if !any {
-                return Err(ModelError::new(
-                    "springs",
-                    i,
-                    "",
-                    "a spring needs at least one of ux uy uz rx ry rz",
-                ));
-            }
-        }
-        for (i, s) in self.supports.iter().enumerate() {
-            node("supports", i, "node", s.node)?;
-            let dofs =
-                parse_dofs(&s.dofs).map_err(|m| ModelError::new("supports", i, "dofs", m))?;
-            if dofs.is_empty() {
-                return Err(ModelError::new(
-                    "supports",
-                    i,
-                    "dofs",
-                    "list at least one DOF",
-                ));
-            }
-        }
-        for (i, r) in self.remote_points.iter().enumerate() {
-            node("remote_points", i, "node", r.node)?;
-            if r.slaves.is_empty() {
-                return Err(ModelError::new(
-                    "remote_points",
-                    i,
-                    "slaves",
-                    "list at least one coupled node",
-                ));
-            }
-            let mut seen = HashSet::new();
-            for &s in &r.slaves {
-                node("remote_points", i, "slaves", s)?;
-                if s == r.node {
-                    return Err(ModelError::new(
-                        "remote_points",
-                        i,
-                        "slaves",
-                        "the remote point cannot be its own slave",
-                    ));
+                if e.theory.is_some() {
+                    return Err(err("theory", "a bar takes no beam theory".into()));
                 }
-                if !seen.insert(s) {
-                    return Err(ModelError::new(
-                        "remote_points",
-                        i,
-                        "slaves",
-                        format!("node {s} is listed twice"),
-                    ));
-                }
-            }
-        }
-        for (i, s) in self.node_sets.iter().enumerate() {
-            for &n in &s.nodes {
-                node("node_sets", i, "nodes", n)?;
-            }
-        }
-        if let Some(c) = &self.cyclic_symmetry {
-            if c.sectors < 2 {
-                return Err(ModelError::new(
-                    "cyclic_symmetry",
-                    0,
-                    "sectors",
-                    "must be at least 2",
-                ));
-            }
-            if !finite3(&c.axis_point_m) {
-                return Err(ModelError::new(
-                    "cyclic_symmetry",
-                    0,
-                    "axis_point_m",
-                    "must be finite",
-                ));
-            }
-            if !finite3(&c.axis_direction) || c.axis_direction.iter().all(|x| *x == 0.0) {
-                return Err(ModelError::new(
-                    "cyclic_symmetry",
-                    0,
-                    "axis_direction",
-                    "must be finite and non-zero",
-                ));
-            }
-            if self.node_set(&c.node_set).is_none() {
-                return Err(ModelError::new(
-                    "cyclic_symmetry",
-                    0,
-                    "node_set",
-                    format!("unknown node set `{}`", c.node_set),
-                ));
             }
         }
         Ok(())
     }
 
-    /// [`Model::validate`] as a crate error.
-    pub fn check(&self) -> Result<()> {
-        self.validate().map_err(ModelError::into_error)
+    fn check_point_mass(&self, i: usize, m: &PointMass) -> std::result::Result<(), ModelError> {
+        self.node("point_masses", i, "node", m.node)?;
+        self.value(("point_masses", i, "mass_kg"), &m.mass_kg, false)?;
+        if let Some(j) = m.inertia_kg_m2
+            && !j.iter().all(|x| x.is_finite() && *x >= 0.0)
+        {
+            return Err(ModelError::new(
+                "point_masses",
+                i,
+                "inertia_kg_m2",
+                "must be finite and >= 0",
+            ));
+        }
+        Ok(())
     }
-}
 
-/// The message of an error without its parameter prefix.
-fn plain(e: Error) -> String {
-    match e {
-        Error::InvalidParameter { name, message } => format!("{name}: {message}"),
-        other => other.to_string(),
+    fn check_spring(&self, i: usize, s: &Spring) -> std::result::Result<(), ModelError> {
+        let err = |field: &str, message: String| ModelError::new("springs", i, field, message);
+        if !matches!(s.nodes.len(), 1 | 2) {
+            return Err(err(
+                "nodes",
+                format!(
+                    "expected 1 node (to ground) or 2 nodes, got {}",
+                    s.nodes.len()
+                ),
+            ));
+        }
+        for &n in &s.nodes {
+            self.node("springs", i, "nodes", n)?;
+        }
+        if s.nodes.len() == 2 && s.nodes[0] == s.nodes[1] {
+            return Err(err("nodes", "the two nodes must differ".into()));
+        }
+        let mut any = false;
+        for (c, v) in Component::ALL.iter().zip(s.components()) {
+            if let Some(v) = v {
+                any = true;
+                self.value(("springs", i, c.name()), v, s.nodes.len() == 1)?;
+            }
+        }
+        if !any {
+            return Err(err(
+                "",
+                "a spring needs at least one of ux uy uz rx ry rz".into(),
+            ));
+        }
+        Ok(())
+    }
+
+    fn check_remote_point(&self, i: usize, r: &RemotePoint) -> std::result::Result<(), ModelError> {
+        let err = |message: String| ModelError::new("remote_points", i, "slaves", message);
+        self.node("remote_points", i, "node", r.node)?;
+        if r.slaves.is_empty() {
+            return Err(err("list at least one coupled node".into()));
+        }
+        let mut seen = std::collections::HashSet::new();
+        for &s in &r.slaves {
+            self.node("remote_points", i, "slaves", s)?;
+            if s == r.node {
+                return Err(err("the remote point cannot be its own slave".into()));
+            }
+            if !seen.insert(s) {
+                return Err(err(format!("node {s} is listed twice")));
+            }
+        }
+        Ok(())
     }
 }
 

@@ -45,6 +45,7 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 use toml::Spanned;
 
+use crate::error::location::LineIndex;
 use crate::error::{Error, Location, Result};
 use crate::fe::element::BeamTheory;
 use crate::fe::material::Material;
@@ -103,18 +104,11 @@ struct FileMesh {
 #[derive(Debug, Clone, Default)]
 pub struct ModelSource {
     path: PathBuf,
-    line_starts: Vec<usize>,
+    lines: LineIndex,
     spans: Vec<(&'static str, Vec<Range<usize>>)>,
 }
 
 impl ModelSource {
-    fn line_of(&self, offset: usize) -> usize {
-        match self.line_starts.binary_search(&offset) {
-            Ok(i) => i + 1,
-            Err(i) => i,
-        }
-    }
-
     /// The key of list `list` in the file (`nodes` -> `mesh.nodes`).
     fn file_key(list: &str) -> String {
         match list {
@@ -132,7 +126,7 @@ impl ModelSource {
             .iter()
             .find(|(l, _)| *l == e.item.list)
             .and_then(|(_, s)| s.get(e.item.index))
-            .map(|s| self.line_of(s.start));
+            .map(|s| self.lines.line(s.start));
         let mut column = format!("{}[{}]", Self::file_key(e.item.list), e.item.index);
         if e.item.list == "cyclic_symmetry" || e.item.list == "model" {
             column = Self::file_key(e.item.list);
@@ -175,23 +169,14 @@ fn unspan<T>(v: Vec<Spanned<T>>) -> (Vec<T>, Vec<Range<usize>>) {
 
 /// Parses model-file text; `path` is only used in error messages.
 pub fn parse_model(text: &str, path: &Path) -> Result<(Model, ModelSource)> {
-    let line_starts: Vec<usize> = std::iter::once(0)
-        .chain(text.match_indices('\n').map(|(i, _)| i + 1))
-        .collect();
     let mut source = ModelSource {
         path: path.to_path_buf(),
-        line_starts,
+        lines: LineIndex::new(text.as_bytes()),
         spans: Vec::new(),
     };
-    let file: FileModel = toml::from_str(text).map_err(|e| {
-        let loc = match e.span() {
-            Some(span) => Location::in_text(path, text.as_bytes(), span.start),
-            None => Location::file(path),
-        };
-        Error::input(loc, e.message().trim().to_string())
-    })?;
+    let file: FileModel = toml::from_str(text).map_err(|e| Error::toml(path, text, e))?;
     if file.format.get_ref() != MODEL_FORMAT {
-        let line = source.line_of(file.format.span().start);
+        let line = source.lines.line(file.format.span().start);
         return Err(Error::input(
             Location::file(path).line(line).column("format"),
             format!(
@@ -323,125 +308,18 @@ fn theory(t: BeamTheory) -> &'static str {
 /// Writes `model` as model-file text (the format [`parse_model`] reads).
 pub fn model_to_toml(model: &Model) -> String {
     let mut o = String::new();
-    let _ = writeln!(
-        o,
-        "# enterprise-modal model file; the format is documented in models/README.md."
-    );
-    let _ = writeln!(o, "format = {}", string(MODEL_FORMAT));
-    let _ = writeln!(o, "name = {}", string(&model.name));
-    let _ = writeln!(o, "description = {}", string(&model.description));
-    let _ = writeln!(o, "gravity_m_s2 = {}", arr3(&model.gravity_m_s2));
-    let _ = writeln!(o, "beam_theory = {}", theory(model.beam_theory));
+    write_header(&mut o, model);
     for p in &model.parameters {
-        let _ = writeln!(o, "\n[[parameters]]");
-        let _ = writeln!(o, "name = {}", string(&p.name));
-        let _ = writeln!(o, "value = {}", num(p.value));
-        if let Some(u) = &p.unit {
-            let _ = writeln!(o, "unit = {}", string(u));
-        }
-        if let Some(d) = &p.description {
-            let _ = writeln!(o, "description = {}", string(d));
-        }
-        if let Some(x) = p.min {
-            let _ = writeln!(o, "min = {}", num(x));
-        }
-        if let Some(x) = p.max {
-            let _ = writeln!(o, "max = {}", num(x));
-        }
-        if let Some(s) = p.scales {
-            let name = match s {
-                crate::fe::parameters::ScaleTarget::Stiffness => "stiffness",
-                crate::fe::parameters::ScaleTarget::Mass => "mass",
-            };
-            let _ = writeln!(o, "scales = {}", string(name));
-        }
-        if !p.groups.is_empty() {
-            let g: Vec<String> = p.groups.iter().map(|g| string(g)).collect();
-            let _ = writeln!(o, "groups = [{}]", g.join(", "));
-        }
+        write_parameter(&mut o, p);
     }
     for m in &model.materials {
-        let _ = writeln!(o, "\n[[materials]]");
-        let _ = writeln!(o, "name = {}", string(&m.name));
-        let _ = writeln!(o, "youngs_modulus_pa = {}", num(m.youngs_modulus_pa));
-        let _ = writeln!(o, "poisson_ratio = {}", num(m.poisson_ratio));
-        let _ = writeln!(o, "density_kg_m3 = {}", num(m.density_kg_m3));
+        write_material(&mut o, m);
     }
     for s in &model.sections {
-        let _ = writeln!(o, "\n[[sections]]");
-        let _ = writeln!(o, "name = {}", string(&s.name));
-        let fields: Vec<(&str, Option<f64>)> = match &s.shape {
-            SectionShape::RectangularHollow {
-                width_m,
-                height_m,
-                thickness_m,
-            } => {
-                let _ = writeln!(o, "shape = \"rectangular_hollow\"");
-                vec![
-                    ("width_m", Some(*width_m)),
-                    ("height_m", Some(*height_m)),
-                    ("thickness_m", Some(*thickness_m)),
-                ]
-            }
-            SectionShape::FlatBar {
-                width_m,
-                thickness_m,
-            } => {
-                let _ = writeln!(o, "shape = \"flat_bar\"");
-                vec![
-                    ("width_m", Some(*width_m)),
-                    ("thickness_m", Some(*thickness_m)),
-                ]
-            }
-            SectionShape::SolidRound { diameter_m } => {
-                let _ = writeln!(o, "shape = \"solid_round\"");
-                vec![("diameter_m", Some(*diameter_m))]
-            }
-            SectionShape::HollowRound {
-                diameter_m,
-                thickness_m,
-            } => {
-                let _ = writeln!(o, "shape = \"hollow_round\"");
-                vec![
-                    ("diameter_m", Some(*diameter_m)),
-                    ("thickness_m", Some(*thickness_m)),
-                ]
-            }
-            SectionShape::General {
-                area_m2,
-                iy_m4,
-                iz_m4,
-                torsion_constant_m4,
-                polar_moment_m4,
-                shear_area_y_m2,
-                shear_area_z_m2,
-            } => {
-                let _ = writeln!(o, "shape = \"general\"");
-                vec![
-                    ("area_m2", Some(*area_m2)),
-                    ("iy_m4", Some(*iy_m4)),
-                    ("iz_m4", Some(*iz_m4)),
-                    ("torsion_constant_m4", Some(*torsion_constant_m4)),
-                    ("polar_moment_m4", *polar_moment_m4),
-                    ("shear_area_y_m2", *shear_area_y_m2),
-                    ("shear_area_z_m2", *shear_area_z_m2),
-                ]
-            }
-        };
-        for (k, v) in fields {
-            if let Some(v) = v {
-                let _ = writeln!(o, "{k} = {}", num(v));
-            }
-        }
+        write_section(&mut o, s);
     }
     for r in &model.remote_points {
-        let _ = writeln!(o, "\n[[remote_points]]");
-        let _ = writeln!(o, "name = {}", string(&r.name));
-        let _ = writeln!(o, "node = {}", r.node);
-        let _ = writeln!(o, "slaves = {}", ids(&r.slaves));
-        if let Some(g) = &r.group {
-            let _ = writeln!(o, "group = {}", string(g));
-        }
+        write_remote_point(&mut o, r);
     }
     for s in &model.node_sets {
         let _ = writeln!(o, "\n[[node_sets]]");
@@ -456,87 +334,237 @@ pub fn model_to_toml(model: &Model) -> String {
         let _ = writeln!(o, "node_set = {}", string(&c.node_set));
     }
     let _ = writeln!(o, "\n[mesh]");
-    let _ = writeln!(o, "nodes = [");
-    for n in &model.nodes {
-        let _ = write!(o, "  {{ id = {}, xyz_m = {}", n.id, arr3(&n.xyz_m));
-        if let Some(name) = &n.name {
-            let _ = write!(o, ", name = {}", string(name));
-        }
-        let _ = writeln!(o, " }},");
-    }
-    let _ = writeln!(o, "]");
-    let _ = writeln!(o, "elements = [");
-    for e in &model.elements {
-        let kind = match e.kind {
-            ElementType::Beam => "beam",
-            ElementType::Bar => "bar",
-        };
-        let _ = write!(
-            o,
-            "  {{ type = \"{kind}\", nodes = {}, section = {}, material = {}",
-            ids(&e.nodes),
-            string(&e.section),
-            string(&e.material)
-        );
-        if let Some(v) = &e.orientation {
-            let _ = write!(o, ", orientation = {}", arr3(v));
-        }
-        if let Some(t) = e.theory {
-            let _ = write!(o, ", theory = {}", theory(t));
-        }
-        if let Some(m) = e.mass {
-            let name = match m {
-                crate::fe::element::BarMass::Consistent => "consistent",
-                crate::fe::element::BarMass::Lumped => "lumped",
-            };
-            let _ = write!(o, ", mass = \"{name}\"");
-        }
-        if let Some(g) = &e.group {
-            let _ = write!(o, ", group = {}", string(g));
-        }
-        let _ = writeln!(o, " }},");
-    }
-    let _ = writeln!(o, "]");
-    let _ = writeln!(o, "point_masses = [");
-    for m in &model.point_masses {
-        let _ = write!(o, "  {{ node = {}, mass_kg = {}", m.node, value(&m.mass_kg));
-        if let Some(j) = &m.inertia_kg_m2 {
-            let _ = write!(o, ", inertia_kg_m2 = {}", arr3(j));
-        }
-        if let Some(g) = &m.group {
-            let _ = write!(o, ", group = {}", string(g));
-        }
-        let _ = writeln!(o, " }},");
-    }
-    let _ = writeln!(o, "]");
-    let _ = writeln!(o, "springs = [");
-    for s in &model.springs {
-        let _ = write!(o, "  {{ nodes = {}", ids(&s.nodes));
-        for (c, v) in ["ux", "uy", "uz", "rx", "ry", "rz"]
-            .iter()
-            .zip(s.components())
-        {
-            if let Some(v) = v {
-                let _ = write!(o, ", {c} = {}", value(v));
-            }
-        }
-        if let Some(g) = &s.group {
-            let _ = write!(o, ", group = {}", string(g));
-        }
-        let _ = writeln!(o, " }},");
-    }
-    let _ = writeln!(o, "]");
-    let _ = writeln!(o, "supports = [");
-    for s in &model.supports {
-        let d: Vec<String> = s.dofs.iter().map(|d| string(d)).collect();
-        let _ = write!(o, "  {{ node = {}, dofs = [{}]", s.node, d.join(", "));
-        if let Some(g) = &s.group {
-            let _ = write!(o, ", group = {}", string(g));
-        }
-        let _ = writeln!(o, " }},");
-    }
-    let _ = writeln!(o, "]");
+    write_inline_list(&mut o, "nodes", &model.nodes, node_fields);
+    write_inline_list(&mut o, "elements", &model.elements, element_fields);
+    write_inline_list(
+        &mut o,
+        "point_masses",
+        &model.point_masses,
+        point_mass_fields,
+    );
+    write_inline_list(&mut o, "springs", &model.springs, spring_fields);
+    write_inline_list(&mut o, "supports", &model.supports, support_fields);
     o
+}
+
+/// The top-level keys.
+fn write_header(o: &mut String, model: &Model) {
+    let _ = writeln!(
+        o,
+        "# enterprise-modal model file; the format is documented in models/README.md."
+    );
+    let _ = writeln!(o, "format = {}", string(MODEL_FORMAT));
+    let _ = writeln!(o, "name = {}", string(&model.name));
+    let _ = writeln!(o, "description = {}", string(&model.description));
+    let _ = writeln!(o, "gravity_m_s2 = {}", arr3(&model.gravity_m_s2));
+    let _ = writeln!(o, "beam_theory = {}", theory(model.beam_theory));
+}
+
+/// `key = value` for an optional value.
+fn write_optional(o: &mut String, key: &str, v: Option<String>) {
+    if let Some(v) = v {
+        let _ = writeln!(o, "{key} = {v}");
+    }
+}
+
+fn write_parameter(o: &mut String, p: &Parameter) {
+    let _ = writeln!(o, "\n[[parameters]]");
+    let _ = writeln!(o, "name = {}", string(&p.name));
+    let _ = writeln!(o, "value = {}", num(p.value));
+    write_optional(o, "unit", p.unit.as_deref().map(string));
+    write_optional(o, "description", p.description.as_deref().map(string));
+    write_optional(o, "min", p.min.map(num));
+    write_optional(o, "max", p.max.map(num));
+    let scales = p.scales.map(|s| match s {
+        crate::fe::parameters::ScaleTarget::Stiffness => string("stiffness"),
+        crate::fe::parameters::ScaleTarget::Mass => string("mass"),
+    });
+    write_optional(o, "scales", scales);
+    if !p.groups.is_empty() {
+        let g: Vec<String> = p.groups.iter().map(|g| string(g)).collect();
+        let _ = writeln!(o, "groups = [{}]", g.join(", "));
+    }
+}
+
+fn write_material(o: &mut String, m: &Material) {
+    let _ = writeln!(o, "\n[[materials]]");
+    let _ = writeln!(o, "name = {}", string(&m.name));
+    let _ = writeln!(o, "youngs_modulus_pa = {}", num(m.youngs_modulus_pa));
+    let _ = writeln!(o, "poisson_ratio = {}", num(m.poisson_ratio));
+    let _ = writeln!(o, "density_kg_m3 = {}", num(m.density_kg_m3));
+}
+
+/// The shape name of a section and its dimension fields (absent optional ones as `None`).
+fn shape_fields(shape: &SectionShape) -> (&'static str, Vec<(&'static str, Option<f64>)>) {
+    match *shape {
+        SectionShape::RectangularHollow {
+            width_m,
+            height_m,
+            thickness_m,
+        } => (
+            "rectangular_hollow",
+            vec![
+                ("width_m", Some(width_m)),
+                ("height_m", Some(height_m)),
+                ("thickness_m", Some(thickness_m)),
+            ],
+        ),
+        SectionShape::FlatBar {
+            width_m,
+            thickness_m,
+        } => (
+            "flat_bar",
+            vec![
+                ("width_m", Some(width_m)),
+                ("thickness_m", Some(thickness_m)),
+            ],
+        ),
+        SectionShape::SolidRound { diameter_m } => {
+            ("solid_round", vec![("diameter_m", Some(diameter_m))])
+        }
+        SectionShape::HollowRound {
+            diameter_m,
+            thickness_m,
+        } => (
+            "hollow_round",
+            vec![
+                ("diameter_m", Some(diameter_m)),
+                ("thickness_m", Some(thickness_m)),
+            ],
+        ),
+        SectionShape::General {
+            area_m2,
+            iy_m4,
+            iz_m4,
+            torsion_constant_m4,
+            polar_moment_m4,
+            shear_area_y_m2,
+            shear_area_z_m2,
+        } => (
+            "general",
+            vec![
+                ("area_m2", Some(area_m2)),
+                ("iy_m4", Some(iy_m4)),
+                ("iz_m4", Some(iz_m4)),
+                ("torsion_constant_m4", Some(torsion_constant_m4)),
+                ("polar_moment_m4", polar_moment_m4),
+                ("shear_area_y_m2", shear_area_y_m2),
+                ("shear_area_z_m2", shear_area_z_m2),
+            ],
+        ),
+    }
+}
+
+fn write_section(o: &mut String, s: &Section) {
+    let _ = writeln!(o, "\n[[sections]]");
+    let _ = writeln!(o, "name = {}", string(&s.name));
+    let (shape, fields) = shape_fields(&s.shape);
+    let _ = writeln!(o, "shape = \"{shape}\"");
+    for (k, v) in fields {
+        write_optional(o, k, v.map(num));
+    }
+}
+
+fn write_remote_point(o: &mut String, r: &RemotePoint) {
+    let _ = writeln!(o, "\n[[remote_points]]");
+    let _ = writeln!(o, "name = {}", string(&r.name));
+    let _ = writeln!(o, "node = {}", r.node);
+    let _ = writeln!(o, "slaves = {}", ids(&r.slaves));
+    write_optional(o, "group", r.group.as_deref().map(string));
+}
+
+/// `key = [` one inline table per item and line `]`, each item's fields from `fields`.
+fn write_inline_list<T>(
+    o: &mut String,
+    key: &str,
+    items: &[T],
+    fields: fn(&T) -> Vec<(&'static str, String)>,
+) {
+    let _ = writeln!(o, "{key} = [");
+    for item in items {
+        let parts: Vec<String> = fields(item)
+            .into_iter()
+            .map(|(k, v)| format!("{k} = {v}"))
+            .collect();
+        let _ = writeln!(o, "  {{ {} }},", parts.join(", "));
+    }
+    let _ = writeln!(o, "]");
+}
+
+/// `group = "..."` if the item has one.
+fn push_group(fields: &mut Vec<(&'static str, String)>, group: &Option<String>) {
+    if let Some(g) = group {
+        fields.push(("group", string(g)));
+    }
+}
+
+fn node_fields(n: &Node) -> Vec<(&'static str, String)> {
+    let mut f = vec![("id", n.id.to_string()), ("xyz_m", arr3(&n.xyz_m))];
+    if let Some(name) = &n.name {
+        f.push(("name", string(name)));
+    }
+    f
+}
+
+fn element_fields(e: &Element) -> Vec<(&'static str, String)> {
+    let kind = match e.kind {
+        ElementType::Beam => "\"beam\"",
+        ElementType::Bar => "\"bar\"",
+    };
+    let mut f = vec![
+        ("type", kind.to_string()),
+        ("nodes", ids(&e.nodes)),
+        ("section", string(&e.section)),
+        ("material", string(&e.material)),
+    ];
+    if let Some(v) = &e.orientation {
+        f.push(("orientation", arr3(v)));
+    }
+    if let Some(t) = e.theory {
+        f.push(("theory", theory(t).to_string()));
+    }
+    if let Some(m) = e.mass {
+        let name = match m {
+            crate::fe::element::BarMass::Consistent => "\"consistent\"",
+            crate::fe::element::BarMass::Lumped => "\"lumped\"",
+        };
+        f.push(("mass", name.to_string()));
+    }
+    push_group(&mut f, &e.group);
+    f
+}
+
+fn point_mass_fields(m: &PointMass) -> Vec<(&'static str, String)> {
+    let mut f = vec![("node", m.node.to_string()), ("mass_kg", value(&m.mass_kg))];
+    if let Some(j) = &m.inertia_kg_m2 {
+        f.push(("inertia_kg_m2", arr3(j)));
+    }
+    push_group(&mut f, &m.group);
+    f
+}
+
+fn spring_fields(s: &Spring) -> Vec<(&'static str, String)> {
+    let mut f = vec![("nodes", ids(&s.nodes))];
+    for (c, v) in ["ux", "uy", "uz", "rx", "ry", "rz"]
+        .into_iter()
+        .zip(s.components())
+    {
+        if let Some(v) = v {
+            f.push((c, value(v)));
+        }
+    }
+    push_group(&mut f, &s.group);
+    f
+}
+
+fn support_fields(s: &Support) -> Vec<(&'static str, String)> {
+    let d: Vec<String> = s.dofs.iter().map(|d| string(d)).collect();
+    let mut f = vec![
+        ("node", s.node.to_string()),
+        ("dofs", format!("[{}]", d.join(", "))),
+    ];
+    push_group(&mut f, &s.group);
+    f
 }
 
 #[cfg(test)]

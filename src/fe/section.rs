@@ -132,96 +132,21 @@ pub fn rectangle_torsion_constant(a: f64, b: f64) -> f64 {
 impl SectionShape {
     /// Computes the properties, checking the dimensions (the error names the field).
     pub fn properties(&self) -> Result<SectionProperties> {
-        use std::f64::consts::PI;
         match *self {
             Self::RectangularHollow {
                 width_m,
                 height_m,
                 thickness_m,
-            } => {
-                let b = positive("width_m", width_m)?;
-                let h = positive("height_m", height_m)?;
-                let t = positive("thickness_m", thickness_m)?;
-                if 2.0 * t >= b.min(h) {
-                    return Err(Error::parameter(
-                        "thickness_m",
-                        format!("must be less than half the smaller side ({b} x {h}), got {t}"),
-                    ));
-                }
-                let (bi, hi) = (b - 2.0 * t, h - 2.0 * t);
-                let area = b * h - bi * hi;
-                let iy = (b * h.powi(3) - bi * hi.powi(3)) / 12.0;
-                let iz = (h * b.powi(3) - hi * bi.powi(3)) / 12.0;
-                let (bm, hm) = (b - t, h - t);
-                let j = 4.0 * (bm * hm).powi(2) * t / (2.0 * (bm + hm));
-                Ok(SectionProperties {
-                    area_m2: area,
-                    iy_m4: iy,
-                    iz_m4: iz,
-                    torsion_constant_m4: j,
-                    polar_moment_m4: iy + iz,
-                    shear_area_y_m2: Some(area * b / (b + h)),
-                    shear_area_z_m2: Some(area * h / (b + h)),
-                })
-            }
+            } => rectangular_hollow(width_m, height_m, thickness_m),
             Self::FlatBar {
                 width_m,
                 thickness_m,
-            } => {
-                let b = positive("width_m", width_m)?;
-                let t = positive("thickness_m", thickness_m)?;
-                let area = b * t;
-                let iy = b * t.powi(3) / 12.0;
-                let iz = t * b.powi(3) / 12.0;
-                Ok(SectionProperties {
-                    area_m2: area,
-                    iy_m4: iy,
-                    iz_m4: iz,
-                    torsion_constant_m4: rectangle_torsion_constant(b, t),
-                    polar_moment_m4: iy + iz,
-                    shear_area_y_m2: Some(area * 5.0 / 6.0),
-                    shear_area_z_m2: Some(area * 5.0 / 6.0),
-                })
-            }
-            Self::SolidRound { diameter_m } => {
-                let d = positive("diameter_m", diameter_m)?;
-                let area = PI * d * d / 4.0;
-                let i = PI * d.powi(4) / 64.0;
-                Ok(SectionProperties {
-                    area_m2: area,
-                    iy_m4: i,
-                    iz_m4: i,
-                    torsion_constant_m4: 2.0 * i,
-                    polar_moment_m4: 2.0 * i,
-                    shear_area_y_m2: Some(0.9 * area),
-                    shear_area_z_m2: Some(0.9 * area),
-                })
-            }
+            } => flat_bar(width_m, thickness_m),
+            Self::SolidRound { diameter_m } => solid_round(diameter_m),
             Self::HollowRound {
                 diameter_m,
                 thickness_m,
-            } => {
-                let d = positive("diameter_m", diameter_m)?;
-                let t = positive("thickness_m", thickness_m)?;
-                if 2.0 * t > d {
-                    return Err(Error::parameter(
-                        "thickness_m",
-                        format!("must be at most half the diameter {d}, got {t}"),
-                    ));
-                }
-                let di = d - 2.0 * t;
-                let area = PI * (d * d - di * di) / 4.0;
-                let i = PI * (d.powi(4) - di.powi(4)) / 64.0;
-                Ok(SectionProperties {
-                    area_m2: area,
-                    iy_m4: i,
-                    iz_m4: i,
-                    torsion_constant_m4: 2.0 * i,
-                    polar_moment_m4: 2.0 * i,
-                    shear_area_y_m2: Some(0.5 * area),
-                    shear_area_z_m2: Some(0.5 * area),
-                })
-            }
+            } => hollow_round(diameter_m, thickness_m),
             Self::General {
                 area_m2,
                 iy_m4,
@@ -298,6 +223,95 @@ impl Section {
             other => other,
         })
     }
+}
+
+/// Thin-walled rectangular hollow section `width_m` x `height_m` x `thickness_m`: Bredt's
+/// torsion constant on the wall's mid-line, shear areas by the webs' share of the area.
+fn rectangular_hollow(width_m: f64, height_m: f64, thickness_m: f64) -> Result<SectionProperties> {
+    let b = positive("width_m", width_m)?;
+    let h = positive("height_m", height_m)?;
+    let t = positive("thickness_m", thickness_m)?;
+    if 2.0 * t >= b.min(h) {
+        return Err(Error::parameter(
+            "thickness_m",
+            format!("must be less than half the smaller side ({b} x {h}), got {t}"),
+        ));
+    }
+    let (bi, hi) = (b - 2.0 * t, h - 2.0 * t);
+    let area = b * h - bi * hi;
+    let iy = (b * h.powi(3) - bi * hi.powi(3)) / 12.0;
+    let iz = (h * b.powi(3) - hi * bi.powi(3)) / 12.0;
+    let (bm, hm) = (b - t, h - t);
+    let j = 4.0 * (bm * hm).powi(2) * t / (2.0 * (bm + hm));
+    Ok(SectionProperties {
+        area_m2: area,
+        iy_m4: iy,
+        iz_m4: iz,
+        torsion_constant_m4: j,
+        polar_moment_m4: iy + iz,
+        shear_area_y_m2: Some(area * b / (b + h)),
+        shear_area_z_m2: Some(area * h / (b + h)),
+    })
+}
+
+/// Solid rectangle `width_m` x `thickness_m` (a flat bar): shear coefficient 5/6.
+fn flat_bar(width_m: f64, thickness_m: f64) -> Result<SectionProperties> {
+    let b = positive("width_m", width_m)?;
+    let t = positive("thickness_m", thickness_m)?;
+    let area = b * t;
+    let iy = b * t.powi(3) / 12.0;
+    let iz = t * b.powi(3) / 12.0;
+    Ok(SectionProperties {
+        area_m2: area,
+        iy_m4: iy,
+        iz_m4: iz,
+        torsion_constant_m4: rectangle_torsion_constant(b, t),
+        polar_moment_m4: iy + iz,
+        shear_area_y_m2: Some(area * 5.0 / 6.0),
+        shear_area_z_m2: Some(area * 5.0 / 6.0),
+    })
+}
+
+/// Solid circle of diameter `diameter_m`: shear coefficient 0.9.
+fn solid_round(diameter_m: f64) -> Result<SectionProperties> {
+    use std::f64::consts::PI;
+    let d = positive("diameter_m", diameter_m)?;
+    let area = PI * d * d / 4.0;
+    let i = PI * d.powi(4) / 64.0;
+    Ok(SectionProperties {
+        area_m2: area,
+        iy_m4: i,
+        iz_m4: i,
+        torsion_constant_m4: 2.0 * i,
+        polar_moment_m4: 2.0 * i,
+        shear_area_y_m2: Some(0.9 * area),
+        shear_area_z_m2: Some(0.9 * area),
+    })
+}
+
+/// Circular tube of outer diameter `diameter_m` and wall `thickness_m`: shear coefficient 0.5.
+fn hollow_round(diameter_m: f64, thickness_m: f64) -> Result<SectionProperties> {
+    use std::f64::consts::PI;
+    let d = positive("diameter_m", diameter_m)?;
+    let t = positive("thickness_m", thickness_m)?;
+    if 2.0 * t > d {
+        return Err(Error::parameter(
+            "thickness_m",
+            format!("must be at most half the diameter {d}, got {t}"),
+        ));
+    }
+    let di = d - 2.0 * t;
+    let area = PI * (d * d - di * di) / 4.0;
+    let i = PI * (d.powi(4) - di.powi(4)) / 64.0;
+    Ok(SectionProperties {
+        area_m2: area,
+        iy_m4: i,
+        iz_m4: i,
+        torsion_constant_m4: 2.0 * i,
+        polar_moment_m4: 2.0 * i,
+        shear_area_y_m2: Some(0.5 * area),
+        shear_area_z_m2: Some(0.5 * area),
+    })
 }
 
 #[cfg(test)]

@@ -15,7 +15,7 @@ use std::path::Path;
 
 use super::units::{ParsedUnit, parse_unit, split_header_field};
 use super::{IngestOptions, STANDARD_GRAVITY_M_S2, Unit, cell};
-use crate::error::{Error, Location, Result};
+use crate::error::{Error, Location, OptionHint, Result};
 
 /// Base names (lower case, unit removed) that mark the time column.
 pub const TIME_NAMES: [&str; 8] = [
@@ -135,10 +135,15 @@ pub fn parse_header(
             at(None),
             format!(
                 "expected a header row with column names, found numbers (`{}`); add a first \
-                 line such as `time,s1,s2` (time in s) or `s1,s2` with --sample-rate",
+                 line such as `time,s1,s2` (time in s) or `s1,s2`",
                 labels.join(",")
             ),
-        ));
+        )
+        .with_hints(vec![OptionHint::set(
+            "sample_rate_hz",
+            "HZ",
+            "gives the sample rate of a file without a time column",
+        )]));
     }
     if let Some(i) = labels.iter().position(String::is_empty) {
         return Err(Error::input(
@@ -240,11 +245,15 @@ pub fn parse_header(
             at(None),
             format!(
                 "no time column (looked for a column named {}, with an optional unit such as \
-                 `Time (s)` or `t_ms`) and no sample rate given: add a time column in s or \
-                 pass --sample-rate HZ",
+                 `Time (s)` or `t_ms`) and no sample rate given: add a time column in s",
                 TIME_NAMES.join(", ")
             ),
-        ));
+        )
+        .with_hints(vec![OptionHint::set(
+            "sample_rate_hz",
+            "HZ",
+            "gives the sample rate instead",
+        )]));
     }
     if channels.len() < options.min_channels {
         let names: Vec<&str> = channels.iter().map(|c| c.name.as_str()).collect();
@@ -314,7 +323,7 @@ fn override_factor(unit: &Unit) -> Result<(f64, &'static str)> {
             Ok((STANDARD_GRAVITY_M_S2, "g"))
         }
         other => Err(Error::parameter(
-            "--units",
+            "units_override",
             format!("expected g or m/s2, got `{other}`"),
         )),
     }
@@ -419,7 +428,7 @@ mod tests {
             ..IngestOptions::default()
         };
         let err = header("time,s1", &options).unwrap_err();
-        assert!(err.to_string().contains("--units"), "{err}");
+        assert!(err.to_string().contains("`units_override`"), "{err}");
     }
 
     #[test]
@@ -445,7 +454,10 @@ mod tests {
             "{err}"
         );
         let err = header("s1,s2", &d).unwrap_err().to_string();
-        assert!(err.contains("--sample-rate"), "{err}");
+        assert!(
+            err.contains("`sample_rate_hz = HZ` gives the sample rate instead"),
+            "{err}"
+        );
         let err = header(",", &d).unwrap_err().to_string();
         assert!(err.contains("header row is empty"), "{err}");
     }

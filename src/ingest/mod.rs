@@ -94,7 +94,7 @@ impl Unit {
             Ok(Unit::g())
         } else {
             Err(Error::parameter(
-                "--units",
+                "units_override",
                 format!("expected g or m/s2, got `{text}`"),
             ))
         }
@@ -178,14 +178,14 @@ impl IngestOptions {
             )),
             _ => Ok(()),
         };
-        positive("--sample-rate", self.sample_rate_hz)?;
+        positive("sample_rate_hz", self.sample_rate_hz)?;
         positive("expected_sample_rate_hz", self.expected_sample_rate_hz)?;
         positive("lowest_frequency_hz", self.lowest_frequency_hz)?;
         if let Some(v) = self.max_abs
             && !(v.is_finite() && v > 0.0)
         {
             return Err(Error::parameter(
-                "--max-abs",
+                "max_abs",
                 format!("must be a positive number (in the channels' SI unit), got {v}"),
             ));
         }
@@ -206,7 +206,7 @@ impl IngestOptions {
             None | Some(Unit::MetersPerSecond2) => Ok(()),
             Some(Unit::Other(t)) if t.trim().eq_ignore_ascii_case("g") => Ok(()),
             Some(other) => Err(Error::parameter(
-                "--units",
+                "units_override",
                 format!("expected g or m/s2, got `{other}`"),
             )),
         }
@@ -394,7 +394,7 @@ mod tests {
         }
         let err = Unit::parse_override("N").unwrap_err().to_string();
         assert!(
-            err.contains("--units") && err.contains("expected g or m/s2"),
+            err.contains("`units_override`") && err.contains("expected g or m/s2"),
             "{err}"
         );
         assert_eq!(Unit::MetersPerSecond2.to_string(), "m/s^2");
@@ -409,7 +409,7 @@ mod tests {
             sample_rate_hz: Some(-1.0),
             ..IngestOptions::default()
         });
-        assert!(e.contains("--sample-rate") && e.contains("-1"), "{e}");
+        assert!(e.contains("`sample_rate_hz`") && e.contains("-1"), "{e}");
         let e = bad(IngestOptions {
             jitter_tolerance: 0.5,
             ..IngestOptions::default()
@@ -432,7 +432,7 @@ mod tests {
             units_override: Some(Unit::Newton),
             ..IngestOptions::default()
         });
-        assert!(e.contains("--units"), "{e}");
+        assert!(e.contains("`units_override`"), "{e}");
         // Invalid options are reported before the file is read.
         let e = parse_recording(
             "t,a\n0,1\n",

@@ -30,7 +30,7 @@ use super::resample::LinearResampler;
 use super::timing::{self, TimingChecker, TimingMode, sig};
 use super::tokenizer::{TokenError, Tokenizer};
 use super::{IngestOptions, TimingReport, Unit, cell};
-use crate::error::{Error, Location, Result};
+use crate::error::{Error, Location, OptionHint, Result};
 
 /// Rows read when the stream is opened, to fix the nominal time step.
 pub const FIRST_BLOCK_ROWS: usize = 4096;
@@ -329,22 +329,36 @@ impl<R: Read> CsvStream<R> {
 
     fn outlier_error(&self, o: &Outlier) -> Error {
         let column = &self.layout.channels[o.channel];
-        let hint = match o.kind {
-            OutlierKind::OutOfRange { .. } => {
-                "an overload or error value of the logger? `--spikes mask` replaces isolated \
-                 ones by the mean of their neighbours; `--max-abs` sets the limit"
+        let mask = |effect: &str| OptionHint::set("spikes", "mask", effect);
+        let (advice, hints) = match o.kind {
+            OutlierKind::OutOfRange { .. } => (
+                "; an overload or error value of the logger?",
+                vec![
+                    mask("replaces isolated ones by the mean of their neighbours"),
+                    OptionHint::new("max_abs", "sets the limit"),
+                ],
+            ),
+            OutlierKind::Spike { .. } => (
+                "",
+                vec![mask(
+                    "replaces isolated spikes by the mean of their neighbours",
+                )],
+            ),
+            OutlierKind::LongRun { .. } => {
+                ("; repair the recording or leave that part out", Vec::new())
             }
-            OutlierKind::Spike { .. } => {
-                "`--spikes mask` replaces isolated spikes by the mean of their neighbours"
-            }
-            OutlierKind::LongRun { .. } => "repair the recording or leave that part out",
         };
-        Error::input(
+        let e = Error::input(
             Location::file(&self.source)
                 .line(o.line)
                 .column(self.layout.column_label(column.index)),
-            format!("sample {}; {hint}", outliers::describe(o, &column.unit)),
-        )
+            format!("sample {}{advice}", outliers::describe(o, &column.unit)),
+        );
+        if hints.is_empty() {
+            e
+        } else {
+            e.with_hints(hints)
+        }
     }
 
     /// The next raw row into `row`/`row_time`/`row_line`: from the first block, then the file.
@@ -589,8 +603,12 @@ impl<R: Read> CsvStream<R> {
                     time_s,
                     resolution_s,
                 } = self.row_time;
-                if let Err(message) = checker.check(time_s, resolution_s, self.row_line) {
-                    return Err(self.time_error(message));
+                if let Err(problem) = checker.check(time_s, resolution_s, self.row_line) {
+                    let e = self.time_error(problem.message);
+                    return Err(match problem.hint {
+                        Some(hint) => e.with_hints(vec![hint]),
+                        None => e,
+                    });
                 }
             }
             for (s, &x) in self.stats.iter_mut().zip(&self.row) {
@@ -1008,7 +1026,7 @@ mod tests {
         let e = err("t,a\n0,1\n0.01,2\n0.02,3\n0.04,2\n0.05,1\n");
         assert!(
             e.starts_with("run.csv, line 5, column 1 (t): irregular sampling")
-                && e.contains("--resample")
+                && e.contains("(`resample` interpolates all channels")
                 && e.contains("about 1 sample is missing"),
             "{e}"
         );
@@ -1220,10 +1238,10 @@ mod tests {
             got.extend_from_slice(&b.channels[0]);
         }
         assert_eq!(got, whole.channels[0].samples);
-        // Irregular stamps without --resample: the error says what to do.
+        // Irregular stamps without resampling: the error says what to do.
         let e = err(&text);
         assert!(
-            e.contains("irregular sampling") && e.contains("--resample"),
+            e.contains("irregular sampling") && e.contains("`resample` interpolates"),
             "{e}"
         );
     }

@@ -27,6 +27,7 @@
 //! against it as it is read. The statistics cover the whole record.
 
 use super::TimingReport;
+use crate::error::OptionHint;
 
 /// Steps within this factor of the median count for the refined nominal step.
 const TRIM_FACTOR: f64 = 0.5;
@@ -69,6 +70,16 @@ struct Stamp {
     time_s: f64,
     resolution_s: f64,
     line: usize,
+}
+
+/// A time stamp the checker refuses: what is wrong, and the option that would accept it
+/// (resampling, for irregular steps).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TimingProblem {
+    /// The message for the user; the caller adds file, line and column.
+    pub message: String,
+    /// The option that accepts the recording anyway, if any.
+    pub hint: Option<OptionHint>,
 }
 
 /// Checks each time step as rows arrive and accumulates the jitter statistics.
@@ -120,7 +131,12 @@ impl TimingChecker {
 
     /// Checks the stamp `time_s` (print resolution `resolution_s`) read on `line`.
     /// An `Err` holds the message for the user; the caller adds file, line and column.
-    pub fn check(&mut self, time_s: f64, resolution_s: f64, line: usize) -> Result<(), String> {
+    pub fn check(
+        &mut self,
+        time_s: f64,
+        resolution_s: f64,
+        line: usize,
+    ) -> Result<(), TimingProblem> {
         let stamp = Stamp {
             time_s,
             resolution_s,
@@ -137,7 +153,10 @@ impl TimingChecker {
                 return Ok(());
             }
             self.prev = Some(prev);
-            return Err(not_increasing_message(time_s, prev.time_s, prev.line));
+            return Err(TimingProblem {
+                message: not_increasing_message(time_s, prev.time_s, prev.line),
+                hint: None,
+            });
         }
         let h = self.nominal_s;
         let dev = (step - h).abs();
@@ -157,7 +176,16 @@ impl TimingChecker {
         if dev > allowed {
             self.irregular += 1;
             if self.mode == TimingMode::Enforce {
-                return Err(self.irregular_message(step, dev, rounding, prev.line));
+                return Err(TimingProblem {
+                    message: self.irregular_message(step, dev, rounding, prev.line),
+                    hint: Some(OptionHint::new(
+                        "resample",
+                        format!(
+                            "interpolates all channels linearly onto a uniform {} Hz grid",
+                            sig(1.0 / h)
+                        ),
+                    )),
+                });
             }
         }
         Ok(())
@@ -185,15 +213,13 @@ impl TimingChecker {
         };
         format!(
             "irregular sampling: the time step from line {prev_line} is {} s, {:.2} % off the \
-             nominal step {} s ({} Hz); allowed is {} %{rounding_note}.{cause} Rerun with \
-             --resample to interpolate all channels linearly onto a uniform {} Hz grid, or \
-             repair the recording",
+             nominal step {} s ({} Hz); allowed is {} %{rounding_note}.{cause} Repair the \
+             recording, or resample it",
             sig(step),
             100.0 * dev / h,
             sig(h),
             sig(1.0 / h),
             sig(100.0 * self.tolerance),
-            sig(1.0 / h),
         )
     }
 
@@ -337,13 +363,15 @@ mod tests {
         let mut c = checker(TimingMode::Enforce);
         c.check(0.0, 1e-6, 2).unwrap();
         c.check(0.01, 1e-6, 3).unwrap();
-        let msg = c.check(0.025, 1e-6, 4).unwrap_err();
+        let problem = c.check(0.025, 1e-6, 4).unwrap_err();
+        let msg = problem.message;
         assert!(msg.contains("from line 3 is 0.015 s, 50.00 % off"), "{msg}");
+        let hint = problem.hint.unwrap();
         assert!(
-            msg.contains("--resample") && msg.contains("100 Hz grid"),
-            "{msg}"
+            hint.option == "resample" && hint.effect.contains("100 Hz grid"),
+            "{hint:?}"
         );
-        let msg = c.check(0.045, 1e-6, 5).unwrap_err();
+        let msg = c.check(0.045, 1e-6, 5).unwrap_err().message;
         assert!(msg.contains("about 1 sample is missing"), "{msg}");
     }
 
@@ -355,7 +383,7 @@ mod tests {
         c.check(0.011, 1e-3, 3).unwrap();
         c.check(0.020, 1e-3, 4).unwrap();
         // ... a missing sample is not, even with stamps printed to 0.1 s.
-        let msg = c.check(0.040, 0.1, 5).unwrap_err();
+        let msg = c.check(0.040, 0.1, 5).unwrap_err().message;
         assert!(msg.contains("missing"), "{msg}");
     }
 
@@ -365,9 +393,9 @@ mod tests {
             let mut c = checker(mode);
             c.check(0.0, 1e-6, 2).unwrap();
             c.check(0.01, 1e-6, 3).unwrap();
-            let msg = c.check(0.01, 1e-6, 4).unwrap_err();
+            let msg = c.check(0.01, 1e-6, 4).unwrap_err().message;
             assert!(msg.contains("0.01 s repeats 0.01 s on line 3"), "{msg}");
-            let msg = c.check(0.005, 1e-6, 5).unwrap_err();
+            let msg = c.check(0.005, 1e-6, 5).unwrap_err().message;
             assert!(msg.contains("is before 0.01 s on line 3"), "{msg}");
         }
         let mut c = checker(TimingMode::Observe);

@@ -35,7 +35,7 @@ use crate::report::plot::{
 };
 use crate::update::driver::{PairedState, UpdateOutcome};
 use crate::update::identifiability::Identifiability;
-use crate::update::job::{ModelOrigin, UpdateJob};
+use crate::update::job::ModelOrigin;
 
 /// Schema string of `update.json`.
 pub const SCHEMA: &str = "enterprise-modal/update/v1";
@@ -183,11 +183,7 @@ struct IdentifiabilitySection<'a> {
 
 /// Writes the updated model, `update.json` and the figures into `out_dir`; returns the
 /// paths written.
-pub fn write_update_report(
-    job: &UpdateJob,
-    outcome: &UpdateOutcome,
-    out_dir: &Path,
-) -> Result<Vec<PathBuf>> {
+pub fn write_update_report(outcome: &UpdateOutcome, out_dir: &Path) -> Result<Vec<PathBuf>> {
     ensure_dir(out_dir)?;
     let mut files = Vec::new();
     let model_path = out_dir.join(UPDATED_MODEL_FILE);
@@ -216,28 +212,36 @@ pub fn write_update_report(
         files.push(p);
     }
 
-    let best = &outcome.runs[outcome.best_run];
-    let names: Vec<String> = outcome.parameters.iter().map(|p| p.name.clone()).collect();
     let mut file_names: Vec<String> = files
         .iter()
         .filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
         .collect();
     file_names.push("update.json".into());
-    let doc = Document {
+    let json_path = out_dir.join("update.json");
+    write_json(&json_path, &document(outcome, file_names))?;
+    files.push(json_path);
+    Ok(files)
+}
+
+/// The `update.json` document of `outcome`, listing `files`.
+fn document(outcome: &UpdateOutcome, files: Vec<String>) -> Document<'_> {
+    let best = &outcome.runs[outcome.best_run];
+    let setup = &outcome.setup;
+    Document {
         schema: SCHEMA,
         job: JobSection {
-            name: &job.name,
-            file: job.path.display().to_string(),
-            description: &job.description,
-            model: match &job.origin {
+            name: &outcome.job,
+            file: setup.file.display().to_string(),
+            description: &setup.description,
+            model: match &setup.origin {
                 ModelOrigin::File(p) => format!("file {}", p.display()),
                 ModelOrigin::Generator(_) => "Enterprise generator".to_string(),
             },
             method: &outcome.method,
             equations: outcome.equations,
             modes_per_evaluation: outcome.modes_per_evaluation,
-            fixed_parameters: &job.fixed,
-            sensors: &job.sensors,
+            fixed_parameters: &setup.fixed_parameters,
+            sensors: &setup.sensors,
         },
         status: StatusSection {
             converged: best.converged,
@@ -297,13 +301,8 @@ pub fn write_update_report(
         warnings: &outcome.warnings,
         failed_evaluations: &outcome.failed_evaluations,
         notes: &outcome.notes,
-        files: file_names,
-    };
-    let _ = names;
-    let json_path = out_dir.join("update.json");
-    write_json(&json_path, &doc)?;
-    files.push(json_path);
-    Ok(files)
+        files,
+    }
 }
 
 /// Objective against iteration for every run (log scale).
@@ -334,7 +333,8 @@ pub fn convergence_svg(outcome: &UpdateOutcome) -> Result<String> {
     chart.to_svg(820, 480)
 }
 
-/// One panel per parameter: its value against iteration for every run.
+/// One panel per parameter: its value (absolute, in the parameter's unit) against iteration
+/// for every run; `update.json` has the ratio to the start (`parameters[].ratio`).
 pub fn parameters_svg(outcome: &UpdateOutcome) -> Result<String> {
     let charts: Vec<Chart> = outcome
         .parameters

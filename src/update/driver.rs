@@ -6,22 +6,25 @@
 //! itself prints nothing.
 
 use std::cell::RefCell;
+use std::collections::BTreeMap;
+use std::path::PathBuf;
 use std::rc::Rc;
 use std::time::Instant;
 
 use serde::Serialize;
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Failure, Result};
 use crate::fe::{AssemblyOptions, Model, System};
 
 use super::evaluate::ModelEvaluator;
 use super::identifiability::{Identifiability, analyse};
-use super::job::UpdateJob;
+use super::job::{ModelOrigin, UpdateJob};
 use super::objective::{Evaluation, ResidualKind, UpdateObjective};
 use super::optimiser::run_optimiser;
 use super::parametrisation::{Parametrisation, Scaling};
 use super::problem::{IterationRecord, Progress, ProgressObserver, RunLog};
 use super::sensitivity::cluster_sensitivities;
+use super::sensors::ResolvedSensor;
 
 /// A tuned parameter before and after.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -161,6 +164,34 @@ pub struct DegeneratePairing {
     pub splittable: bool,
 }
 
+/// What a job ran on, as its report names it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct JobSetup {
+    /// The job file.
+    pub file: PathBuf,
+    /// The job's description.
+    pub description: String,
+    /// Where the model came from.
+    pub origin: ModelOrigin,
+    /// Model parameters fixed by the job (`model.set`).
+    pub fixed_parameters: BTreeMap<String, f64>,
+    /// The sensors, resolved on the model.
+    pub sensors: Vec<ResolvedSensor>,
+}
+
+impl JobSetup {
+    /// The setup of `job`.
+    pub fn of(job: &UpdateJob) -> Self {
+        Self {
+            file: job.path.clone(),
+            description: job.description.clone(),
+            origin: job.origin.clone(),
+            fixed_parameters: job.fixed.clone(),
+            sensors: job.sensors.clone(),
+        }
+    }
+}
+
 /// Everything an update produced.
 #[derive(Debug, Clone, Serialize)]
 pub struct UpdateOutcome {
@@ -168,6 +199,8 @@ pub struct UpdateOutcome {
     pub job: String,
     /// Method.
     pub method: String,
+    /// What the job ran on (its file, model, fixed values and sensors).
+    pub setup: JobSetup,
     /// Parameters.
     pub parameters: Vec<ParameterResult>,
     /// Targets.
@@ -240,14 +273,17 @@ fn no_pair_check(job: &UpdateJob, e: &Evaluation, when: &str) -> Result<()> {
             }
         })
         .collect();
-    Err(Error::analysis(format!(
-        "no target is paired with a model mode {when} (pairing needs a mode within {:.0} % of \
+    Err(Error::failed(
+        Failure::NoResult,
+        format!(
+            "no target is paired with a model mode {when} (pairing needs a mode within {:.0} % of \
          the target frequency, with its nodal diameter): targets {}; model modes (Hz) {}. \
          Check the targets, the sensor mapping and `pairing.max_frequency_error`",
-        100.0 * job.pairing.max_frequency_error,
-        targets.join(", "),
-        modes.join(", ")
-    )))
+            100.0 * job.pairing.max_frequency_error,
+            targets.join(", "),
+            modes.join(", ")
+        ),
+    ))
 }
 
 fn paired_state(e: &Evaluation, t: usize) -> PairedState {
@@ -368,9 +404,16 @@ fn residual_labels(objective: &UpdateObjective) -> Vec<String> {
         .collect()
 }
 
-/// Runs `job`, sending progress to `sink`.
-pub fn run_job(job: &UpdateJob, sink: Box<dyn FnMut(&Progress)>) -> Result<UpdateOutcome> {
-    let clock = Instant::now();
+/// The update problem of a job, assembled once: the objective over the tuned parameters.
+struct Prepared {
+    objective: UpdateObjective,
+    parametrisation: Parametrisation,
+    names: Vec<String>,
+    equations: usize,
+}
+
+/// Step 1: assembles the model once and sets up the evaluator and the objective.
+fn prepare(job: &UpdateJob) -> Result<Prepared> {
     let system = System::build(&job.model, &AssemblyOptions::excluding(&job.exclude_groups))?;
     let equations = system.equation_count();
     let names: Vec<String> = job.parameters.iter().map(|p| p.name.clone()).collect();
@@ -382,129 +425,131 @@ pub fn run_job(job: &UpdateJob, sink: Box<dyn FnMut(&Progress)>) -> Result<Updat
         job.targets.clone(),
         job.pairing.clone(),
     )?;
-    let start = parametrisation.start();
-    let initial = objective.evaluate_physical(&start)?;
-    no_pair_check(job, &initial, "at the start values")?;
-    let residual_labels = residual_labels(&objective);
-    let identifiability_initial =
-        analyse(&objective.sensitivity_scaled(&initial), &names, job.rcond);
+    Ok(Prepared {
+        objective,
+        parametrisation,
+        names,
+        equations,
+    })
+}
 
-    let log = Rc::new(RefCell::new(RunLog::new(sink)));
-    let mut starts = vec![start.clone()];
-    starts.extend(job.starts.iter().cloned());
-    let mut runs = Vec::with_capacity(starts.len());
-    let mut best: Option<(usize, Vec<f64>, f64)> = None;
-    for (run, s) in starts.iter().enumerate() {
-        let t0 = Instant::now();
-        {
-            let mut l = log.borrow_mut();
-            l.run = run;
-            l.history.clear();
-            l.report(&Progress::Start {
-                run,
-                runs: starts.len(),
-                parameters: s.clone(),
-                names: names.clone(),
-            });
-        }
-        // Eigen solves of this run (the start of run 0 is already cached from the initial
-        // evaluation).
-        let evaluations_before = objective.evaluations();
-        let u0 = parametrisation.to_unbounded(s)?;
-        let attempt = (|| -> Result<_> {
-            let initial_cost = objective.evaluate(&u0)?.cost;
-            let observer = ProgressObserver {
-                log: Rc::clone(&log),
-                parametrisation: parametrisation.clone(),
-                counter: objective.evaluation_counter(),
-                evaluations_before,
-            };
-            let outcome = run_optimiser(&objective, u0.clone(), &job.optimiser, observer)?;
-            let end = objective.evaluate(&outcome.u)?;
-            Ok((initial_cost, outcome, end))
-        })();
-        let (initial_cost, outcome, end) = match attempt {
-            Ok(x) => x,
-            // The eigen analysis failed at the start or the optimiser gave up on a failing
-            // point: record the run as failed and go on with the other starts.
-            Err(Error::Analysis(message)) => {
-                let history = {
-                    let mut l = log.borrow_mut();
-                    l.report(&Progress::Finished {
-                        run,
-                        reason: format!("failed: {message}"),
-                        cost: f64::INFINITY,
-                    });
-                    std::mem::take(&mut l.history)
-                };
-                runs.push(RunSummary {
-                    start: s.clone(),
-                    final_values: s.clone(),
-                    initial_cost: f64::INFINITY,
-                    final_cost: f64::INFINITY,
-                    iterations: history.last().map_or(0, |h| h.iteration),
-                    evaluations: objective.evaluations() - evaluations_before,
-                    reason: format!("failed: {message}"),
-                    converged: false,
-                    wall_time_s: t0.elapsed().as_secs_f64(),
-                    final_frequencies_hz: vec![None; job.targets.len()],
-                    history,
-                });
-                continue;
-            }
-            Err(other) => return Err(other),
-        };
-        let final_frequencies_hz = (0..job.targets.len())
-            .map(|t| {
-                end.pairing.pairs[t]
-                    .as_ref()
-                    .map(|p| end.modal.frequencies_hz[p.mode])
-            })
-            .collect();
-        let history = {
-            let mut l = log.borrow_mut();
-            l.report(&Progress::Finished {
-                run,
-                reason: outcome.reason.clone(),
-                cost: end.cost,
-            });
-            std::mem::take(&mut l.history)
-        };
-        runs.push(RunSummary {
-            start: s.clone(),
-            final_values: end.parameters.clone(),
-            initial_cost,
-            final_cost: end.cost,
-            iterations: outcome.iterations,
-            evaluations: objective.evaluations() - evaluations_before,
-            reason: outcome.reason.clone(),
-            converged: outcome.converged,
-            wall_time_s: t0.elapsed().as_secs_f64(),
-            final_frequencies_hz,
-            history,
+/// The end of one optimiser run: its summary, and the point it reached with its cost (`None`
+/// for a run that failed).
+struct RunResult {
+    summary: RunSummary,
+    reached: Option<(Vec<f64>, f64)>,
+}
+
+/// Step 2: one optimiser run from the physical start values `start`.
+fn run_from(
+    job: &UpdateJob,
+    problem: &Prepared,
+    log: &Rc<RefCell<RunLog>>,
+    run: usize,
+    start: &[f64],
+) -> Result<RunResult> {
+    let objective = &problem.objective;
+    let t0 = Instant::now();
+    {
+        let mut l = log.borrow_mut();
+        l.run = run;
+        l.history.clear();
+        l.report(&Progress::Start {
+            run,
+            runs: 1 + job.starts.len(),
+            parameters: start.to_vec(),
+            names: problem.names.clone(),
         });
-        if best.as_ref().is_none_or(|b| end.cost < b.2) {
-            best = Some((run, outcome.u.clone(), end.cost));
-        }
     }
-    let (best_run, best_u, _) = best.ok_or_else(|| {
-        Error::analysis(format!(
-            "every run failed: {}",
-            runs.iter()
-                .map(|r| r.reason.as_str())
-                .collect::<Vec<_>>()
-                .join("; ")
-        ))
-    })?;
-    let fin = objective.evaluate(&best_u)?;
-    let sensitivity_final = objective.sensitivity_scaled(&fin);
-    let identifiability_final = analyse(&sensitivity_final, &names, job.rcond);
-    let degenerate = degenerate_pairings(&objective, &fin);
+    // Eigen solves of this run (the start of run 0 is already cached from the initial
+    // evaluation).
+    let evaluations_before = objective.evaluations();
+    let u0 = problem.parametrisation.to_unbounded(start)?;
+    let attempt = (|| -> Result<_> {
+        let initial_cost = objective.evaluate(&u0)?.cost;
+        let observer = ProgressObserver {
+            log: Rc::clone(log),
+            parametrisation: problem.parametrisation.clone(),
+            counter: objective.evaluation_counter(),
+            evaluations_before,
+        };
+        let outcome = run_optimiser(objective, u0.clone(), &job.optimiser, observer)?;
+        let end = objective.evaluate(&outcome.u)?;
+        Ok((initial_cost, outcome, end))
+    })();
+    let finish = |reason: &str, cost: f64| {
+        let mut l = log.borrow_mut();
+        l.report(&Progress::Finished {
+            run,
+            reason: reason.to_string(),
+            cost,
+        });
+        std::mem::take(&mut l.history)
+    };
+    let (initial_cost, outcome, end) = match attempt {
+        Ok(x) => x,
+        // The eigen analysis failed at the start or the optimiser gave up on a failing
+        // point: record the run as failed and go on with the other starts.
+        Err(e) if e.failure().is_some() => {
+            let reason = format!("failed: {}", e.failure_detail());
+            let history = finish(&reason, f64::INFINITY);
+            let summary = RunSummary {
+                start: start.to_vec(),
+                final_values: start.to_vec(),
+                initial_cost: f64::INFINITY,
+                final_cost: f64::INFINITY,
+                iterations: history.last().map_or(0, |h| h.iteration),
+                evaluations: objective.evaluations() - evaluations_before,
+                reason,
+                converged: false,
+                wall_time_s: t0.elapsed().as_secs_f64(),
+                final_frequencies_hz: vec![None; job.targets.len()],
+                history,
+            };
+            return Ok(RunResult {
+                summary,
+                reached: None,
+            });
+        }
+        Err(other) => return Err(other),
+    };
+    let final_frequencies_hz = (0..job.targets.len())
+        .map(|t| {
+            end.pairing.pairs[t]
+                .as_ref()
+                .map(|p| end.modal.frequencies_hz[p.mode])
+        })
+        .collect();
+    let history = finish(&outcome.reason, end.cost);
+    let summary = RunSummary {
+        start: start.to_vec(),
+        final_values: end.parameters.clone(),
+        initial_cost,
+        final_cost: end.cost,
+        iterations: outcome.iterations,
+        evaluations: objective.evaluations() - evaluations_before,
+        reason: outcome.reason.clone(),
+        converged: outcome.converged,
+        wall_time_s: t0.elapsed().as_secs_f64(),
+        final_frequencies_hz,
+        history,
+    };
+    Ok(RunResult {
+        summary,
+        reached: Some((outcome.u, end.cost)),
+    })
+}
 
-    let undetermined = identifiability_final.undetermined();
-    let at_bound = parametrisation.at_bound(&fin.parameters, 0.01);
-    let parameters: Vec<ParameterResult> = job
-        .parameters
+/// Step 3: every tuned parameter before and after.
+fn parameter_results(
+    job: &UpdateJob,
+    problem: &Prepared,
+    fin: &Evaluation,
+    identifiability: &Identifiability,
+) -> Vec<ParameterResult> {
+    let undetermined = identifiability.undetermined();
+    let at_bound = problem.parametrisation.at_bound(&fin.parameters, 0.01);
+    job.parameters
         .iter()
         .enumerate()
         .map(|(k, p)| ParameterResult {
@@ -519,9 +564,12 @@ pub fn run_job(job: &UpdateJob, sink: Box<dyn FnMut(&Progress)>) -> Result<Updat
             at_bound: at_bound[k],
             determined: !undetermined.contains(&p.name),
         })
-        .collect();
-    let targets: Vec<TargetResult> = job
-        .targets
+        .collect()
+}
+
+/// Step 3: every target with its model partner before and after.
+fn target_results(job: &UpdateJob, initial: &Evaluation, fin: &Evaluation) -> Vec<TargetResult> {
+    job.targets
         .iter()
         .enumerate()
         .map(|(t, target)| TargetResult {
@@ -532,12 +580,21 @@ pub fn run_job(job: &UpdateJob, sink: Box<dyn FnMut(&Progress)>) -> Result<Updat
             has_shape: target.has_shape(),
             frequency_weight: target.frequency_weight,
             mac_weight: target.mac_weight,
-            before: paired_state(&initial, t),
-            after: paired_state(&fin, t),
+            before: paired_state(initial, t),
+            after: paired_state(fin, t),
         })
-        .collect();
+        .collect()
+}
 
-    no_pair_check(job, &fin, "after the update")?;
+/// Step 4: what the user should know about the result: unpaired targets, parameters the
+/// targets do not determine or that ended at a bound, splits no parameter reaches.
+fn result_warnings(
+    job: &UpdateJob,
+    fin: &Evaluation,
+    identifiability: &Identifiability,
+    parameters: &[ParameterResult],
+    degenerate: &[DegeneratePairing],
+) -> Vec<String> {
     let mut warnings = Vec::new();
     for t in fin.pairing.unpaired() {
         warnings.push(format!(
@@ -547,13 +604,13 @@ pub fn run_job(job: &UpdateJob, sink: Box<dyn FnMut(&Progress)>) -> Result<Updat
             100.0 * job.pairing.max_frequency_error
         ));
     }
-    for name in &identifiability_final.insensitive {
+    for name in &identifiability.insensitive {
         warnings.push(format!(
             "parameter `{name}` is not determined by the targets: they do not depend on it (its value stays where the optimiser left it)"
         ));
     }
-    for w in &identifiability_final.weak_directions {
-        if w.parameters.len() > 1 || !identifiability_final.insensitive.contains(&w.parameters[0]) {
+    for w in &identifiability.weak_directions {
+        if w.parameters.len() > 1 || !identifiability.insensitive.contains(&w.parameters[0]) {
             warnings.push(format!(
                 "the targets cannot separate {} (singular value {:.2e} = {:.1e} of the largest)",
                 w.parameters.join(" and "),
@@ -562,44 +619,56 @@ pub fn run_job(job: &UpdateJob, sink: Box<dyn FnMut(&Progress)>) -> Result<Updat
             ));
         }
     }
-    for p in &parameters {
-        if p.at_bound {
-            warnings.push(format!(
-                "parameter `{}` ended at a bound ({} in [{}, {}])",
-                p.name, p.final_value, p.min, p.max
-            ));
-        }
+    for p in parameters.iter().filter(|p| p.at_bound) {
+        warnings.push(format!(
+            "parameter `{}` ended at a bound ({} in [{}, {}])",
+            p.name, p.final_value, p.min, p.max
+        ));
     }
-    for d in &degenerate {
+    for d in degenerate {
         if !d.splittable && d.measured_split > 1e-3 {
-            let largest = d
-                .split_sensitivity
-                .iter()
-                .fold(0.0_f64, |a, b| a.max(b.abs()));
-            warnings.push(format!(
-                "targets {} ({} Hz, measured split {:.1} %) share one degenerate model pair at {:.4} Hz: no tuned parameter splits it (largest split sensitivity {:.1e} per unit scaled parameter), so the split is not reachable with these parameters",
-                d.targets
-                    .iter()
-                    .map(|t| (t + 1).to_string())
-                    .collect::<Vec<_>>()
-                    .join(" and "),
-                d.target_frequencies_hz
-                    .iter()
-                    .map(|f| format!("{f}"))
-                    .collect::<Vec<_>>()
-                    .join(" / "),
-                100.0 * d.measured_split,
-                d.model_frequencies_hz[0],
-                largest
-            ));
+            warnings.push(unreachable_split_warning(d));
         }
     }
-    let failures = objective.failures();
-    if !failures.is_empty() {
+    warnings
+}
+
+fn unreachable_split_warning(d: &DegeneratePairing) -> String {
+    let largest = d
+        .split_sensitivity
+        .iter()
+        .fold(0.0_f64, |a, b| a.max(b.abs()));
+    format!(
+        "targets {} ({} Hz, measured split {:.1} %) share one degenerate model pair at {:.4} Hz: no tuned parameter splits it (largest split sensitivity {:.1e} per unit scaled parameter), so the split is not reachable with these parameters",
+        d.targets
+            .iter()
+            .map(|t| (t + 1).to_string())
+            .collect::<Vec<_>>()
+            .join(" and "),
+        d.target_frequencies_hz
+            .iter()
+            .map(|f| format!("{f}"))
+            .collect::<Vec<_>>()
+            .join(" / "),
+        100.0 * d.measured_split,
+        d.model_frequencies_hz[0],
+        largest
+    )
+}
+
+/// Step 4: what the user should know about the runs: rejected trial points, failed runs, a
+/// best run that did not converge.
+fn run_warnings(
+    failures: &[super::objective::FailedEvaluation],
+    runs: &[RunSummary],
+    best_run: usize,
+) -> Vec<String> {
+    let mut warnings = Vec::new();
+    if let Some(first) = failures.first() {
         warnings.push(format!(
             "{} trial point(s) could not be evaluated and were rejected by the optimiser (first: {})",
             failures.len(),
-            failures[0].message
+            first.message
         ));
     }
     for (i, r) in runs.iter().enumerate() {
@@ -613,27 +682,91 @@ pub fn run_job(job: &UpdateJob, sink: Box<dyn FnMut(&Progress)>) -> Result<Updat
             runs[best_run].reason
         ));
     }
+    warnings
+}
 
-    let mut updated_model = job.model.clone();
-    for (name, v) in names.iter().zip(&fin.parameters) {
-        updated_model.set_parameter(name, *v)?;
+/// Step 5: the job's model with the updated values, its description saying so.
+fn updated_model(job: &UpdateJob, names: &[String], values: &[f64]) -> Result<Model> {
+    let mut model = job.model.clone();
+    for (name, v) in names.iter().zip(values) {
+        model.set_parameter(name, *v)?;
     }
-    updated_model.description = format!(
+    model.description = format!(
         "{} Updated by the update job `{}` ({}): {}.",
-        updated_model.description,
+        model.description,
         job.name,
         job.optimiser.method.name(),
         names
             .iter()
-            .zip(&fin.parameters)
+            .zip(values)
             .map(|(n, v)| format!("{n} = {v:.6e}"))
             .collect::<Vec<_>>()
             .join(", ")
     );
+    Ok(model)
+}
+
+/// Runs `job`, sending progress to `sink`.
+pub fn run_job(job: &UpdateJob, sink: Box<dyn FnMut(&Progress)>) -> Result<UpdateOutcome> {
+    let clock = Instant::now();
+    // 1. Assemble once; evaluate the start.
+    let problem = prepare(job)?;
+    let objective = &problem.objective;
+    let start = problem.parametrisation.start();
+    let initial = objective.evaluate_physical(&start)?;
+    no_pair_check(job, &initial, "at the start values")?;
+    let residual_labels = residual_labels(objective);
+    let identifiability_initial = analyse(
+        &objective.sensitivity_scaled(&initial),
+        &problem.names,
+        job.rcond,
+    );
+
+    // 2. A run from every starting point; the best one counts.
+    let log = Rc::new(RefCell::new(RunLog::new(sink)));
+    let mut runs = Vec::with_capacity(1 + job.starts.len());
+    let mut best: Option<(usize, Vec<f64>, f64)> = None;
+    for (run, s) in std::iter::once(&start).chain(&job.starts).enumerate() {
+        let result = run_from(job, &problem, &log, run, s)?;
+        runs.push(result.summary);
+        if let Some((u, cost)) = result.reached
+            && best.as_ref().is_none_or(|b| cost < b.2)
+        {
+            best = Some((run, u, cost));
+        }
+    }
+    let (best_run, best_u, _) = best.ok_or_else(|| {
+        Error::failed(
+            Failure::NoResult,
+            format!(
+                "every run failed: {}",
+                runs.iter()
+                    .map(|r| r.reason.as_str())
+                    .collect::<Vec<_>>()
+                    .join("; ")
+            ),
+        )
+    })?;
+
+    // 3. The final analysis at the best point.
+    let fin = objective.evaluate(&best_u)?;
+    let sensitivity_final = objective.sensitivity_scaled(&fin);
+    let identifiability_final = analyse(&sensitivity_final, &problem.names, job.rcond);
+    let degenerate = degenerate_pairings(objective, &fin);
+    let parameters = parameter_results(job, &problem, &fin, &identifiability_final);
+    let targets = target_results(job, &initial, &fin);
+    no_pair_check(job, &fin, "after the update")?;
+
+    // 4. Warnings; 5. the updated model.
+    let failures = objective.failures();
+    let mut warnings = result_warnings(job, &fin, &identifiability_final, &parameters, &degenerate);
+    warnings.extend(run_warnings(&failures, &runs, best_run));
+    let updated_model = updated_model(job, &problem.names, &fin.parameters)?;
 
     Ok(UpdateOutcome {
         job: job.name.clone(),
         method: job.optimiser.method.name().to_string(),
+        setup: JobSetup::of(job),
         parameters,
         targets,
         initial_cost: initial.cost,
@@ -650,7 +783,7 @@ pub fn run_job(job: &UpdateJob, sink: Box<dyn FnMut(&Progress)>) -> Result<Updat
         warnings,
         failed_evaluations: failures,
         notes: job.notes.clone(),
-        equations,
+        equations: problem.equations,
         modes_per_evaluation: job.modes.count,
         evaluations: objective.evaluations(),
         wall_time_s: clock.elapsed().as_secs_f64(),

@@ -64,7 +64,7 @@ use crate::ingest::sensors::{SensorDirection, SensorLayout};
 
 use super::evaluate::ModeOptions;
 use super::identifiability::DEFAULT_RCOND;
-use super::optimiser::OptimiserOptions;
+use super::optimiser::{Method, OptimiserOptions};
 use super::pairing::PairingOptions;
 use super::parametrisation::{ParameterSpec, Scaling};
 use super::sensors::{ResolvedSensor, SensorAxis, SensorSpec, resolve_sensors};
@@ -161,7 +161,7 @@ fn default_scaling() -> Scaling {
     Scaling::Log
 }
 
-#[derive(Deserialize)]
+#[derive(Debug, Clone, Copy, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 struct WeightsSection {
     frequency: f64,
@@ -320,12 +320,21 @@ pub fn read_job(path: &Path) -> Result<UpdateJob> {
     read_job_with(path, &JobOverrides::default())
 }
 
-/// Values given outside the job file (the command line) that replace the file's own.
+/// Values given outside the job file (the command line) that replace the file's own. Errors
+/// name them by their field names here (`start.NAME`, `max_iterations`).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct JobOverrides {
     /// An `identify` result to use instead of `targets.modes_json` (as given: relative to the
     /// working directory, not to the job file). `targets.select` still applies.
     pub modes_json: Option<PathBuf>,
+    /// Start values of tuned parameters, `(name, value)` in the parameter's SI unit.
+    pub start: Vec<(String, f64)>,
+    /// The optimiser to use instead of the job's.
+    pub method: Option<Method>,
+    /// The iteration limit to use instead of the job's.
+    pub max_iterations: Option<u64>,
+    /// Run from the job's own start values only (leave out its `[[starts]]`).
+    pub single_start: bool,
 }
 
 /// [`read_job`] with `overrides` applied.
@@ -358,13 +367,7 @@ pub fn parse_job(text: &str, path: &Path) -> Result<UpdateJob> {
 /// [`parse_job`] with `overrides` applied.
 pub fn parse_job_with(text: &str, path: &Path, overrides: &JobOverrides) -> Result<UpdateJob> {
     let loc = Locator::new(path, text);
-    let file: JobFile = toml::from_str(text).map_err(|e| {
-        let l = match e.span() {
-            Some(span) => Location::in_text(path, text.as_bytes(), span.start),
-            None => Location::file(path),
-        };
-        Error::input(l, e.message().trim().to_string())
-    })?;
+    let file: JobFile = toml::from_str(text).map_err(|e| Error::toml(path, text, e))?;
     if file.format.get_ref() != JOB_FORMAT {
         return Err(loc.error(
             &file.format.span(),
@@ -375,30 +378,96 @@ pub fn parse_job_with(text: &str, path: &Path, overrides: &JobOverrides) -> Resu
             ),
         ));
     }
-    let notes = Vec::new();
-
-    // The model.
     let model_span = file.model.span();
     let model_section = file.model.into_inner();
-    let (mut model, origin) = match (&model_section.file, &model_section.generator) {
+    // 1. The model, with its fixed values.
+    let (mut model, origin) = load_model(&loc, &model_section, &model_span)?;
+    // 2. The tuned parameters, the model at their start values.
+    let specs = parameter_specs(&loc, &file.parameters, &model_section.set, &mut model)?;
+    // 3. Sensors.
+    let sensors = job_sensors(&loc, &file.sensor_layout, &file.sensors, &model)?;
+    let channels: Vec<String> = sensors.iter().map(|s| s.channel.clone()).collect();
+    // 4. Weights and targets.
+    let weights = job_weights(&loc, &file.weights)?;
+    let targets_span = file.targets.span();
+    let mut notes = Vec::new();
+    let targets = job_targets(
+        &TargetSources {
+            loc: &loc,
+            section: file.targets.get_ref(),
+            span: &targets_span,
+            modes_json: overrides.modes_json.as_deref(),
+            channels: &channels,
+            weights: &weights,
+        },
+        &mut notes,
+    )?;
+    if targets.iter().any(|t| t.shape.is_some()) && sensors.is_empty() {
+        return Err(loc.error(
+            &targets_span,
+            "sensors",
+            "targets have shapes but no [[sensors]] map their channels to the model",
+        ));
+    }
+    // 5. Pairing and mode options.
+    let (pairing, modes) = pairing_and_modes(&loc, file.pairing, &targets, sensors.is_empty())?;
+    // 6. Optimiser and identifiability.
+    let optimiser_span = file.optimiser.as_ref().map_or(0..0, |s| s.span());
+    let optimiser = file.optimiser.map(Spanned::into_inner).unwrap_or_default();
+    optimiser
+        .validate()
+        .map_err(|e| loc.relocate(&optimiser_span, e))?;
+    let rcond = identifiability_rcond(&loc, &file.identifiability)?;
+    // 7. Further starting points.
+    let starts = further_starts(&loc, &file.starts, &specs)?;
+    let job = UpdateJob {
+        name: file.name,
+        description: file.description,
+        path: path.to_path_buf(),
+        origin,
+        model,
+        exclude_groups: model_section.exclude_groups,
+        fixed: model_section.set,
+        sensors,
+        targets,
+        parameters: specs,
+        starts,
+        pairing,
+        modes,
+        optimiser,
+        rcond,
+        notes,
+    };
+    // 8. What the caller gives instead of the file's values.
+    apply_overrides(job, overrides)
+}
+
+/// Step 1: the model from its file or the generator, checked against the groups to leave
+/// out, with the `set` values applied.
+fn load_model(
+    loc: &Locator,
+    section: &ModelSection,
+    span: &Range<usize>,
+) -> Result<(Model, ModelOrigin)> {
+    let (mut model, origin) = match (&section.file, &section.generator) {
         (Some(_), Some(_)) | (None, None) => {
             return Err(loc.error(
-                &model_span,
+                span,
                 "model",
                 "give exactly one of `file` (a model file) or `generator` (the Enterprise generator)",
             ));
         }
         (Some(f), None) => {
-            let p = resolve_path(path, f);
+            let p = resolve_path(&loc.path, f);
             let (m, _) = read_model(&p)?;
             (m, ModelOrigin::File(p))
         }
         (None, Some(table)) => {
-            let config = generator_config(table)
-                .map_err(|m| loc.error(&model_span, "model.generator", m))?;
+            let config =
+                generator_config(table).map_err(|m| loc.error(span, "model.generator", m))?;
             let m = generate(&config).map_err(|e| match e {
                 Error::InvalidParameter { name, message } => {
-                    loc.error(&model_span, format!("model.generator.{name}"), message)
+                    loc.error(span, format!("model.generator.{name}"), message)
                 }
                 other => other,
             })?;
@@ -406,109 +475,137 @@ pub fn parse_job_with(text: &str, path: &Path, overrides: &JobOverrides) -> Resu
         }
     };
     let groups = model.groups();
-    for g in &model_section.exclude_groups {
-        if !groups.contains(g) {
-            return Err(loc.error(
-                &model_span,
-                "model.exclude_groups",
-                format!(
-                    "the model has no group `{g}`; its groups are: {}",
-                    groups.iter().cloned().collect::<Vec<_>>().join(", ")
-                ),
-            ));
-        }
-    }
-    for (name, value) in &model_section.set {
-        model.set_parameter(name, *value).map_err(|e| {
-            loc.relocate(
-                &model_span,
-                match e {
-                    Error::InvalidParameter { message, .. } => {
-                        Error::parameter(format!("model.set.{name}"), message)
-                    }
-                    other => other,
-                },
-            )
-        })?;
-    }
-
-    // Parameters.
-    let mut specs = Vec::with_capacity(file.parameters.len());
-    if file.parameters.is_empty() {
-        return Err(Error::input(
-            Location::file(path).column("parameters"),
-            "the job tunes no parameters; add at least one [[parameters]] entry",
+    if let Some(g) = section.exclude_groups.iter().find(|g| !groups.contains(*g)) {
+        return Err(loc.error(
+            span,
+            "model.exclude_groups",
+            format!(
+                "the model has no group `{g}`; its groups are: {}",
+                groups.iter().cloned().collect::<Vec<_>>().join(", ")
+            ),
         ));
     }
-    for (i, entry) in file.parameters.iter().enumerate() {
-        let span = entry.span();
-        let e = entry.get_ref();
-        let key = |field: &str| format!("parameters[{i}].{field}");
-        let Some(mp) = model.parameter(&e.name) else {
-            return Err(loc.error(
-                &span,
-                key("name"),
-                format!(
-                    "the model has no parameter `{}`; it has: {}",
-                    e.name,
-                    model.parameter_names().join(", ")
-                ),
-            ));
-        };
-        if model_section.set.contains_key(&e.name) {
-            return Err(loc.error(
-                &span,
-                key("name"),
-                format!("`{}` is also fixed in model.set", e.name),
-            ));
-        }
-        let lo_allowed = mp.min.unwrap_or(0.0).max(0.0);
-        if e.min < lo_allowed {
-            return Err(loc.error(
-                &span,
-                key("min"),
-                format!(
-                    "{} is below what the model allows for `{}` ({lo_allowed})",
-                    e.min, e.name
-                ),
-            ));
-        }
-        if let Some(hi) = mp.max
-            && e.max > hi
-        {
-            return Err(loc.error(
-                &span,
-                key("max"),
-                format!("{} is above the model's max {hi} for `{}`", e.max, e.name),
-            ));
-        }
-        let spec = ParameterSpec {
-            name: e.name.clone(),
-            start: e.start,
-            min: e.min,
-            max: e.max,
-            scaling: e.scaling,
-        };
-        spec.validate().map_err(|err| match err {
-            Error::InvalidParameter { name, message } => {
-                let field = name.rsplit('.').next().unwrap_or("").to_string();
-                loc.error(&span, key(&field), message)
+    for (name, value) in &section.set {
+        model.set_parameter(name, *value).map_err(|e| match e {
+            Error::InvalidParameter { message, .. } => {
+                loc.error(span, format!("model.set.{name}"), message)
             }
             other => other,
         })?;
-        if specs.iter().any(|s: &ParameterSpec| s.name == spec.name) {
-            return Err(loc.error(&span, key("name"), format!("`{}` is listed twice", e.name)));
+    }
+    Ok((model, origin))
+}
+
+/// Step 2: the `[[parameters]]` entries, checked against the model's parameters and their
+/// allowed ranges; sets each in `model` to its start value.
+fn parameter_specs(
+    loc: &Locator,
+    entries: &[Spanned<ParameterEntry>],
+    fixed: &BTreeMap<String, f64>,
+    model: &mut Model,
+) -> Result<Vec<ParameterSpec>> {
+    if entries.is_empty() {
+        return Err(Error::input(
+            Location::file(&loc.path).column("parameters"),
+            "the job tunes no parameters; add at least one [[parameters]] entry",
+        ));
+    }
+    let mut specs: Vec<ParameterSpec> = Vec::with_capacity(entries.len());
+    for (i, entry) in entries.iter().enumerate() {
+        let span = entry.span();
+        let spec = parameter_spec(loc, i, entry, fixed, model)?;
+        if specs.iter().any(|s| s.name == spec.name) {
+            return Err(loc.error(
+                &span,
+                format!("parameters[{i}].name"),
+                format!("`{}` is listed twice", spec.name),
+            ));
         }
         model
             .set_parameter(&spec.name, spec.start)
             .map_err(|err| loc.relocate(&span, err))?;
         specs.push(spec);
     }
+    Ok(specs)
+}
 
-    // Sensors.
-    let mut sensor_specs: Vec<SensorSpec> = Vec::new();
-    let mut sensor_spans: Vec<Range<usize>> = Vec::new();
-    match (&file.sensor_layout, file.sensors.is_empty()) {
+/// One `[[parameters]]` entry (`parameters[i]`).
+fn parameter_spec(
+    loc: &Locator,
+    i: usize,
+    entry: &Spanned<ParameterEntry>,
+    fixed: &BTreeMap<String, f64>,
+    model: &Model,
+) -> Result<ParameterSpec> {
+    let span = entry.span();
+    let e = entry.get_ref();
+    let key = |field: &str| format!("parameters[{i}].{field}");
+    let Some(mp) = model.parameter(&e.name) else {
+        return Err(loc.error(
+            &span,
+            key("name"),
+            format!(
+                "the model has no parameter `{}`; it has: {}",
+                e.name,
+                model.parameter_names().join(", ")
+            ),
+        ));
+    };
+    if fixed.contains_key(&e.name) {
+        return Err(loc.error(
+            &span,
+            key("name"),
+            format!("`{}` is also fixed in model.set", e.name),
+        ));
+    }
+    let lo_allowed = mp.min.unwrap_or(0.0).max(0.0);
+    if e.min < lo_allowed {
+        return Err(loc.error(
+            &span,
+            key("min"),
+            format!(
+                "{} is below what the model allows for `{}` ({lo_allowed})",
+                e.min, e.name
+            ),
+        ));
+    }
+    if let Some(hi) = mp.max
+        && e.max > hi
+    {
+        return Err(loc.error(
+            &span,
+            key("max"),
+            format!("{} is above the model's max {hi} for `{}`", e.max, e.name),
+        ));
+    }
+    let spec = ParameterSpec {
+        name: e.name.clone(),
+        start: e.start,
+        min: e.min,
+        max: e.max,
+        scaling: e.scaling,
+    };
+    spec.validate().map_err(|err| match err {
+        Error::InvalidParameter { name, message } => {
+            let field = name.rsplit('.').next().unwrap_or("").to_string();
+            loc.error(&span, key(&field), message)
+        }
+        other => other,
+    })?;
+    Ok(spec)
+}
+
+/// Step 3: the `[[sensors]]` entries, or the sensor layout file the job names, resolved on
+/// the model.
+fn job_sensors(
+    loc: &Locator,
+    layout: &Option<Spanned<String>>,
+    entries: &[Spanned<SensorSpec>],
+    model: &Model,
+) -> Result<Vec<ResolvedSensor>> {
+    let mut specs: Vec<SensorSpec> = Vec::new();
+    let mut spans: Vec<Range<usize>> = Vec::new();
+    match (layout, entries.is_empty()) {
         (Some(layout), false) => {
             return Err(loc.error(
                 &layout.span(),
@@ -517,10 +614,9 @@ pub fn parse_job_with(text: &str, path: &Path, overrides: &JobOverrides) -> Resu
             ));
         }
         (Some(layout), true) => {
-            let p = resolve_path(path, layout.get_ref());
-            let l = SensorLayout::read(&p)?;
-            for s in l.sensors {
-                sensor_specs.push(SensorSpec {
+            let p = resolve_path(&loc.path, layout.get_ref());
+            for s in SensorLayout::read(&p)?.sensors {
+                specs.push(SensorSpec {
                     channel: s.channel,
                     node: None,
                     boom_angle_deg: Some(s.boom_angle_deg),
@@ -534,194 +630,231 @@ pub fn parse_job_with(text: &str, path: &Path, overrides: &JobOverrides) -> Resu
                     ),
                     polarity: s.polarity,
                 });
-                sensor_spans.push(layout.span());
+                spans.push(layout.span());
             }
         }
         (None, _) => {
-            for s in &file.sensors {
-                sensor_specs.push(s.get_ref().clone());
-                sensor_spans.push(s.span());
+            for s in entries {
+                specs.push(s.get_ref().clone());
+                spans.push(s.span());
             }
         }
     }
-    let sensors = resolve_sensors(&model, &sensor_specs).map_err(|e| match e {
+    resolve_sensors(model, &specs).map_err(|e| match e {
         Error::InvalidParameter { name, message } => {
             let span = name
                 .strip_prefix("sensors[")
                 .and_then(|r| r.split(']').next())
                 .and_then(|i| i.parse::<usize>().ok())
-                .and_then(|i| sensor_spans.get(i).cloned())
+                .and_then(|i| spans.get(i).cloned())
                 .unwrap_or(0..0);
             loc.error(&span, name, message)
         }
         other => other,
-    })?;
-    let channels: Vec<String> = sensors.iter().map(|s| s.channel.clone()).collect();
+    })
+}
 
-    // Weights and targets.
-    let weights = file.weights.as_ref().map(|w| w.get_ref());
-    let default_weights = WeightsSection::default();
-    let w = weights.unwrap_or(&default_weights);
+/// Step 4a: the `[weights]` table (finite, non-negative), or its defaults.
+fn job_weights(loc: &Locator, weights: &Option<Spanned<WeightsSection>>) -> Result<WeightsSection> {
+    let w = weights
+        .as_ref()
+        .map(|w| WeightsSection {
+            frequency: w.get_ref().frequency,
+            mac: w.get_ref().mac,
+        })
+        .unwrap_or_default();
     for (value, key) in [(w.frequency, "weights.frequency"), (w.mac, "weights.mac")] {
         if !(value.is_finite() && value >= 0.0) {
-            let span = file.weights.as_ref().map_or(0..0, |s| s.span());
+            let span = weights.as_ref().map_or(0..0, |s| s.span());
             return Err(loc.error(&span, key, format!("must be finite and >= 0, got {value}")));
         }
     }
-    let targets_span = file.targets.span();
-    let ts = file.targets.into_inner();
-    let mut notes = notes;
-    let mut targets = Vec::new();
-    let modes_json = match (&overrides.modes_json, &ts.modes_json) {
-        (Some(p), _) => Some(p.clone()),
-        (None, Some(rel)) => Some(resolve_path(path, rel)),
+    Ok(w)
+}
+
+/// What the targets are read from (step 4b).
+struct TargetSources<'a> {
+    loc: &'a Locator,
+    section: &'a TargetsSection,
+    span: &'a Range<usize>,
+    /// An `identify` result given instead of the section's `modes_json`.
+    modes_json: Option<&'a Path>,
+    /// The mapped channels, in sensor order.
+    channels: &'a [String],
+    weights: &'a WeightsSection,
+}
+
+/// Step 4b: the targets: the selected modes of an `identify` result, then the explicit ones.
+fn job_targets(src: &TargetSources<'_>, notes: &mut Vec<String>) -> Result<Vec<Target>> {
+    let (loc, ts) = (src.loc, src.section);
+    let modes_json = match (src.modes_json, &ts.modes_json) {
+        (Some(p), _) => Some(p.to_path_buf()),
+        (None, Some(rel)) => Some(resolve_path(&loc.path, rel)),
         (None, None) => None,
     };
-    if let Some(p) = modes_json {
-        let measured = read_identify_modes(&p)?;
-        let indices: Vec<usize> = if ts.select.is_empty() {
-            (1..=measured.len()).collect()
-        } else {
-            ts.select.clone()
-        };
-        for &k in &indices {
-            if k == 0 || k > measured.len() {
-                return Err(loc.error(
-                    &targets_span,
-                    "targets.select",
-                    format!(
-                        "mode {k} does not exist: {} has modes 1..={}",
-                        p.display(),
-                        measured.len()
-                    ),
-                ));
-            }
-            let m = &measured[k - 1];
-            let (shape, unmapped) = shape_at_channels(m, &channels);
-            if !unmapped.is_empty() {
-                notes.push(format!(
-                    "mode {k} of {}: channels {} have no [[sensors]] entry and are ignored",
-                    p.display(),
-                    unmapped.join(", ")
-                ));
-            }
-            if !m.complex_channels.is_empty() {
-                notes.push(format!(
-                    "mode {k} of {}: channels {} have phases far from 0/180 deg (complex shape); the real MAC understates the agreement",
-                    p.display(),
-                    m.complex_channels.join(", ")
-                ));
-            }
-            let has_values = shape.iter().any(|v| v.is_some());
-            targets.push(Target {
-                label: default_label(m.frequency_hz, m.nodal_diameter),
-                frequency_hz: m.frequency_hz,
-                damping_ratio: m.damping_ratio,
-                nodal_diameter: m.nodal_diameter,
-                shape: has_values.then_some(shape),
-                frequency_weight: w.frequency,
-                mac_weight: w.mac,
-                source: format!("{} mode {k}", p.display()),
-            });
-        }
-    } else if !ts.select.is_empty() {
-        return Err(loc.error(
-            &targets_span,
-            "targets.select",
-            "selects modes of `modes_json`, which is not given",
-        ));
-    }
-    for (i, t) in ts.modes.iter().enumerate() {
-        let span = t.span();
-        let t = t.get_ref();
-        let key = |field: &str| format!("targets.modes[{i}].{field}");
-        if !(t.frequency_hz.is_finite() && t.frequency_hz > 0.0) {
+    let mut targets = match modes_json {
+        Some(p) => measured_targets(src, &p, notes)?,
+        None if !ts.select.is_empty() => {
             return Err(loc.error(
-                &span,
-                key("frequency_hz"),
-                format!("must be a positive frequency in Hz, got {}", t.frequency_hz),
+                src.span,
+                "targets.select",
+                "selects modes of `modes_json`, which is not given",
             ));
         }
-        for (v, field) in [(t.weight, "weight"), (t.mac_weight, "mac_weight")] {
-            if let Some(v) = v
-                && !(v.is_finite() && v >= 0.0)
-            {
-                return Err(loc.error(
-                    &span,
-                    key(field),
-                    format!("must be finite and >= 0, got {v}"),
-                ));
-            }
-        }
-        let shape = match &t.shape {
-            None => None,
-            Some(map) => {
-                for (ch, v) in map {
-                    if !channels.contains(ch) {
-                        return Err(loc.error(
-                            &span,
-                            key("shape"),
-                            format!(
-                                "channel `{ch}` has no [[sensors]] entry (mapped: {})",
-                                channels.join(", ")
-                            ),
-                        ));
-                    }
-                    if !v.is_finite() {
-                        return Err(loc.error(
-                            &span,
-                            key("shape"),
-                            format!("the value of `{ch}` must be finite, got {v}"),
-                        ));
-                    }
-                }
-                Some(channels.iter().map(|c| map.get(c).copied()).collect())
-            }
-        };
-        targets.push(Target {
-            label: t
-                .label
-                .clone()
-                .unwrap_or_else(|| default_label(t.frequency_hz, t.nodal_diameter)),
-            frequency_hz: t.frequency_hz,
-            damping_ratio: None,
-            nodal_diameter: t.nodal_diameter,
-            shape,
-            frequency_weight: t.weight.unwrap_or(w.frequency),
-            mac_weight: t.mac_weight.unwrap_or(w.mac),
-            source: format!("targets.modes[{i}]"),
-        });
+        None => Vec::new(),
+    };
+    for (i, t) in ts.modes.iter().enumerate() {
+        targets.push(explicit_target(src, i, t)?);
     }
     if targets.is_empty() {
         return Err(loc.error(
-            &targets_span,
+            src.span,
             "targets",
             "no targets: give `modes_json` or [[targets.modes]] entries",
         ));
     }
-    if targets.iter().any(|t| t.shape.is_some()) && sensors.is_empty() {
-        return Err(loc.error(
-            &targets_span,
-            "sensors",
-            "targets have shapes but no [[sensors]] map their channels to the model",
+    Ok(targets)
+}
+
+/// The modes `targets.select` picks from the `identify` result `path` (all by default).
+fn measured_targets(
+    src: &TargetSources<'_>,
+    path: &Path,
+    notes: &mut Vec<String>,
+) -> Result<Vec<Target>> {
+    let measured = read_identify_modes(path)?;
+    let indices: Vec<usize> = if src.section.select.is_empty() {
+        (1..=measured.len()).collect()
+    } else {
+        src.section.select.clone()
+    };
+    let mut targets = Vec::with_capacity(indices.len());
+    for &k in &indices {
+        if k == 0 || k > measured.len() {
+            return Err(src.loc.error(
+                src.span,
+                "targets.select",
+                format!(
+                    "mode {k} does not exist: {} has modes 1..={}",
+                    path.display(),
+                    measured.len()
+                ),
+            ));
+        }
+        let m = &measured[k - 1];
+        let (shape, unmapped) = shape_at_channels(m, src.channels);
+        if !unmapped.is_empty() {
+            notes.push(format!(
+                "mode {k} of {}: channels {} have no [[sensors]] entry and are ignored",
+                path.display(),
+                unmapped.join(", ")
+            ));
+        }
+        if !m.complex_channels.is_empty() {
+            notes.push(format!(
+                "mode {k} of {}: channels {} have phases far from 0/180 deg (complex shape); the real MAC understates the agreement",
+                path.display(),
+                m.complex_channels.join(", ")
+            ));
+        }
+        let has_values = shape.iter().any(|v| v.is_some());
+        targets.push(Target {
+            label: default_label(m.frequency_hz, m.nodal_diameter),
+            frequency_hz: m.frequency_hz,
+            damping_ratio: m.damping_ratio,
+            nodal_diameter: m.nodal_diameter,
+            shape: has_values.then_some(shape),
+            frequency_weight: src.weights.frequency,
+            mac_weight: src.weights.mac,
+            source: format!("{} mode {k}", path.display()),
+        });
+    }
+    Ok(targets)
+}
+
+/// The explicit target `targets.modes[i]`.
+fn explicit_target(
+    src: &TargetSources<'_>,
+    i: usize,
+    entry: &Spanned<ExplicitTarget>,
+) -> Result<Target> {
+    let span = entry.span();
+    let t = entry.get_ref();
+    let err = |field: &str, message: String| {
+        src.loc
+            .error(&span, format!("targets.modes[{i}].{field}"), message)
+    };
+    if !(t.frequency_hz.is_finite() && t.frequency_hz > 0.0) {
+        return Err(err(
+            "frequency_hz",
+            format!("must be a positive frequency in Hz, got {}", t.frequency_hz),
         ));
     }
+    for (v, field) in [(t.weight, "weight"), (t.mac_weight, "mac_weight")] {
+        if let Some(v) = v
+            && !(v.is_finite() && v >= 0.0)
+        {
+            return Err(err(field, format!("must be finite and >= 0, got {v}")));
+        }
+    }
+    let channels = src.channels;
+    let shape = match &t.shape {
+        None => None,
+        Some(map) => {
+            for (ch, v) in map {
+                if !channels.contains(ch) {
+                    return Err(err(
+                        "shape",
+                        format!(
+                            "channel `{ch}` has no [[sensors]] entry (mapped: {})",
+                            channels.join(", ")
+                        ),
+                    ));
+                }
+                if !v.is_finite() {
+                    return Err(err(
+                        "shape",
+                        format!("the value of `{ch}` must be finite, got {v}"),
+                    ));
+                }
+            }
+            Some(channels.iter().map(|c| map.get(c).copied()).collect())
+        }
+    };
+    Ok(Target {
+        label: t
+            .label
+            .clone()
+            .unwrap_or_else(|| default_label(t.frequency_hz, t.nodal_diameter)),
+        frequency_hz: t.frequency_hz,
+        damping_ratio: None,
+        nodal_diameter: t.nodal_diameter,
+        shape,
+        frequency_weight: t.weight.unwrap_or(src.weights.frequency),
+        mac_weight: t.mac_weight.unwrap_or(src.weights.mac),
+        source: format!("targets.modes[{i}]"),
+    })
+}
 
-    // Pairing and mode options.
-    let pairing_span = file.pairing.as_ref().map_or(0..0, |s| s.span());
-    let ps = file
-        .pairing
-        .map(Spanned::into_inner)
-        .unwrap_or(PairingSection {
-            modes: None,
-            shift_hz: None,
-            degenerate_tolerance: None,
-            max_frequency_error: None,
-            min_mac: None,
-            min_visibility: None,
-            use_nodal_diameter: None,
-            sturm_check: None,
-        });
+/// Step 5: the `[pairing]` table as pairing rules and mode options (with their defaults:
+/// no visibility threshold without sensors; `max(2 targets + 4, 8)` modes).
+fn pairing_and_modes(
+    loc: &Locator,
+    section: Option<Spanned<PairingSection>>,
+    targets: &[Target],
+    no_sensors: bool,
+) -> Result<(PairingOptions, ModeOptions)> {
+    let span = section.as_ref().map_or(0..0, |s| s.span());
+    let ps = section.map(Spanned::into_inner).unwrap_or(PairingSection {
+        modes: None,
+        shift_hz: None,
+        degenerate_tolerance: None,
+        max_frequency_error: None,
+        min_mac: None,
+        min_visibility: None,
+        use_nodal_diameter: None,
+        sturm_check: None,
+    });
     let defaults = PairingOptions::default();
     let pairing = PairingOptions {
         degenerate_tolerance: ps
@@ -732,15 +865,13 @@ pub fn parse_job_with(text: &str, path: &Path, overrides: &JobOverrides) -> Resu
             .unwrap_or(defaults.max_frequency_error),
         min_mac: ps.min_mac.unwrap_or(defaults.min_mac),
         use_nodal_diameter: ps.use_nodal_diameter.unwrap_or(defaults.use_nodal_diameter),
-        min_visibility: ps.min_visibility.unwrap_or(if sensors.is_empty() {
+        min_visibility: ps.min_visibility.unwrap_or(if no_sensors {
             0.0
         } else {
             defaults.min_visibility
         }),
     };
-    pairing
-        .validate()
-        .map_err(|e| loc.relocate(&pairing_span, e))?;
+    pairing.validate().map_err(|e| loc.relocate(&span, e))?;
     let f_min = targets
         .iter()
         .map(|t| t.frequency_hz)
@@ -751,11 +882,11 @@ pub fn parse_job_with(text: &str, path: &Path, overrides: &JobOverrides) -> Resu
         sturm_check: ps.sturm_check.unwrap_or(true),
     };
     if modes.count == 0 {
-        return Err(loc.error(&pairing_span, "pairing.modes", "must be at least 1"));
+        return Err(loc.error(&span, "pairing.modes", "must be at least 1"));
     }
     if !(modes.shift_hz.is_finite() && modes.shift_hz >= 0.0 && modes.shift_hz < f_min) {
         return Err(loc.error(
-            &pairing_span,
+            &span,
             "pairing.shift_hz",
             format!(
                 "must be >= 0 and below the lowest target ({f_min} Hz), got {}",
@@ -763,29 +894,37 @@ pub fn parse_job_with(text: &str, path: &Path, overrides: &JobOverrides) -> Resu
             ),
         ));
     }
+    Ok((pairing, modes))
+}
 
-    // Optimiser and identifiability.
-    let optimiser_span = file.optimiser.as_ref().map_or(0..0, |s| s.span());
-    let optimiser = file.optimiser.map(Spanned::into_inner).unwrap_or_default();
-    optimiser
-        .validate()
-        .map_err(|e| loc.relocate(&optimiser_span, e))?;
-    let rcond = file
-        .identifiability
+/// Step 6: the identifiability threshold, in (0, 1).
+fn identifiability_rcond(
+    loc: &Locator,
+    section: &Option<Spanned<IdentifiabilitySection>>,
+) -> Result<f64> {
+    let rcond = section
         .as_ref()
         .map_or(DEFAULT_RCOND, |s| s.get_ref().rcond);
     if !(rcond > 0.0 && rcond < 1.0) {
-        let span = file.identifiability.as_ref().map_or(0..0, |s| s.span());
+        let span = section.as_ref().map_or(0..0, |s| s.span());
         return Err(loc.error(
             &span,
             "identifiability.rcond",
             format!("must be in (0, 1), got {rcond}"),
         ));
     }
+    Ok(rcond)
+}
 
-    // Further starting points.
-    let mut starts = Vec::new();
-    for (i, s) in file.starts.iter().enumerate() {
+/// Step 7: the `[[starts]]` entries as full start vectors (job parameter order; parameters
+/// an entry does not name keep their start value).
+fn further_starts(
+    loc: &Locator,
+    entries: &[Spanned<BTreeMap<String, f64>>],
+    specs: &[ParameterSpec],
+) -> Result<Vec<Vec<f64>>> {
+    let mut starts = Vec::with_capacity(entries.len());
+    for (i, s) in entries.iter().enumerate() {
         let span = s.span();
         let mut values: Vec<f64> = specs.iter().map(|p| p.start).collect();
         for (name, v) in s.get_ref() {
@@ -811,23 +950,47 @@ pub fn parse_job_with(text: &str, path: &Path, overrides: &JobOverrides) -> Resu
         }
         starts.push(values);
     }
+    Ok(starts)
+}
 
-    Ok(UpdateJob {
-        name: file.name,
-        description: file.description,
-        path: path.to_path_buf(),
-        origin,
-        model,
-        exclude_groups: model_section.exclude_groups,
-        fixed: model_section.set,
-        sensors,
-        targets,
-        parameters: specs,
-        starts,
-        pairing,
-        modes,
-        optimiser,
-        rcond,
-        notes,
-    })
+/// Step 8: the overrides' start values (checked against the job's bounds), method,
+/// iteration limit and single start.
+fn apply_overrides(mut job: UpdateJob, overrides: &JobOverrides) -> Result<UpdateJob> {
+    for (name, value) in &overrides.start {
+        let Some(p) = job.parameters.iter_mut().find(|p| &p.name == name) else {
+            return Err(Error::parameter(
+                "start",
+                format!(
+                    "`{name}` is not tuned by the job; it tunes: {}",
+                    job.parameters
+                        .iter()
+                        .map(|p| p.name.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            ));
+        };
+        p.start = *value;
+        p.validate().map_err(|e| match e {
+            Error::InvalidParameter { message, .. } => {
+                Error::parameter(format!("start.{name}"), message)
+            }
+            other => other,
+        })?;
+        job.model.set_parameter(name, *value)?;
+    }
+    if let Some(m) = overrides.method {
+        job.optimiser.method = m;
+    }
+    if let Some(n) = overrides.max_iterations {
+        job.optimiser.max_iterations = n;
+        job.optimiser.validate().map_err(|e| match e {
+            Error::InvalidParameter { message, .. } => Error::parameter("max_iterations", message),
+            other => other,
+        })?;
+    }
+    if overrides.single_start {
+        job.starts.clear();
+    }
+    Ok(job)
 }

@@ -25,7 +25,8 @@
 //! - [`levenberg_marquardt`], [`optimiser`], [`problem`]: the optimisers on argmin and the
 //!   thin adapter that keeps the objective ignorant of them;
 //! - [`identifiability`]: singular values of the scaled sensitivity matrix;
-//! - [`driver`]: runs a job from every starting point and collects the outcome.
+//! - [`driver`]: runs a job from every starting point and collects the outcome;
+//! - [`request`]: [`update`], the whole command as one call (job file in, outcome out).
 
 pub mod assignment;
 pub mod driver;
@@ -39,11 +40,13 @@ pub mod optimiser;
 pub mod pairing;
 pub mod parametrisation;
 pub mod problem;
+pub mod request;
 pub mod sensitivity;
 pub mod sensors;
 pub mod targets;
 
-pub use driver::{UpdateOutcome, run_job};
+pub use driver::{JobSetup, UpdateOutcome, run_job};
 pub use job::{JobOverrides, UpdateJob, parse_job, parse_job_with, read_job, read_job_with};
 pub use optimiser::{Method, OptimiserOptions};
 pub use problem::Progress;
+pub use request::{UpdateRequest, update};

@@ -26,7 +26,7 @@ pub struct ArgminProblem<'a> {
 /// Whether an error at a trial point should make the point infeasible (the model ran but the
 /// eigen analysis failed there) rather than stop the run (bad input, a bug).
 fn infeasible(e: &crate::error::Error) -> bool {
-    matches!(e, crate::error::Error::Analysis(_))
+    e.failure().is_some()
 }
 
 impl CostFunction for ArgminProblem<'_> {
@@ -80,6 +80,23 @@ impl Jacobian for ArgminProblem<'_> {
 /// What the driver reports while a job runs.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Progress {
+    /// The job is read and about to run ([`crate::update::update`] sends it first).
+    Job {
+        /// Job name.
+        name: String,
+        /// Tuned parameters.
+        parameters: usize,
+        /// Targets.
+        targets: usize,
+        /// Mapped sensors.
+        sensors: usize,
+        /// Optimiser (job-file spelling).
+        method: &'static str,
+        /// Runs: the job's start values and its further starting points.
+        runs: usize,
+        /// Notes from reading the job (unmapped channels, complex shapes).
+        notes: Vec<String>,
+    },
     /// A run from a starting point begins.
     Start {
         /// Run index (0 = the job's own start values).
