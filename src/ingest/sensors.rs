@@ -65,11 +65,10 @@ impl SensorLayout {
     /// Parses and validates a layout from TOML text; `source` names the file in errors.
     pub fn from_toml_str(text: &str, source: &Path) -> Result<Self> {
         let layout: SensorLayout = toml::from_str(text).map_err(|e| {
-            let line = e
-                .span()
-                .map(|span| text[..span.start.min(text.len())].lines().count().max(1));
-            let mut loc = Location::file(source);
-            loc.line = line;
+            let loc = match e.span() {
+                Some(span) => Location::in_text(source, text.as_bytes(), span.start),
+                None => Location::file(source),
+            };
             Error::input(loc, format!("invalid sensor layout: {}", e.message()))
         })?;
         layout.validate(source)?;
@@ -78,7 +77,7 @@ impl SensorLayout {
 
     /// Reads and validates a layout file.
     pub fn read(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let text = crate::files::read_text(path, crate::files::TEXT_LIMIT_BYTES)?;
         Self::from_toml_str(&text, path)
     }
 
@@ -132,6 +131,18 @@ impl SensorLayout {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_unknown_key_in_column_one_is_reported_on_its_own_line() {
+        // Line 5 of FOUR is the first sensor's `direction = ...`; an unknown key there starts
+        // in column 1 (the former `text[..offset].lines()` count said line 4).
+        let line5 = FOUR.lines().nth(4).unwrap_or_default().to_string();
+        let bad = FOUR.replacen(&line5, "colour = \"red\"", 1);
+        let msg = SensorLayout::from_toml_str(&bad, Path::new("s.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(msg.starts_with("s.toml, line 5, column 1:"), "{msg}");
+    }
 
     const FOUR: &str = r#"
 [[sensor]]

@@ -85,7 +85,7 @@ impl GondolaBody {
 
     /// Reads and validates a gondola file.
     pub fn read(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let text = crate::files::read_text(path, crate::files::TEXT_LIMIT_BYTES)?;
         Self::from_toml_str(&text, path)
     }
 
@@ -191,6 +191,16 @@ impl GondolaBody {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_unknown_key_in_column_one_is_reported_on_its_own_line() {
+        let text = format!("{DEFAULT_GONDOLA_TOML}\nwheel_colour = 1\n");
+        let line = text.lines().count();
+        let msg = GondolaBody::from_toml_str(&text, Path::new("g.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(msg.starts_with(&format!("g.toml, line {line}")), "{msg}");
+    }
 
     #[test]
     fn shipped_file_equals_the_defaults_and_swings_at_half_a_hertz() {

@@ -105,7 +105,7 @@ impl RideParameters {
 
     /// Reads and validates a parameter file.
     pub fn read(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let text = crate::files::read_text(path, crate::files::TEXT_LIMIT_BYTES)?;
         Self::from_toml_str(&text, path)
     }
 
@@ -229,12 +229,7 @@ impl RideParameters {
 
 /// 1-based line of byte offset `offset` in `text`.
 pub(crate) fn line_of_offset(text: &str, offset: usize) -> usize {
-    let end = offset.min(text.len());
-    text.as_bytes()[..end]
-        .iter()
-        .filter(|&&b| b == b'\n')
-        .count()
-        + 1
+    crate::error::location::line_column(text.as_bytes(), offset).0
 }
 
 /// 1-based line of the first line that assigns `key` (`key = ...`), if any.
@@ -251,6 +246,15 @@ pub(crate) fn key_line(text: &str, key: &str) -> Option<usize> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_unknown_key_in_column_one_is_reported_on_its_own_line() {
+        let text = "R_m = 7.3\nL_m = 0.994\nwheel_colour = 1\n";
+        let msg = RideParameters::from_toml_str(text, Path::new("r.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(msg.starts_with("r.toml, line 3"), "{msg}");
+    }
 
     #[test]
     fn shipped_file_equals_the_defaults_and_validates() {

@@ -573,7 +573,7 @@ impl RideSequence {
 
     /// Reads and validates a sequence file.
     pub fn read(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let text = crate::files::read_text(path, crate::files::TEXT_LIMIT_BYTES)?;
         Self::from_toml_str(&text, path)
     }
 
@@ -724,6 +724,15 @@ impl RideSequence {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_unknown_key_in_column_one_is_reported_on_its_own_line() {
+        let text = "name = \"x\"\nduration_s = 10.0\nspeed = 3\n";
+        let msg = RideSequence::from_toml_str(text, Path::new("q.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(msg.starts_with("q.toml, line 3"), "{msg}");
+    }
 
     fn paper() -> RideSequence {
         RideSequence::builtin("paper").unwrap()
