@@ -95,8 +95,6 @@ pub fn run(args: &Args, ctx: Context) -> Result<()> {
                 "consistent".into(),
                 "--frame".into(),
                 out("reduced/reduced.json"),
-                "--model".into(),
-                "flexible".into(),
                 "--compare".into(),
                 "--out".into(),
                 out("ride"),
