@@ -435,3 +435,72 @@ fn default_wheel_flexible_ride_converges_with_the_modal_cutoff() {
     assert!(rows[2].1 < 1e-4 * dynamic, "{rows:?} {dynamic:e}");
     assert!(rows[2].1 < 1e-3 * rows[1].1, "{rows:?}");
 }
+
+#[test]
+#[ignore = "heavy: run with --release -- --ignored"]
+fn default_wheel_size_of_the_elastic_coupling_terms() {
+    // The model leaves out parts of the Coriolis, Euler and centrifugal terms of the elastic
+    // motion (the members' rotary inertia, their share on the static correction). Their whole
+    // size, measured: the default wheel's ride with and without them.
+    let model = generate(&EnterpriseConfig::default()).unwrap();
+    let frame = Frame::prepare(&model, &FrameOptions::default()).unwrap();
+    let reduction = frame.reduce(Method::CraigBampton { modes: 20 }).unwrap();
+    let red = ReducedModel::new(&frame, &reduction, None, None).unwrap();
+    let params = RideParameters {
+        hinge_damping_ratio: 0.238,
+        ..params_for(&red, 0.0)
+    };
+    let options = ModalOptions {
+        cutoff_hz: 15.0,
+        damping_ratio: 0.1,
+    };
+    let seq = RideSequence::builtin("consistent").unwrap();
+    let times = sample_times(180.0, 20.0, 10_000).unwrap();
+    let run = |m: &FlexibleRide| {
+        let sol = simulate(m, &seq, &Dopri5::new(1e-9, 1e-9).unwrap()).unwrap();
+        let (mut u, mut theta) = (Vec::new(), Vec::new());
+        let mut y = vec![0.0; m.state_len()];
+        for &t in &times {
+            sol.trajectory.state_at(t, &mut y);
+            let f = m.frame_output(&seq.drive(t), &y).unwrap();
+            u.push(f.displacement_m);
+            theta.push((0..20).map(|k| y[2 * k]).collect::<Vec<f64>>());
+        }
+        (u, theta)
+    };
+    let full = flexible_model(&red, &params, options);
+    let supports = select_supports(&red.supports, &["bearing".into()], FILE).unwrap();
+    let supported = SupportedFrame::new(&red, &supports, &params, FILE).unwrap();
+    let bare = ModalFrame::new(&red, &supported, &options, FILE)
+        .unwrap()
+        .without_elastic_coupling();
+    let bare = FlexibleRide::new(&params, &GondolaBody::default(), bare, FILE.into()).unwrap();
+    let (u1, t1) = run(&full);
+    let (u0, t0) = run(&bare);
+    let du = u1
+        .iter()
+        .zip(&u0)
+        .flat_map(|(a, b)| a.iter().zip(b))
+        .flat_map(|(a, b)| (0..3).map(move |c| (a[c] - b[c]).abs()))
+        .fold(0.0, f64::max);
+    let dt = t1
+        .iter()
+        .zip(&t0)
+        .flat_map(|(a, b)| a.iter().zip(b).map(|(x, y)| (x - y).abs()))
+        .fold(0.0, f64::max);
+    let umax = u1
+        .iter()
+        .flatten()
+        .flatten()
+        .fold(0.0f64, |a, v| a.max(v.abs()));
+    println!(
+        "elastic coupling terms (Coriolis, Euler, centrifugal softening), default wheel, \
+         consistent sequence, hinge damping 0.238: deflection changes by up to {:.4} mm of \
+         {:.3} mm, swing by {:.2e} deg",
+        du * 1e3,
+        umax * 1e3,
+        dt.to_degrees()
+    );
+    // They are of order (Omega / omega_1)^2 = 2e-3 of the elastic forces: small, not zero.
+    assert!(du > 0.0 && du < 0.01 * umax, "{du:e} {umax:e}");
+}

@@ -217,6 +217,19 @@ impl ModalFrame {
         })
     }
 
+    /// The same frame without the inertia coupling of its elastic motion (the Coriolis, Euler
+    /// and centrifugal-softening terms `Gamma`, `C(S)`): for measuring how large those terms,
+    /// and hence the parts of them the model leaves out, are.
+    pub fn without_elastic_coupling(mut self) -> Self {
+        for g in &mut self.gyroscopic {
+            g.fill(0.0);
+        }
+        for c in &mut self.softening {
+            c.fill(0.0);
+        }
+        self
+    }
+
     /// Number of modal coordinates.
     pub fn modes(&self) -> usize {
         self.omega_rad_s.len()
