@@ -10,12 +10,9 @@ use enterprise_modal::fe::modal::{ModeKind, RingGeometry, classify, max_translat
 use enterprise_modal::fe::{AssemblyOptions, Model, System};
 use fe_support::rel;
 
-fn coarse() -> EnterpriseConfig {
-    EnterpriseConfig {
-        mesh: 1,
-        ..EnterpriseConfig::default()
-    }
-}
+mod support;
+
+use support::coarse_config as coarse;
 
 fn lanczos(system: &System, count: usize) -> ModeSet {
     let k = system.stiffness();
@@ -114,17 +111,7 @@ fn cyclic_symmetry_gives_degenerate_pairs() {
 /// independent nalgebra solver of tests/fe_support) on a small wheel.
 #[test]
 fn sparse_and_dense_solvers_agree_on_a_small_wheel() {
-    let model = generate(&EnterpriseConfig {
-        mesh: 1,
-        booms: 8,
-        panels: 2,
-        lower_rings: vec![1, 2],
-        upper_rings: vec![2],
-        lower_bracing_panels: vec![0],
-        upper_bracing_panels: vec![1],
-        ..EnterpriseConfig::default()
-    })
-    .unwrap();
+    let model = support::small_wheel();
     let s = System::build(&model, &AssemblyOptions::default()).unwrap();
     let sparse = lanczos(&s, 10);
     let dense = fe_support::dense_modes(&s);

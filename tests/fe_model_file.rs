@@ -2,17 +2,12 @@
 
 use std::path::Path;
 
-use enterprise_modal::fe::enterprise::{EnterpriseConfig, generate};
 use enterprise_modal::fe::model_file::{model_to_toml, parse_model, read_model};
 use enterprise_modal::fe::{AssemblyOptions, System};
 
-fn small_enterprise() -> enterprise_modal::fe::Model {
-    generate(&EnterpriseConfig {
-        mesh: 1,
-        ..EnterpriseConfig::default()
-    })
-    .unwrap()
-}
+mod support;
+
+use support::coarse_wheel as small_enterprise;
 
 #[test]
 fn enterprise_model_round_trips_exactly_through_a_file() {

@@ -6,14 +6,17 @@
 //!   paper's four sensors);
 //! - eigenvalue sensitivities of the wheel's paired modes against central differences.
 
+mod update_common;
+
 use std::path::Path;
 
-use enterprise_modal::fe::enterprise::{EnterpriseConfig, generate, names};
+use enterprise_modal::fe::enterprise::{EnterpriseConfig, generate};
 use enterprise_modal::fe::{AssemblyOptions, System};
 use enterprise_modal::update::evaluate::{ModeOptions, ModelEvaluator};
 use enterprise_modal::update::sensitivity::{frequency_derivative, mode_sensitivities};
 use enterprise_modal::update::sensors::{SensorAxis, SensorSpec, resolve_sensors};
 use enterprise_modal::update::{parse_job, read_job, run_job};
+use update_common::tuned;
 
 const JOB: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/models/update-main-beam.toml");
 
@@ -156,14 +159,6 @@ fn sensor_specs() -> Vec<SensorSpec> {
             polarity: 1,
         })
         .collect()
-}
-
-fn tuned() -> Vec<String> {
-    vec![
-        names::MAIN_BEAM_TORSION.to_string(),
-        names::MAIN_BEAM_BENDING.to_string(),
-        names::BOOM_STIFFNESS.to_string(),
-    ]
 }
 
 fn wheel_evaluator(p: &[f64], count: usize) -> ModelEvaluator {

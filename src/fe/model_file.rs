@@ -619,6 +619,33 @@ springs = [ { nodes = [2], uz = "k_tip_n_per_m", ux = inf } ]
         assert_eq!(back, m);
     }
 
+    /// The line of the text where `needle` starts.
+    fn line_of(text: &str, needle: &str) -> usize {
+        let at = text.find(needle).unwrap();
+        text[..at].matches('\n').count() + 1
+    }
+
+    #[test]
+    fn an_error_in_column_1_of_line_n_is_reported_on_line_n() {
+        // An unknown key starting in column 1 (the parser's span starts at the line start).
+        let bad = SMALL.replace("poisson_ratio = 0.3\n", "poisson_ratio = 0.3\ncolour = 1\n");
+        let line = line_of(&bad, "colour = 1");
+        let e = parse(&bad).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            format!(
+                "m.toml, line {line}, column 1: unknown field `colour`, expected one of \
+                 `name`, `youngs_modulus_pa`, `poisson_ratio`, `density_kg_m3`"
+            )
+        );
+        assert_eq!(e.exit_code(), 2);
+        // A value error on a key in column 1 names its line too.
+        let bad = SMALL.replace("value = 1e6", "value = \"x\"");
+        let line = line_of(&bad, "value = \"x\"");
+        let e = parse(&bad).unwrap_err().to_string();
+        assert!(e.starts_with(&format!("m.toml, line {line}, ")), "{e}");
+    }
+
     #[test]
     fn errors_name_line_and_field() {
         let bad = SMALL.replace("section = \"tube\"", "section = \"pipe\"");

@@ -111,8 +111,9 @@ struct JobFile {
 struct ModelSection {
     #[serde(default)]
     file: Option<String>,
+    /// Spanned so that errors in it name its line, not the `[model]` header's.
     #[serde(default)]
-    generator: Option<toml::Table>,
+    generator: Option<Spanned<toml::Table>>,
     #[serde(default)]
     exclude_groups: Vec<String>,
     #[serde(default)]
@@ -463,8 +464,9 @@ fn load_model(
             (m, ModelOrigin::File(p))
         }
         (None, Some(table)) => {
-            let config =
-                generator_config(table).map_err(|m| loc.error(span, "model.generator", m))?;
+            let span = &table.span();
+            let config = generator_config(table.get_ref())
+                .map_err(|m| loc.error(span, "model.generator", m))?;
             let m = generate(&config).map_err(|e| match e {
                 Error::InvalidParameter { name, message } => {
                     loc.error(span, format!("model.generator.{name}"), message)
@@ -993,4 +995,68 @@ fn apply_overrides(mut job: UpdateJob, overrides: &JobOverrides) -> Result<Updat
         job.starts.clear();
     }
     Ok(job)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The line of the text where `needle` starts.
+    fn line_of(text: &str, needle: &str) -> usize {
+        let at = text.find(needle).unwrap();
+        text[..at].matches('\n').count() + 1
+    }
+
+    fn error_of(text: &str) -> Error {
+        parse_job(text, Path::new("job.toml")).unwrap_err()
+    }
+
+    const HEAD: &str = "format = \"enterprise-modal/update-job/v1\"\nname = \"t\"\n";
+    /// The tables every job has (the format is checked before their contents).
+    const BODY: &str = "\n[model]\ngenerator = { booms = 8 }\n\n[targets]\n\n\
+         [[parameters]]\nname = \"x\"\nstart = 1.0\nmin = 0.5\nmax = 2.0\n";
+
+    #[test]
+    fn an_error_in_column_1_of_line_n_is_reported_on_line_n() {
+        let text = format!("{HEAD}\nbogus = 1\n");
+        let line = line_of(&text, "bogus");
+        let e = error_of(&text);
+        assert_eq!(e.exit_code(), 2);
+        let shown = e.to_string();
+        assert!(
+            shown.starts_with(&format!(
+                "job.toml, line {line}, column 1: unknown field `bogus`, expected one of"
+            )),
+            "{shown}"
+        );
+        // Said once: the parser's own rendering (which quotes the line) is not repeated.
+        assert_eq!(shown.matches("bogus").count(), 1, "{shown}");
+
+        let text = format!("{}{BODY}", HEAD.replace("job/v1", "job/v9"));
+        let e = error_of(&text);
+        assert_eq!(
+            e.to_string(),
+            "job.toml, line 1, column format: unsupported format `enterprise-modal/update-job/v9`: \
+             expected \"enterprise-modal/update-job/v1\""
+        );
+    }
+
+    #[test]
+    fn a_table_error_in_column_1_is_reported_on_its_line() {
+        let text = format!(
+            "{HEAD}{}",
+            BODY.replace("booms = 8", "booms = 8, colour = 3")
+        );
+        let line = line_of(&text, "generator");
+        assert_eq!(
+            error_of(&text).to_string(),
+            format!(
+                "job.toml, line {line}, column model.generator: unknown generator field \
+                 `colour`; known: booms, interface_radius_m, hub_radius_m, hub_depth_m, \
+                 tip_depth_m, panels, lower_rings, upper_rings, lower_bracing_panels, \
+                 upper_bracing_panels, mesh, gondolas, gondola_mass_kg, beam_theory, \
+                 arm_rest_booms, arm_rest_panel_point, arm_rest_stiffness_n_m"
+            )
+        );
+    }
 }

@@ -174,22 +174,16 @@ pub(crate) fn known(shape: &[Option<f64>]) -> Vec<f64> {
     shape.iter().filter_map(|s| *s).collect()
 }
 
-/// Pairs `targets` with `modes` (see the module doc).
-pub fn pair_modes(
-    targets: &[Target],
-    modes: &ModelModes<'_>,
-    options: &PairingOptions,
-) -> Result<Pairing> {
+/// The clusters of near-equal modes, each mode's cluster and whether its cluster is visible
+/// at the sensors.
+struct Clusters {
+    groups: Vec<Vec<usize>>,
+    cluster_of: Vec<usize>,
+    visible: Vec<bool>,
+}
+
+fn cluster_modes(modes: &ModelModes<'_>, options: &PairingOptions) -> Clusters {
     let n_modes = modes.frequencies_hz.len();
-    if modes.sensor_shapes.len() != n_modes
-        || modes.nodal_diameters.len() != n_modes
-        || !(modes.visibility.is_empty() || modes.visibility.len() == n_modes)
-    {
-        return Err(Error::parameter(
-            "modes",
-            "frequencies, sensor shapes, nodal diameters and visibilities must have one entry per mode",
-        ));
-    }
     let groups = clusters(modes.frequencies_hz, options.degenerate_tolerance);
     let mut cluster_of = vec![0; n_modes];
     let mut visible = vec![true; n_modes];
@@ -203,9 +197,23 @@ pub fn pair_modes(
             visible[j] = v >= options.min_visibility;
         }
     }
-    let n_t = targets.len();
-    let mut mac_matrix = vec![vec![f64::NAN; n_modes]; n_t];
-    let mut subspace = vec![vec![f64::NAN; n_modes]; n_t];
+    Clusters {
+        groups,
+        cluster_of,
+        visible,
+    }
+}
+
+/// Ordinary MAC of every target against every mode, and the subspace MAC against each mode's
+/// cluster, `[target][mode]` (NaN where the target has no shape).
+fn mac_matrices(
+    targets: &[Target],
+    modes: &ModelModes<'_>,
+    groups: &[Vec<usize>],
+) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
+    let n_modes = modes.frequencies_hz.len();
+    let mut mac_matrix = vec![vec![f64::NAN; n_modes]; targets.len()];
+    let mut subspace = vec![vec![f64::NAN; n_modes]; targets.len()];
     for (t, target) in targets.iter().enumerate() {
         if !target.has_shape() {
             continue;
@@ -220,7 +228,7 @@ pub fn pair_modes(
         for j in 0..n_modes {
             mac_matrix[t][j] = mac(&tv, &cols[j]);
         }
-        for g in &groups {
+        for g in groups {
             let basis: Vec<&[f64]> = g.iter().map(|&j| cols[j].as_slice()).collect();
             let m = if g.len() == 1 {
                 mac_matrix[t][g[0]]
@@ -232,7 +240,20 @@ pub fn pair_modes(
             }
         }
     }
-    // Cost matrix: n_t rows, n_modes real columns + n_t "unpaired" columns.
+    (mac_matrix, subspace)
+}
+
+/// The assignment's cost matrix (`n_t` rows; `n_modes` real columns, then `n_t` "unpaired"
+/// columns, row-major) and which target-mode pairs are feasible.
+fn pairing_costs(
+    targets: &[Target],
+    modes: &ModelModes<'_>,
+    options: &PairingOptions,
+    subspace: &[Vec<f64>],
+    visible: &[bool],
+) -> (Vec<f64>, Vec<Vec<bool>>) {
+    let n_modes = modes.frequencies_hz.len();
+    let n_t = targets.len();
     let unpaired_cost = options.max_frequency_error.powi(2) + 2.0;
     let infeasible = 10.0 * unpaired_cost;
     let cols = n_modes + n_t;
@@ -259,28 +280,21 @@ pub fn pair_modes(
             cost[t * cols + n_modes + k] = unpaired_cost;
         }
     }
-    let assignment = assign_min_cost(&cost, n_t, cols)?;
-    let mut pairs: Vec<Option<Pair>> = assignment
-        .iter()
-        .enumerate()
-        .map(|(t, &j)| {
-            if j >= n_modes || !feasible[t][j] {
-                return None;
-            }
-            Some(Pair {
-                mode: j,
-                cluster: groups[cluster_of[j]].clone(),
-                mac: subspace[t][j],
-                single_mac: mac_matrix[t][j],
-                frequency_error: (modes.frequencies_hz[j] - targets[t].frequency_hz)
-                    / targets[t].frequency_hz,
-            })
-        })
-        .collect();
-    // Within a cluster, hand out the modes in target-frequency order (the assignment is
-    // indifferent between equal-cost permutations only up to rounding).
-    for g in &groups {
-        let mut members: Vec<usize> = (0..n_t)
+    (cost, feasible)
+}
+
+/// Within each cluster, hands out the paired modes in target-frequency order (the assignment
+/// is indifferent between equal-cost permutations only up to rounding).
+fn order_within_clusters(
+    pairs: &mut [Option<Pair>],
+    targets: &[Target],
+    modes: &ModelModes<'_>,
+    clusters: &Clusters,
+    mac_matrix: &[Vec<f64>],
+) {
+    let cluster_of = &clusters.cluster_of;
+    for g in &clusters.groups {
+        let mut members: Vec<usize> = (0..targets.len())
             .filter(|&t| {
                 pairs[t]
                     .as_ref()
@@ -305,9 +319,50 @@ pub fn pair_modes(
             }
         }
     }
+}
+
+/// Pairs `targets` with `modes` (see the module doc).
+pub fn pair_modes(
+    targets: &[Target],
+    modes: &ModelModes<'_>,
+    options: &PairingOptions,
+) -> Result<Pairing> {
+    let n_modes = modes.frequencies_hz.len();
+    if modes.sensor_shapes.len() != n_modes
+        || modes.nodal_diameters.len() != n_modes
+        || !(modes.visibility.is_empty() || modes.visibility.len() == n_modes)
+    {
+        return Err(Error::parameter(
+            "modes",
+            "frequencies, sensor shapes, nodal diameters and visibilities must have one entry per mode",
+        ));
+    }
+    let clusters = cluster_modes(modes, options);
+    let (mac_matrix, subspace) = mac_matrices(targets, modes, &clusters.groups);
+    let (cost, feasible) = pairing_costs(targets, modes, options, &subspace, &clusters.visible);
+    let n_t = targets.len();
+    let assignment = assign_min_cost(&cost, n_t, n_modes + n_t)?;
+    let mut pairs: Vec<Option<Pair>> = assignment
+        .iter()
+        .enumerate()
+        .map(|(t, &j)| {
+            if j >= n_modes || !feasible[t][j] {
+                return None;
+            }
+            Some(Pair {
+                mode: j,
+                cluster: clusters.groups[clusters.cluster_of[j]].clone(),
+                mac: subspace[t][j],
+                single_mac: mac_matrix[t][j],
+                frequency_error: (modes.frequencies_hz[j] - targets[t].frequency_hz)
+                    / targets[t].frequency_hz,
+            })
+        })
+        .collect();
+    order_within_clusters(&mut pairs, targets, modes, &clusters, &mac_matrix);
     Ok(Pairing {
         pairs,
-        clusters: groups,
+        clusters: clusters.groups,
         mac_matrix,
     })
 }

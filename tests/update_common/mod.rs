@@ -7,22 +7,15 @@ use enterprise_modal::fe::{AssemblyOptions, Model, System};
 use enterprise_modal::update::evaluate::{ModalState, ModeOptions, ModelEvaluator};
 use enterprise_modal::update::sensors::{SensorAxis, SensorSpec, resolve_sensors};
 
+#[path = "../support/mod.rs"]
+pub mod support;
+
 /// The generator table of the small wheel, as TOML inline-table text.
-pub const SMALL_GENERATOR: &str = "{ booms = 8, panels = 2, lower_rings = [1, 2], upper_rings = [2], \
-     lower_bracing_panels = [0], upper_bracing_panels = [1], mesh = 1 }";
+pub const SMALL_GENERATOR: &str = support::SMALL_WHEEL_GENERATOR;
 
 /// The small wheel's generator configuration.
 pub fn small_config() -> EnterpriseConfig {
-    EnterpriseConfig {
-        booms: 8,
-        panels: 2,
-        lower_rings: vec![1, 2],
-        upper_rings: vec![2],
-        lower_bracing_panels: vec![0],
-        upper_bracing_panels: vec![1],
-        mesh: 1,
-        ..EnterpriseConfig::default()
-    }
+    support::small_wheel_config()
 }
 
 /// Sensor boom angles of the small-model tests (an irregular layout that sees n = 1 and

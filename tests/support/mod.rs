@@ -1,0 +1,44 @@
+//! Fixtures shared by the integration tests: the Enterprise generator configurations the
+//! tests build wheels from. One definition here instead of one per test file.
+#![allow(dead_code)]
+
+use enterprise_modal::fe::Model;
+use enterprise_modal::fe::enterprise::{EnterpriseConfig, generate};
+
+/// The default wheel (20 booms) on the coarsest mesh (one element per member).
+pub fn coarse_config() -> EnterpriseConfig {
+    EnterpriseConfig {
+        mesh: 1,
+        ..EnterpriseConfig::default()
+    }
+}
+
+/// The default wheel on the coarsest mesh, generated.
+pub fn coarse_wheel() -> Model {
+    generate(&coarse_config()).expect("the coarse wheel generates")
+}
+
+/// The small Enterprise-like wheel: 8 booms, 2 panels, rings and bracing kept, coarse mesh.
+/// Small enough for dense solvers and quick update runs, with the cyclic symmetry (n = 1, 2
+/// pairs) of the full wheel.
+pub fn small_wheel_config() -> EnterpriseConfig {
+    EnterpriseConfig {
+        booms: 8,
+        panels: 2,
+        lower_rings: vec![1, 2],
+        upper_rings: vec![2],
+        lower_bracing_panels: vec![0],
+        upper_bracing_panels: vec![1],
+        mesh: 1,
+        ..EnterpriseConfig::default()
+    }
+}
+
+/// [`small_wheel_config`] as the TOML inline table a job file's `model.generator` takes.
+pub const SMALL_WHEEL_GENERATOR: &str = "{ booms = 8, panels = 2, lower_rings = [1, 2], \
+     upper_rings = [2], lower_bracing_panels = [0], upper_bracing_panels = [1], mesh = 1 }";
+
+/// The small wheel, generated.
+pub fn small_wheel() -> Model {
+    generate(&small_wheel_config()).expect("the small wheel generates")
+}
