@@ -445,7 +445,7 @@ fn sidecar_and_matrices_round_trip() {
     let reduced = ReducedModel::new(&frame, &r, Some(0.05), Some("mini.toml".into())).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let written = write_reduced_model(dir.path(), &reduced).unwrap();
-    assert_eq!(written.len(), 4);
+    assert_eq!(written.len(), 5);
     let back = read_reduced_model(dir.path()).unwrap();
     assert_eq!(back.stiffness, reduced.stiffness);
     assert_eq!(back.mass, reduced.mass);
@@ -556,4 +556,212 @@ fn bad_boundary_and_groups_give_errors_naming_them() {
         e.contains("bearing") && e.contains("not a boundary node"),
         "{e}"
     );
+}
+
+/// Load-dependent Ritz reduction of the mini wheel: six rigid-body modes, every frequency an
+/// upper bound of the full model's (dense eigen solution of the full free frame), better than
+/// Guyan, exact statics, the sidecar round trip keeps the method, and the result does not
+/// depend on the order of the boundary nodes.
+#[test]
+fn ritz_reduction_of_the_mini_wheel_bounds_from_above_and_is_order_independent() {
+    use enterprise_modal::reduce::RitzOptions;
+    let model = mini_wheel();
+    let frame = Frame::prepare(&model, &FrameOptions::default()).unwrap();
+    let remote = remote_ids(&model);
+    let options = RitzOptions {
+        guyan_modes: 4,
+        blocks: Some(2),
+        ..RitzOptions::default()
+    };
+    let (r, summary) = frame.reduce_ritz(&options, &remote).unwrap();
+    assert_eq!(summary.blocks, 2);
+    assert_eq!(r.modal_dofs(), summary.vectors);
+    assert!(summary.vectors > 4 && summary.vectors <= 16, "{summary:?}");
+    let f = dense_frequencies(&r.stiffness, &r.mass);
+    assert_eq!(f.iter().filter(|x| x.abs() < 1e-2).count(), 6, "{f:?}");
+    let full = dense_eigen(
+        frame.system.stiffness().as_ref(),
+        frame.system.mass().as_ref(),
+    )
+    .unwrap()
+    .frequencies_hz();
+    let guyan = frame.reduce(Method::Guyan).unwrap();
+    let fg = dense_frequencies(&guyan.stiffness, &guyan.mass);
+    for i in 6..14 {
+        assert!(
+            f[i] >= full[i] * (1.0 - 1e-9),
+            "mode {i}: {} < {}",
+            f[i],
+            full[i]
+        );
+        assert!(
+            f[i] <= fg[i] * (1.0 + 1e-12),
+            "mode {i}: ritz {} guyan {}",
+            f[i],
+            fg[i]
+        );
+    }
+    // Nested Krylov spaces: a third block can only lower every frequency.
+    let (r3, _) = frame
+        .reduce_ritz(
+            &RitzOptions {
+                blocks: Some(3),
+                ..options.clone()
+            },
+            &remote,
+        )
+        .unwrap();
+    let f3 = dense_frequencies(&r3.stiffness, &r3.mass);
+    for i in 6..14 {
+        assert!(
+            f3[i] <= f[i] * (1.0 + 1e-10),
+            "mode {i}: {} > {}",
+            f3[i],
+            f[i]
+        );
+        assert!(f3[i] >= full[i] * (1.0 - 1e-9));
+    }
+    for s in static_check(&frame, &r, &remote).unwrap() {
+        assert!(
+            s.relative_difference < 1e-9,
+            "{}: {}",
+            s.name,
+            s.relative_difference
+        );
+    }
+    // Boundary nodes in reverse order: the same Ritz space, so the same frequencies.
+    let mut ids: Vec<String> = frame
+        .boundary
+        .nodes
+        .iter()
+        .map(|n| n.id.to_string())
+        .collect();
+    ids.reverse();
+    let reversed = Frame::prepare(
+        &model,
+        &FrameOptions {
+            boundary: ids,
+            exclude_groups: None,
+        },
+    )
+    .unwrap();
+    assert_ne!(reversed.boundary.equations, frame.boundary.equations);
+    let (r2, s2) = reversed.reduce_ritz(&options, &remote).unwrap();
+    assert_eq!(s2.vectors, summary.vectors);
+    let f2 = dense_frequencies(&r2.stiffness, &r2.mass);
+    for i in 6..f.len() {
+        assert!(
+            (f[i] - f2[i]).abs() <= 1e-8 * f[i],
+            "mode {i}: {} vs {}",
+            f[i],
+            f2[i]
+        );
+    }
+    // Sidecar round trip keeps the method.
+    let reduced = ReducedModel::new(&frame, &r, None, None).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    write_reduced_model(dir.path(), &reduced).unwrap();
+    let back = read_reduced_model(dir.path()).unwrap();
+    assert_eq!(back.method, r.method);
+    assert_eq!(back.stiffness, reduced.stiffness);
+    // A Ritz reduction cannot be truncated like Craig-Bampton.
+    assert!(r.truncated(1).is_err());
+    // The Nastran deck: GRID per boundary node, SPOINT per modal DOF, and K2GG / M2GG giving
+    // back the matrices (lower triangle, 10 significant digits).
+    let deck = std::fs::read_to_string(dir.path().join("reduced.dmig")).unwrap();
+    let (k, m, grids, spoints) = parse_dmig(&deck);
+    assert_eq!(grids, reduced.nodes.len());
+    assert_eq!(spoints, reduced.modal_dofs());
+    for (name, parsed, matrix) in [
+        ("K2GG", &k, &reduced.stiffness),
+        ("M2GG", &m, &reduced.mass),
+    ] {
+        let scale = (0..matrix.nrows()).fold(0.0_f64, |a, i| a.max(matrix[(i, i)].abs()));
+        let rows = rows_of(&reduced);
+        let mut count = 0;
+        for (&(col, row), &v) in parsed {
+            let i = rows.iter().position(|x| *x == row).unwrap();
+            let j = rows.iter().position(|x| *x == col).unwrap();
+            assert!(i >= j, "{name}: upper-triangle term");
+            assert!(
+                (v - matrix[(i, j)]).abs() <= 1e-9 * matrix[(i, j)].abs() + 1e-300,
+                "{name} ({i}, {j}): {v} vs {}",
+                matrix[(i, j)]
+            );
+            count += 1;
+        }
+        let nonzero = (0..matrix.ncols())
+            .map(|j| {
+                (j..matrix.nrows())
+                    .filter(|&i| matrix[(i, j)] != 0.0)
+                    .count()
+            })
+            .sum::<usize>();
+        assert_eq!(count, nonzero, "{name}");
+        assert!(scale > 0.0);
+    }
+}
+
+/// (grid or scalar point, component) of every row of `reduced`, as the deck numbers them.
+fn rows_of(reduced: &ReducedModel) -> Vec<(u64, u64)> {
+    let spoint = enterprise_modal::report::dmig::first_spoint(
+        &reduced.nodes.iter().map(|n| n.id).collect::<Vec<_>>(),
+    );
+    reduced
+        .boundary_dofs
+        .iter()
+        .map(|d| {
+            let c = enterprise_modal::fe::Component::ALL
+                .iter()
+                .position(|x| *x == d.component)
+                .unwrap() as u64
+                + 1;
+            (d.node, c)
+        })
+        .chain((0..reduced.modal_dofs()).map(|k| (spoint + k as u64, 0)))
+        .collect()
+}
+
+type DmigTerms = std::collections::BTreeMap<((u64, u64), (u64, u64)), f64>;
+
+/// A minimal reader of the large-field deck: returns the K2GG and M2GG terms keyed by
+/// ((column grid, component), (row grid, component)), the GRID and the SPOINT count.
+fn parse_dmig(deck: &str) -> (DmigTerms, DmigTerms, usize, usize) {
+    // Join each card's lines: the name line and its `*` continuations, 16-character fields.
+    let mut cards: Vec<(String, Vec<String>)> = Vec::new();
+    for line in deck.lines().filter(|l| !l.starts_with('$')) {
+        let head = line.get(..8).unwrap_or(line).trim().to_string();
+        let fields: Vec<String> = line
+            .get(8..)
+            .unwrap_or("")
+            .as_bytes()
+            .chunks(16)
+            .map(|c| String::from_utf8_lossy(c).trim().to_string())
+            .collect();
+        if head == "*" {
+            cards.last_mut().unwrap().1.extend(fields);
+        } else if head == "SPOINT" {
+            cards.push((head, vec![line[8..].trim().to_string()]));
+        } else {
+            cards.push((head, fields));
+        }
+    }
+    let (mut k, mut m) = (DmigTerms::new(), DmigTerms::new());
+    let (mut grids, mut spoints) = (0, 0);
+    for (name, f) in &cards {
+        match name.as_str() {
+            "GRID*" => grids += 1,
+            "SPOINT" => spoints += 1,
+            "DMIG*" if f[1] != "0" => {
+                let col = (f[1].parse().unwrap(), f[2].parse().unwrap());
+                let target = if f[0] == "K2GG" { &mut k } else { &mut m };
+                for t in f[4..].chunks(4) {
+                    let row = (t[0].parse().unwrap(), t[1].parse().unwrap());
+                    target.insert((col, row), t[2].parse().unwrap());
+                }
+            }
+            _ => {}
+        }
+    }
+    (k, m, grids, spoints)
 }

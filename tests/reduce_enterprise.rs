@@ -96,3 +96,85 @@ fn enterprise_reduction_bounds_converge_and_statics_match() {
         rb.mass_kg, rb.centre_of_mass_m[2]
     );
 }
+
+/// The acceptance criteria for the default reduction (load-dependent Ritz) of the
+/// shipped wheel, against the full model's modes (shift-invert Lanczos with Sturm check).
+#[test]
+#[ignore = "heavy: run with --release -- --ignored"]
+fn enterprise_default_ritz_reduction_meets_the_accuracy_targets() {
+    use enterprise_modal::reduce::RitzOptions;
+    use enterprise_modal::reduce::check::{frequency_comparison, max_error};
+    use enterprise_modal::reduce::request::accurate_ritz_options;
+    let model = generate(&EnterpriseConfig::default()).unwrap();
+    let frame = Frame::prepare(&model, &FrameOptions::default()).unwrap();
+    let fixed = model.node_set("remote_points").unwrap().nodes.clone();
+    let (default, summary) = frame.reduce_ritz(&RitzOptions::default(), &fixed).unwrap();
+    let (accurate, _) = frame
+        .reduce_ritz(&accurate_ritz_options((0.0, 19.6)), &fixed)
+        .unwrap();
+    assert!(default.modal_dofs() <= 30, "{summary:?}");
+    let cases = frequency_comparison(
+        &frame,
+        &[default.clone(), accurate.clone()],
+        &CheckOptions {
+            compare_modes: 20,
+            study_modes: Vec::new(),
+            fixed_nodes: fixed.clone(),
+        },
+    )
+    .unwrap();
+    for case in &cases {
+        println!("{}", frequency_table(case));
+    }
+    let (free, hub) = (&cases[0], &cases[1]);
+    assert_eq!(
+        (free.name.as_str(), hub.name.as_str()),
+        ("free", "hub_fixed")
+    );
+    assert_eq!(free.reduced[0].rigid_body_modes, 6);
+    assert_eq!(free.reduced[1].rigid_body_modes, 6);
+    let hub10 = max_error(&hub.reduced[0], 10);
+    let free10 = max_error(&free.reduced[0], 10);
+    println!(
+        "default: {} vectors, hub-fixed 1-10 {:.4} %, free 1-10 {:.4} %, estimate {:.4} %",
+        default.modal_dofs(),
+        100.0 * hub10,
+        100.0 * free10,
+        100.0 * summary.estimated_error
+    );
+    assert!(hub10 < 1e-3, "hub-fixed first 10: {hub10}");
+    assert!(free10 < 1e-2, "free first 10: {free10}");
+    // The stated estimate tracks the true error of the watched modes (here within 15 %).
+    let watched = hub10.max(free10);
+    assert!(
+        summary.estimated_error > 0.5 * watched && summary.estimated_error < 2.0 * watched,
+        "estimate {} vs true {watched}",
+        summary.estimated_error
+    );
+    let hub20 = max_error(&hub.reduced[1], 20);
+    let free20 = max_error(&free.reduced[1], 20);
+    println!(
+        "accurate: {} modal DOFs, hub-fixed 1-20 {:.4} %, free 1-20 {:.4} %",
+        accurate.modal_dofs(),
+        100.0 * hub20,
+        100.0 * free20
+    );
+    assert!(
+        hub20 < 3e-3 && free20 < 3e-3,
+        "first 20: hub {hub20}, free {free20}"
+    );
+    // Rayleigh-Ritz upper bounds.
+    for case in &cases {
+        for r in &case.reduced {
+            assert!(r.elastic_relative_errors.iter().all(|e| *e > -1e-8));
+        }
+    }
+    for s in static_check(&frame, &default, &fixed).unwrap() {
+        assert!(
+            s.relative_difference < 1e-9,
+            "{}: {}",
+            s.name,
+            s.relative_difference
+        );
+    }
+}

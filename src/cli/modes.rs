@@ -183,14 +183,14 @@ pub fn run(args: &Args, ctx: Context) -> Result<()> {
         if let Some(st) = analysis.static_report() {
             if let Some(mean) = st.interface_mean_along_gravity_m {
                 ctx.say(format!(
-                    "static gravity: interface points move {:.3} mm along g; largest translation {:.3} mm at node {}",
+                    "static gravity load of the supported model (M g on its free DOFs): interface points move {:.3} mm along g; largest translation {:.3} mm at node {}",
                     mean * 1e3,
                     st.max_translation_m * 1e3,
                     st.max_translation_node
                 ));
             } else {
                 ctx.say(format!(
-                    "static gravity: largest translation {:.3} mm at node {}",
+                    "static gravity load of the supported model (M g on its free DOFs): largest translation {:.3} mm at node {}",
                     st.max_translation_m * 1e3,
                     st.max_translation_node
                 ));

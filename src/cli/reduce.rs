@@ -1,17 +1,16 @@
-//! `enterprise-modal reduce`: Guyan / Craig-Bampton reduction of a model onto its boundary
-//! nodes, the reduction-error report and the export for the ride simulator.
+//! `enterprise-modal reduce`: load-dependent Ritz / Guyan / Craig-Bampton reduction of a model
+//! onto its boundary nodes, the reduction-error report and the export for the ride simulator.
 
-use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::time::Instant;
 
 use enterprise_modal::fe::model_file::read_model;
 use enterprise_modal::fe::{Model, NodeId};
 use enterprise_modal::reduce::boundary::resolve_names;
-use enterprise_modal::reduce::check::{CheckOptions, frequency_study, static_check};
-use enterprise_modal::reduce::{Frame, FrameOptions, Method, ReducedModel};
+use enterprise_modal::reduce::request::{MethodRequest, ReduceRequest, StudyRequest, reduce_frame};
+use enterprise_modal::reduce::{Frame, FrameOptions, Method, RitzOptions};
 use enterprise_modal::report::reduce::{
-    REPORT_FORMAT, ReductionReport, frequency_table, max_error, write_reduced_model,
+    REPORT_FORMAT, ReductionReport, frequency_table, summary_table, write_reduced_model,
     write_reduction_report,
 };
 use enterprise_modal::{Error, Result};
@@ -21,6 +20,9 @@ use super::Context;
 /// Reduction method.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum MethodArg {
+    /// Load-dependent Ritz vectors: static responses of the interior to the inertia of the
+    /// lowest Guyan modes (free and hub-fixed), block Krylov (see models/REDUCED.md).
+    Ritz,
     /// Static condensation only (no internal modes; the paper's choice).
     Guyan,
     /// Craig-Bampton: static condensation plus fixed-interface modes.
@@ -43,8 +45,32 @@ pub struct Args {
     pub model: PathBuf,
 
     /// Reduction method.
-    #[arg(long, value_enum, default_value = "craig-bampton")]
+    #[arg(long, value_enum, default_value = "ritz")]
     pub method: MethodArg,
+
+    /// Ritz: elastic Guyan modes per case (free and hub-fixed frame) whose inertia loads start
+    /// the vectors; also the modes the error estimate watches.
+    #[arg(long, default_value_t = enterprise_modal::reduce::ritz::DEFAULT_GUYAN_MODES)]
+    pub guyan_modes: usize,
+
+    /// Ritz: number of Krylov blocks [default: as many as the error estimate needs to reach
+    /// --target-error, at most 4].
+    #[arg(long)]
+    pub krylov_blocks: Option<usize>,
+
+    /// Ritz: keep exactly N Ritz vectors (blocks are added until there are N).
+    #[arg(long)]
+    pub vectors: Option<usize>,
+
+    /// Ritz: target of the estimated relative frequency error of the watched modes (a
+    /// fraction: 1e-3 = 0.1 %).
+    #[arg(long, default_value_t = enterprise_modal::reduce::ritz::DEFAULT_TARGET_ERROR)]
+    pub target_error: f64,
+
+    /// Ritz: also keep every fixed-interface mode in this band, LO:HI in Hz (local member
+    /// modes the Ritz vectors do not reach, for example 0:19.6 on the shipped wheel).
+    #[arg(long, value_name = "LO:HI")]
+    pub interior_band: Option<String>,
 
     /// Fixed-interface modes kept (Craig-Bampton only) [default: 20].
     #[arg(long)]
@@ -77,7 +103,8 @@ pub struct Args {
     #[arg(long)]
     pub damping_ratio: Option<f64>,
 
-    /// Boundary nodes held fixed in the hub-fixed check [default: remote_points].
+    /// Boundary nodes held fixed in the hub-fixed case (check, and the supported frame whose
+    /// Guyan modes start the Ritz vectors) [default: remote_points].
     #[arg(long, value_delimiter = ',')]
     pub fixed: Vec<String>,
 
@@ -85,16 +112,22 @@ pub struct Args {
     #[arg(long, default_value_t = 20)]
     pub compare_modes: usize,
 
-    /// Fixed-interface mode counts of the convergence study, comma separated (0 = Guyan).
+    /// Craig-Bampton (lowest modes) counts of the error study, comma separated (0 = Guyan);
+    /// the study also has the default Ritz basis and an accurate Ritz variant.
     #[arg(long, value_delimiter = ',', default_value = "0,5,10,20,40")]
     pub study_modes: Vec<usize>,
+
+    /// Fixed-interface band LO:HI (Hz) of the study's accurate Ritz variant [default: 0 Hz to
+    /// 1 % above the highest full-model frequency compared].
+    #[arg(long, value_name = "LO:HI")]
+    pub study_band: Option<String>,
 
     /// Skip the comparison with the full model (export only).
     #[arg(long)]
     pub no_check: bool,
 
-    /// Output directory of the reduced model (matrices and reduced.json).
-    #[arg(long)]
+    /// Output directory of the reduced model (matrices, reduced.json, reduced.dmig).
+    #[arg(long, default_value = "reports/reduced")]
     pub out: PathBuf,
 
     /// Directory of the reduction-error report [default: the --out directory].
@@ -102,23 +135,65 @@ pub struct Args {
     pub report_dir: Option<PathBuf>,
 }
 
-fn method(args: &Args) -> Result<Method> {
-    match (args.method, args.modes) {
-        (MethodArg::Guyan, Some(m)) if m > 0 => Err(Error::parameter(
+fn band(flag: &str, text: &str) -> Result<(f64, f64)> {
+    let bad = || {
+        Error::parameter(
+            flag,
+            format!("expected LO:HI in Hz with 0 <= LO < HI, got `{text}`"),
+        )
+    };
+    let (lo, hi) = text.split_once(':').ok_or_else(bad)?;
+    let lo: f64 = lo.trim().parse().map_err(|_| bad())?;
+    let hi: f64 = hi.trim().parse().map_err(|_| bad())?;
+    if !(lo.is_finite() && hi.is_finite() && lo >= 0.0 && hi > lo) {
+        return Err(bad());
+    }
+    Ok((lo, hi))
+}
+
+fn ritz_options(args: &Args) -> Result<RitzOptions> {
+    Ok(RitzOptions {
+        guyan_modes: args.guyan_modes,
+        held: Vec::new(),
+        blocks: args.krylov_blocks,
+        vectors: args.vectors,
+        target_error: args.target_error,
+        band_hz: args
+            .interior_band
+            .as_deref()
+            .map(|b| band("--interior-band", b))
+            .transpose()?,
+    })
+}
+
+fn method(args: &Args) -> Result<MethodRequest> {
+    let ritz_flags = args.krylov_blocks.is_some()
+        || args.vectors.is_some()
+        || args.interior_band.is_some()
+        || args.guyan_modes != enterprise_modal::reduce::ritz::DEFAULT_GUYAN_MODES
+        || args.target_error != enterprise_modal::reduce::ritz::DEFAULT_TARGET_ERROR;
+    if args.method != MethodArg::Ritz && ritz_flags {
+        return Err(Error::parameter(
+            "--method",
+            "--guyan-modes, --krylov-blocks, --vectors, --target-error and --interior-band \
+             apply to --method ritz only",
+        ));
+    }
+    if args.method != MethodArg::CraigBampton
+        && (args.modes.is_some()
+            || args.mode_selection != SelectionArg::Lowest
+            || args.candidates.is_some())
+    {
+        return Err(Error::parameter(
             "--modes",
-            format!("applies to --method craig-bampton only (got {m} with guyan)"),
-        )),
-        (MethodArg::Guyan, _)
-            if args.mode_selection != SelectionArg::Lowest || args.candidates.is_some() =>
-        {
-            Err(Error::parameter(
-                "--mode-selection",
-                "--mode-selection coupling and --candidates apply to --method craig-bampton only",
-            ))
-        }
-        (MethodArg::Guyan, _) => Ok(Method::Guyan),
-        (MethodArg::CraigBampton, m) => {
-            let modes = m.unwrap_or(20);
+            "--modes, --mode-selection and --candidates apply to --method craig-bampton only",
+        ));
+    }
+    match args.method {
+        MethodArg::Ritz => Ok(MethodRequest::Ritz(ritz_options(args)?)),
+        MethodArg::Guyan => Ok(MethodRequest::Classical(Method::Guyan)),
+        MethodArg::CraigBampton => {
+            let modes = args.modes.unwrap_or(20);
             match args.mode_selection {
                 SelectionArg::Lowest => {
                     if let Some(c) = args.candidates {
@@ -127,7 +202,9 @@ fn method(args: &Args) -> Result<Method> {
                             format!("applies to --mode-selection coupling only (got {c})"),
                         ));
                     }
-                    Ok(Method::CraigBampton { modes }.with_modes(modes))
+                    Ok(MethodRequest::Classical(
+                        Method::CraigBampton { modes }.with_modes(modes),
+                    ))
                 }
                 SelectionArg::Coupling => {
                     let candidates = args.candidates.unwrap_or(10 * modes);
@@ -137,7 +214,9 @@ fn method(args: &Args) -> Result<Method> {
                             format!("must be at least --modes {modes}, got {candidates}"),
                         ));
                     }
-                    Ok(Method::CraigBamptonCoupled { modes, candidates }.with_modes(modes))
+                    Ok(MethodRequest::Classical(
+                        Method::CraigBamptonCoupled { modes, candidates }.with_modes(modes),
+                    ))
                 }
             }
         }
@@ -166,7 +245,6 @@ pub fn run(args: &Args, ctx: Context) -> Result<()> {
             format!("must be in [0, 1) (fraction of critical), got {z}"),
         ));
     }
-    let mut timings = BTreeMap::new();
     let t0 = Instant::now();
     let (model, source) = read_model(&args.model)?;
     let frame = Frame::prepare(
@@ -177,7 +255,7 @@ pub fn run(args: &Args, ctx: Context) -> Result<()> {
         },
     )
     .map_err(|e| source.locate(e))?;
-    timings.insert("read_and_assemble".to_string(), t0.elapsed().as_secs_f64());
+    let read_s = t0.elapsed().as_secs_f64();
     ctx.say(format!(
         "{}: {} equations (free, groups left out: {}), boundary {} nodes / {} DOF",
         args.model.display(),
@@ -190,54 +268,38 @@ pub fn run(args: &Args, ctx: Context) -> Result<()> {
         frame.boundary.nodes.len(),
         frame.boundary.dof_count()
     ));
-
-    // One reduction with as many modes as the study needs; the others are truncations.
-    let study_max = if args.no_check {
-        0
-    } else {
-        args.study_modes.iter().copied().max().unwrap_or(0)
+    let request = ReduceRequest {
+        method,
+        damping_ratio: args.damping_ratio,
+        model_file: Some(args.model.display().to_string()),
+        held_nodes: fixed_nodes(args, &model)?,
+        study: (!args.no_check)
+            .then(|| -> Result<StudyRequest> {
+                Ok(StudyRequest {
+                    compare_modes: args.compare_modes,
+                    study_modes: args.study_modes.clone(),
+                    band_hz: args
+                        .study_band
+                        .as_deref()
+                        .map(|b| band("--study-band", b))
+                        .transpose()?,
+                })
+            })
+            .transpose()?,
     };
-    let modes_needed = study_max.max(method.modal_dofs());
-    let pool_method = match method {
-        Method::CraigBamptonCoupled { candidates, .. } => {
-            if modes_needed > candidates {
-                return Err(Error::parameter(
-                    "--study-modes",
-                    format!(
-                        "asks for {modes_needed} modes, more than the --candidates {candidates}"
-                    ),
-                ));
-            }
-            Method::CraigBamptonCoupled {
-                modes: modes_needed,
-                candidates,
-            }
-        }
-        _ => Method::CraigBampton {
-            modes: modes_needed,
-        }
-        .with_modes(modes_needed),
-    };
+    if args.compare_modes == 0 {
+        return Err(Error::parameter("--compare-modes", "must be at least 1"));
+    }
+    let mut progress = |line: &str| ctx.say(line);
+    let outcome = reduce_frame(&frame, &request, &mut progress)?;
+    let reduced = &outcome.reduced;
     let t = Instant::now();
-    let full_reduction = frame.reduce(pool_method)?;
-    timings.insert(
-        format!("reduce_{}_modes", modes_needed),
-        t.elapsed().as_secs_f64(),
-    );
-    let reduction = full_reduction.truncated(method.modal_dofs())?;
-    let t = Instant::now();
-    let reduced = ReducedModel::new(
-        &frame,
-        &reduction,
-        args.damping_ratio,
-        Some(args.model.display().to_string()),
-    )?;
-    let written = write_reduced_model(&args.out, &reduced)?;
-    timings.insert("export".to_string(), t.elapsed().as_secs_f64());
+    let written = write_reduced_model(&args.out, reduced)?;
+    let export_s = t.elapsed().as_secs_f64();
     let rb = reduced.rigid_body_properties();
     ctx.say(format!(
         "{}: {} DOF ({} boundary + {} modal); mass {:.1} kg, centre of mass ({:.3}, {:.3}, {:.3}) m",
-        method.label(),
+        reduced.method.label(),
         reduced.dim(),
         reduced.boundary_dofs.len(),
         reduced.modal_dofs(),
@@ -258,59 +320,18 @@ pub fn run(args: &Args, ctx: Context) -> Result<()> {
     for p in &written {
         ctx.say(format!("wrote {}", p.display()));
     }
-    if args.no_check {
+    let Some(study) = &outcome.study else {
         return Ok(());
-    }
-
-    let fixed = fixed_nodes(args, &model)?;
-    let mut study = args.study_modes.clone();
-    if !study.contains(&method.modal_dofs()) {
-        study.push(method.modal_dofs());
-    }
-    study.sort_unstable();
-    study.dedup();
-    let t = Instant::now();
-    let cases = frequency_study(
-        &frame,
-        &full_reduction,
-        &CheckOptions {
-            compare_modes: args.compare_modes,
-            study_modes: study,
-            fixed_nodes: fixed.clone(),
-        },
-    )?;
-    timings.insert("frequency_check".to_string(), t.elapsed().as_secs_f64());
-    let t = Instant::now();
-    let statics = if fixed.is_empty() {
-        Vec::new()
-    } else {
-        static_check(&frame, &reduction, &fixed)?
     };
-    timings.insert("static_check".to_string(), t.elapsed().as_secs_f64());
-    timings.insert("total".to_string(), t0.elapsed().as_secs_f64());
-    for case in &cases {
+    for case in &study.cases {
         ctx.say("");
         ctx.say(frequency_table(case).trim_end());
-        let summary: Vec<String> = case
-            .reduced
-            .iter()
-            .map(|r| {
-                format!(
-                    "{}: {:.2}%",
-                    r.method.label(),
-                    100.0 * max_error(r, 10.min(args.compare_modes))
-                )
-            })
-            .collect();
-        ctx.say(format!(
-            "largest error over the first {} elastic modes: {}",
-            10.min(args.compare_modes),
-            summary.join(", ")
-        ));
     }
-    for s in &statics {
+    ctx.say("");
+    ctx.say(summary_table(&study.summary).trim_end());
+    for s in &study.statics {
         ctx.say(format!(
-            "static ({}): mean deflection along gravity {:.3} mm, max |u| {:.3} mm, \
+            "static check ({}): mean deflection along gravity {:.3} mm, max |u| {:.3} mm, \
              full - reduced max {:.2e} m (relative {:.1e})",
             s.description,
             1e3 * s.mean_deflection_along_gravity_m,
@@ -319,16 +340,22 @@ pub fn run(args: &Args, ctx: Context) -> Result<()> {
             s.relative_difference
         ));
     }
+    let mut timings = outcome.timings_s.clone();
+    timings.insert("read_and_assemble".to_string(), read_s);
+    timings.insert("export".to_string(), export_s);
+    timings.insert("total".to_string(), t0.elapsed().as_secs_f64());
     let report = ReductionReport {
         format: REPORT_FORMAT.into(),
         model_file: args.model.display().to_string(),
-        exported_method: method,
+        exported_method: reduced.method,
         boundary_dof_count: frame.boundary.dof_count(),
         boundary_node_count: frame.boundary.nodes.len(),
         full_equations: frame.system.equation_count(),
         excluded_groups: frame.excluded_groups.clone(),
-        frequency_cases: cases,
-        static_cases: statics,
+        ritz: outcome.ritz.clone(),
+        summary: study.summary.clone(),
+        frequency_cases: study.cases.clone(),
+        static_cases: study.statics.clone(),
         timings_s: timings,
         notes: reduced.notes.clone(),
     };

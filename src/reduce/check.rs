@@ -62,6 +62,9 @@ pub struct ReducedFrequencies {
     /// Relative error of each elastic frequency against the full model of the same index,
     /// `(f_r - f) / f`.
     pub elastic_relative_errors: Vec<f64>,
+    /// The reduced model's own highest natural frequency in this case, Hz (what a
+    /// simulator's time integrator must resolve or damp).
+    pub highest_frequency_hz: f64,
 }
 
 /// One support case of the frequency comparison.
@@ -159,6 +162,7 @@ fn reduced_entry(
         rigid_body_modes: rigid,
         frequencies_hz,
         elastic_relative_errors,
+        highest_frequency_hz: f.last().copied().unwrap_or(0.0),
     })
 }
 
@@ -187,17 +191,76 @@ pub fn frequency_study(
             ),
         ));
     }
-    let reduced: Vec<ReducedModel> = counts
+    let reductions: Vec<Reduction> = counts
         .iter()
-        .map(|&m| ReducedModel::new(frame, &reduction.truncated(m)?, None, None))
+        .map(|&m| reduction.truncated(m))
         .collect::<Result<_>>()?;
-    let mut cases = Vec::new();
+    frequency_comparison(frame, &reductions, options)
+}
 
-    // Free.
-    let full = full_modes(&frame.system, 6 + options.compare_modes)?;
-    cases.push(case(
-        "free",
-        if frame.excluded_groups.is_empty() {
+/// Frequency comparison of several reductions of `frame` (any methods; `study_modes` of the
+/// options is not used) against the full model, for the free, hub-fixed and (if the model's
+/// supports are elastic) as-modelled frame.
+pub fn frequency_comparison(
+    frame: &Frame,
+    reductions: &[Reduction],
+    options: &CheckOptions,
+) -> Result<Vec<FrequencyCase>> {
+    compare(frame, &reference(frame, options)?, reductions)
+}
+
+/// Which structure a reference case is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum CaseKind {
+    Free,
+    HubFixed,
+    AsModelled,
+}
+
+/// The full model's modes of one support case.
+#[derive(Debug, Clone)]
+pub struct ReferenceCase {
+    kind: CaseKind,
+    /// `free`, `hub_fixed` or `as_modelled`.
+    pub name: String,
+    /// What is held.
+    pub description: String,
+    /// Full-model DOFs.
+    pub full_dofs: usize,
+    /// The full model's lowest modes (rigid-body modes first).
+    pub modes: ModeSet,
+}
+
+/// The full-model modes every reduction is compared with (computed once, see [`reference`]).
+#[derive(Debug, Clone)]
+pub struct Reference {
+    /// The cases.
+    pub cases: Vec<ReferenceCase>,
+    compare_modes: usize,
+    fixed_nodes: Vec<NodeId>,
+}
+
+impl Reference {
+    /// The highest elastic frequency compared over all cases, Hz.
+    pub fn highest_compared_hz(&self) -> f64 {
+        self.cases
+            .iter()
+            .flat_map(|c| c.modes.frequencies_hz())
+            .fold(0.0_f64, f64::max)
+    }
+}
+
+/// The full model's modes of the free, hub-fixed (if `fixed_nodes`) and, if the model's
+/// supports are elastic, as-modelled frame.
+pub fn reference(frame: &Frame, options: &CheckOptions) -> Result<Reference> {
+    if options.compare_modes == 0 {
+        return Err(Error::parameter("compare_modes", "must be at least 1"));
+    }
+    let mut cases = Vec::new();
+    cases.push(ReferenceCase {
+        kind: CaseKind::Free,
+        name: "free".into(),
+        description: if frame.excluded_groups.is_empty() {
             "free-floating structure".to_string()
         } else {
             format!(
@@ -205,37 +268,23 @@ pub fn frequency_study(
                 frame.excluded_groups.join(", ")
             )
         },
-        frame.system.equation_count(),
-        &full,
-        options.compare_modes,
-        &reduced,
-        |r| Ok((r.stiffness.clone(), r.mass.clone())),
-    )?);
-
-    // Hub fixed.
+        full_dofs: frame.system.equation_count(),
+        modes: full_modes(&frame.system, 6 + options.compare_modes)?,
+    });
     if !options.fixed_nodes.is_empty() {
         let fixed_model = frame.fixed_model(&options.fixed_nodes);
         let system = System::build(
             &fixed_model,
             &AssemblyOptions::excluding(&frame.excluded_groups),
         )?;
-        let full = full_modes(&system, options.compare_modes)?;
-        let names = node_names(frame, &options.fixed_nodes);
-        cases.push(case(
-            "hub_fixed",
-            format!("nodes {names} fixed"),
-            system.equation_count(),
-            &full,
-            options.compare_modes,
-            &reduced,
-            |r| {
-                let s = r.with_fixed_nodes(&options.fixed_nodes)?;
-                Ok((s.stiffness, s.mass))
-            },
-        )?);
+        cases.push(ReferenceCase {
+            kind: CaseKind::HubFixed,
+            name: "hub_fixed".into(),
+            description: format!("nodes {} fixed", node_names(frame, &options.fixed_nodes)),
+            full_dofs: system.equation_count(),
+            modes: full_modes(&system, options.compare_modes)?,
+        });
     }
-
-    // As modelled, when that differs from hub fixed.
     if supports_are_elastic(&frame.supports) {
         let support_groups = support_groups(frame);
         let mass_groups: Vec<String> = frame
@@ -247,24 +296,115 @@ pub fn frequency_study(
         let system = System::build(&frame.model, &AssemblyOptions::excluding(&mass_groups))?;
         let full = full_modes(&system, 6 + options.compare_modes)?;
         let rigid = split_rigid(&full.frequencies_hz());
-        let full_trim = trim(full, rigid + options.compare_modes);
-        cases.push(case(
-            "as_modelled",
-            format!(
+        cases.push(ReferenceCase {
+            kind: CaseKind::AsModelled,
+            name: "as_modelled".into(),
+            description: format!(
                 "frame on the model's own supports (groups {}) attached to the reduced model",
                 support_groups.join(", ")
             ),
-            system.equation_count(),
-            &full_trim,
-            options.compare_modes,
-            &reduced,
-            |r| {
-                let s = r.with_supports(&frame.supports)?;
-                Ok((s.stiffness, s.mass))
-            },
-        )?);
+            full_dofs: system.equation_count(),
+            modes: trim(full, rigid + options.compare_modes),
+        });
     }
-    Ok(cases)
+    Ok(Reference {
+        cases,
+        compare_modes: options.compare_modes,
+        fixed_nodes: options.fixed_nodes.clone(),
+    })
+}
+
+/// Compares `reductions` of `frame` with the full model's modes `reference`.
+pub fn compare(
+    frame: &Frame,
+    reference: &Reference,
+    reductions: &[Reduction],
+) -> Result<Vec<FrequencyCase>> {
+    let reduced: Vec<ReducedModel> = reductions
+        .iter()
+        .map(|r| ReducedModel::new(frame, r, None, None))
+        .collect::<Result<_>>()?;
+    let fixed = &reference.fixed_nodes;
+    reference
+        .cases
+        .iter()
+        .map(|c| {
+            case(
+                &c.name,
+                c.description.clone(),
+                c.full_dofs,
+                &c.modes,
+                reference.compare_modes,
+                &reduced,
+                |r| match c.kind {
+                    CaseKind::Free => Ok((r.stiffness.clone(), r.mass.clone())),
+                    CaseKind::HubFixed => {
+                        let s = r.with_fixed_nodes(fixed)?;
+                        Ok((s.stiffness, s.mass))
+                    }
+                    CaseKind::AsModelled => {
+                        let s = r.with_supports(&frame.supports)?;
+                        Ok((s.stiffness, s.mass))
+                    }
+                },
+            )
+        })
+        .collect()
+}
+
+/// The errors of one method, summarised over the cases.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MethodSummary {
+    /// Method.
+    pub method: Method,
+    /// Modal DOFs on top of the boundary.
+    pub modal_dofs: usize,
+    /// Per case (`free`, `hub_fixed`, ...): the largest |relative error| over the first 10
+    /// elastic modes, over the first 20, and the reduced model's highest frequency (Hz).
+    pub cases: Vec<CaseSummary>,
+}
+
+/// One case of a [`MethodSummary`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CaseSummary {
+    /// Case name.
+    pub case: String,
+    /// Largest |relative error| of the first 10 elastic modes (fewer if fewer compared).
+    pub max_error_first_10: f64,
+    /// Largest |relative error| of the first 20 elastic modes (fewer if fewer compared).
+    pub max_error_first_20: f64,
+    /// Highest natural frequency of the reduced model, Hz.
+    pub highest_frequency_hz: f64,
+}
+
+/// Largest |relative error| over the first `count` elastic modes.
+pub fn max_error(r: &ReducedFrequencies, count: usize) -> f64 {
+    r.elastic_relative_errors
+        .iter()
+        .take(count)
+        .fold(0.0_f64, |a, e| a.max(e.abs()))
+}
+
+/// One [`MethodSummary`] per reduced model of the cases (same order as in each case).
+pub fn summarise(cases: &[FrequencyCase]) -> Vec<MethodSummary> {
+    let Some(first) = cases.first() else {
+        return Vec::new();
+    };
+    (0..first.reduced.len())
+        .map(|i| MethodSummary {
+            method: first.reduced[i].method,
+            modal_dofs: first.reduced[i].method.modal_dofs(),
+            cases: cases
+                .iter()
+                .map(|c| CaseSummary {
+                    case: c.name.clone(),
+                    max_error_first_10: max_error(&c.reduced[i], 10),
+                    max_error_first_20: max_error(&c.reduced[i], 20),
+                    highest_frequency_hz: c.reduced[i].highest_frequency_hz,
+                })
+                .collect(),
+        })
+        .collect()
 }
 
 fn trim(mut modes: ModeSet, count: usize) -> ModeSet {
@@ -368,15 +508,17 @@ pub fn static_check(
     let supported = reduced.with_fixed_nodes(fixed_nodes)?;
     let mut loads = vec![(
         "gravity",
-        "gravity on the reduced structure".to_string(),
+        "free-frame gravity load M g restricted to the unheld DOFs (includes the inertia \
+         coupling to the held nodes)"
+            .to_string(),
         frame.gravity_load(false)?,
     )];
     if !frame.excluded_masses.is_empty() {
         loads.push((
             "gravity_with_left_out_masses",
             format!(
-                "gravity on the reduced structure plus the weight of the {} left-out point \
-                 masses ({:.1} kg, groups {})",
+                "free-frame gravity load M g restricted to the unheld DOFs plus the weight of \
+                 the {} left-out point masses ({:.1} kg, groups {})",
                 frame.excluded_masses.len(),
                 frame.excluded_mass_kg(),
                 mass_groups(frame).join(", ")

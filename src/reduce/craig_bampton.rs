@@ -133,6 +133,11 @@ impl CraigBamptonOptions {
             Method::CraigBamptonCoupled { modes, candidates } => {
                 Self::new(modes).with_candidates(candidates)
             }
+            Method::Ritz { .. } => Err(Error::parameter(
+                "method",
+                "load-dependent Ritz vectors come from `reduce::load_dependent_ritz`, not from \
+                 Craig-Bampton options",
+            )),
         }
     }
 
@@ -260,7 +265,7 @@ pub fn craig_bampton(
             mass,
             &partition,
             &constraint,
-            Some(&modes),
+            Some((&modes).into()),
             Method::CraigBampton {
                 modes: options.modes,
             },
@@ -273,7 +278,7 @@ pub fn craig_bampton(
         mass,
         &partition,
         &constraint,
-        Some(&pool),
+        Some((&pool).into()),
         Method::CraigBampton { modes: candidates },
         Vec::new(),
     )?;

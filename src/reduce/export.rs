@@ -123,6 +123,10 @@ pub struct Sidecar {
     pub fixed_interface_selection: String,
     /// Candidate pool of the `interface_coupling` selection.
     pub fixed_interface_candidates: Option<usize>,
+    /// Method `ritz`: the fixed-interface modes of a band included in the modal rows (the
+    /// rest are load-dependent Ritz vectors, see `models/REDUCED.md`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub band_modes: Option<usize>,
     /// Matrix size.
     pub dimension: usize,
     /// Boundary DOFs (the first rows).
@@ -205,6 +209,10 @@ impl ReducedModel {
                 Method::CraigBamptonCoupled { candidates, .. } => Some(candidates),
                 _ => None,
             },
+            band_modes: match self.method {
+                Method::Ritz { band_modes, .. } => Some(band_modes),
+                _ => None,
+            },
             dimension: self.dim(),
             boundary_dof_count: nb,
             modal_dof_count: self.modal_dofs(),
@@ -265,12 +273,25 @@ impl ReducedModel {
                 sidecar.fixed_interface_frequencies_hz.len()
             )));
         }
+        if let (Some(b), true) = (sidecar.band_modes, sidecar.method != "ritz") {
+            return Err(bad(format!(
+                "band_modes ({b}) is only valid with method `ritz`, not `{}`",
+                sidecar.method
+            )));
+        }
         let method = match (
             sidecar.method.as_str(),
             sidecar.fixed_interface_selection.as_str(),
             sidecar.modal_dof_count,
             sidecar.fixed_interface_candidates,
         ) {
+            ("ritz", "load_dependent", m, None) if m >= sidecar.band_modes.unwrap_or(0) => {
+                let band_modes = sidecar.band_modes.unwrap_or(0);
+                Method::Ritz {
+                    vectors: m - band_modes,
+                    band_modes,
+                }
+            }
             ("guyan", "none", 0, None) => Method::Guyan,
             ("craig-bampton", "lowest", m, None) if m > 0 => Method::CraigBampton { modes: m },
             ("craig-bampton", "interface_coupling", m, Some(c)) if m > 0 && c >= m => {
@@ -283,7 +304,8 @@ impl ReducedModel {
                 return Err(bad(format!(
                     "method `{method}` with selection `{selection}`, {m} modal DOFs and \
                      candidates {c:?}: expected guyan / none / 0 modes, craig-bampton / lowest, \
-                     or craig-bampton / interface_coupling with candidates >= modes"
+                     craig-bampton / interface_coupling with candidates >= modes, or ritz / \
+                     load_dependent"
                 )));
             }
         };

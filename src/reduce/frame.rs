@@ -29,6 +29,7 @@ use crate::fe::{AssemblyOptions, Component, Model, NodeId, Support as FeSupport,
 
 use super::boundary::Boundary;
 use super::craig_bampton::{CraigBamptonOptions, craig_bampton};
+use super::ritz::{RitzOptions, RitzSummary, load_dependent_ritz};
 use super::supports::{Stiffness, Support, SupportSpring};
 use super::{Method, Reduction};
 
@@ -141,6 +142,32 @@ impl Frame {
             &self.boundary.equations,
             &CraigBamptonOptions::for_method(method)?,
         )
+    }
+
+    /// Load-dependent Ritz reduction of the free structure; the supported case of the start
+    /// vectors holds `held_nodes` (typically the remote points: the hub-fixed frame).
+    pub fn reduce_ritz(
+        &self,
+        options: &RitzOptions,
+        held_nodes: &[NodeId],
+    ) -> Result<(Reduction, RitzSummary)> {
+        let k = self.system.stiffness();
+        let m = self.system.mass();
+        let mut options = options.clone();
+        options.held = self.boundary_positions(held_nodes);
+        load_dependent_ritz(k.as_ref(), m.as_ref(), &self.boundary.equations, &options)
+    }
+
+    /// Rows (boundary positions) of every DOF of `nodes` that is a boundary DOF.
+    pub fn boundary_positions(&self, nodes: &[NodeId]) -> Vec<usize> {
+        nodes
+            .iter()
+            .flat_map(|&n| {
+                Component::ALL
+                    .iter()
+                    .filter_map(move |&c| self.boundary.position(n, c))
+            })
+            .collect()
     }
 
     /// The gravity load (N, N m) on the free structure's equations for the model's gravity,

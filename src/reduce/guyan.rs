@@ -48,6 +48,14 @@ pub struct ConstraintModes {
 
 /// Computes the constraint modes from `K_ii` (sparse, both triangles) and `K_ib` (dense).
 pub fn constraint_modes(kii: &SparseColMat<usize, f64>, kib: &Mat<f64>) -> Result<ConstraintModes> {
+    Ok(constraint_modes_and_solver(kii, kib)?.0)
+}
+
+/// [`constraint_modes`] and the factorisation of `K_ii` (for further interior solves).
+pub fn constraint_modes_and_solver(
+    kii: &SparseColMat<usize, f64>,
+    kib: &Mat<f64>,
+) -> Result<(ConstraintModes, StaticSolver)> {
     let mut solver = StaticSolver::new(kii.as_ref()).map_err(|e| {
         Error::analysis(format!(
             "cannot condense the interior: its stiffness K_ii (boundary fixed) is singular, so \
@@ -62,11 +70,15 @@ pub fn constraint_modes(kii: &SparseColMat<usize, f64>, kib: &Mat<f64>) -> Resul
         }
     }
     let residual = solve_residual(kii.as_ref(), &shapes, kib);
-    Ok(ConstraintModes {
-        shapes,
-        residual,
-        factor: solver.info(),
-    })
+    let factor = solver.info();
+    Ok((
+        ConstraintModes {
+            shapes,
+            residual,
+            factor,
+        },
+        solver,
+    ))
 }
 
 fn solve_residual(kii: SparseMatrix<'_>, psi: &Mat<f64>, kib: &Mat<f64>) -> f64 {

@@ -38,6 +38,8 @@ pub mod guyan;
 pub mod partition;
 mod projection;
 pub mod reduced_model;
+pub mod request;
+pub mod ritz;
 pub mod supports;
 
 pub use boundary::{Boundary, BoundaryDof, BoundaryNode, DEFAULT_BOUNDARY};
@@ -47,6 +49,7 @@ pub use craig_bampton::{
 pub use frame::{Frame, FrameOptions};
 pub use guyan::guyan;
 pub use reduced_model::ReducedModel;
+pub use ritz::{RitzOptions, RitzSummary, load_dependent_ritz};
 pub use supports::{Support, SupportedModel};
 
 use faer::Mat;
@@ -87,6 +90,14 @@ pub enum Method {
         /// Number of lowest fixed-interface modes they are chosen from.
         candidates: usize,
     },
+    /// Load-dependent Ritz vectors (block Krylov from the inertia loads of the lowest Guyan
+    /// modes, see [`ritz`]), after the fixed-interface modes of a band if asked for.
+    Ritz {
+        /// Ritz vectors.
+        vectors: usize,
+        /// Fixed-interface modes of the band (0 without a band).
+        band_modes: usize,
+    },
 }
 
 impl Method {
@@ -95,28 +106,35 @@ impl Method {
         match self {
             Self::Guyan => 0,
             Self::CraigBampton { modes } | Self::CraigBamptonCoupled { modes, .. } => modes,
+            Self::Ritz {
+                vectors,
+                band_modes,
+            } => vectors + band_modes,
         }
     }
 
-    /// `guyan` or `craig-bampton`.
+    /// `guyan`, `craig-bampton` or `ritz`.
     pub fn name(self) -> &'static str {
         match self {
             Self::Guyan => "guyan",
             Self::CraigBampton { .. } | Self::CraigBamptonCoupled { .. } => "craig-bampton",
+            Self::Ritz { .. } => "ritz",
         }
     }
 
-    /// How the fixed-interface modes were chosen: `none`, `lowest` or
-    /// `interface_coupling`.
+    /// How the interior vectors were chosen: `none`, `lowest`, `interface_coupling` or
+    /// `load_dependent`.
     pub fn selection(self) -> &'static str {
         match self {
             Self::Guyan => "none",
             Self::CraigBampton { .. } => "lowest",
             Self::CraigBamptonCoupled { .. } => "interface_coupling",
+            Self::Ritz { .. } => "load_dependent",
         }
     }
 
-    /// The same method with `modes` fixed-interface modes (0 gives Guyan).
+    /// The same method with `modes` fixed-interface modes (0 gives Guyan; a Ritz method
+    /// becomes Craig-Bampton with the lowest modes).
     pub fn with_modes(self, modes: usize) -> Self {
         match (self, modes) {
             (_, 0) => Self::Guyan,
@@ -137,6 +155,14 @@ impl Method {
             Self::CraigBamptonCoupled { modes, candidates } => {
                 format!("Craig-Bampton ({modes} of {candidates} modes by interface coupling)")
             }
+            Self::Ritz {
+                vectors,
+                band_modes: 0,
+            } => format!("Load-dependent Ritz ({vectors} vectors)"),
+            Self::Ritz {
+                vectors,
+                band_modes,
+            } => format!("Load-dependent Ritz ({vectors} vectors + {band_modes} band modes)"),
         }
     }
 }
@@ -206,6 +232,16 @@ impl Reduction {
     /// priority order (ascending frequency, or descending interface coupling), so the
     /// truncations are nested.
     pub fn truncated(&self, modes: usize) -> Result<Self> {
+        if let Method::Ritz { .. } = self.method {
+            if modes == self.modal_dofs() {
+                return Ok(self.clone());
+            }
+            return Err(Error::parameter(
+                "modes",
+                "a load-dependent Ritz reduction cannot be truncated (its modal rows are \
+                 rotated Ritz vectors); compute it with fewer vectors instead",
+            ));
+        }
         if modes > self.modal_dofs() {
             return Err(Error::parameter(
                 "modes",

@@ -15,14 +15,34 @@ use super::guyan::ConstraintModes;
 use super::partition::Partition;
 use super::{Diagnostics, Method, Reduction};
 
-/// Builds `T` from the constraint modes and (optionally) fixed-interface modes, and projects
+/// Interior vectors (zero on the boundary) of a reduction: `n_i x m`, mass-normalised and
+/// `K_ii`-orthogonal, with their eigenvalues (fixed-interface modes) or Ritz values.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct InteriorBasis<'a> {
+    pub vectors: &'a Mat<f64>,
+    pub eigenvalues: &'a [f64],
+    /// Largest backward error of the eigenvectors among them (0 for Ritz vectors only).
+    pub residual: f64,
+}
+
+impl<'a> From<&'a ModeSet> for InteriorBasis<'a> {
+    fn from(modes: &'a ModeSet) -> Self {
+        Self {
+            vectors: &modes.vectors,
+            eigenvalues: &modes.eigenvalues,
+            residual: modes.max_residual(),
+        }
+    }
+}
+
+/// Builds `T` from the constraint modes and (optionally) interior vectors, and projects
 /// `stiffness` and `mass` onto it.
 pub(crate) fn project(
     stiffness: SparseMatrix<'_>,
     mass: SparseMatrix<'_>,
     partition: &Partition,
     constraint: &ConstraintModes,
-    fixed_interface: Option<&ModeSet>,
+    fixed_interface: Option<InteriorBasis<'_>>,
     method: Method,
     notes: Vec<String>,
 ) -> Result<Reduction> {
@@ -38,7 +58,7 @@ pub(crate) fn project(
         ));
     }
     let nb = partition.boundary().len();
-    let nm = fixed_interface.map_or(0, ModeSet::len);
+    let nm = fixed_interface.map_or(0, |b| b.vectors.ncols());
     let r = nb + nm;
     let mut t = Mat::<f64>::zeros(n, r);
     for (kb, &eq) in partition.boundary().iter().enumerate() {
@@ -61,7 +81,7 @@ pub(crate) fn project(
     let stiffness_r = congruence(stiffness, t.as_ref());
     let mass_r = congruence(mass, t.as_ref());
     let (fixed_interface_eigenvalues, fixed_interface_residual) = match fixed_interface {
-        Some(m) => (m.eigenvalues.clone(), m.max_residual()),
+        Some(b) => (b.eigenvalues.to_vec(), b.residual),
         None => (Vec::new(), 0.0),
     };
     Ok(Reduction {

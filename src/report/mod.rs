@@ -1,6 +1,7 @@
 //! Reports: SVG figures (plotters) and machine-readable results (JSON, CSV), always written
 //! atomically.
 
+pub mod dmig;
 pub mod fe;
 pub mod identify;
 pub mod matrix_market;

@@ -249,7 +249,7 @@ impl Chart {
         let (x_span, y_span) = (x1 - x0, y1 - y0);
         let y_fmt = move |v: &f64| {
             if log_y {
-                format!("{:.0e}", 10f64.powf(*v))
+                log_tick(10f64.powf(*v))
             } else {
                 format_tick(*v, y_span)
             }
@@ -335,6 +335,25 @@ impl Chart {
                 .map_err(draw_error)?;
         }
         Ok(())
+    }
+}
+
+/// A log-axis tick label: plain decimals with two significant digits between 1e-3 and 1e5
+/// (`0.4`, `2.5`, `0.001`), otherwise `1.0e-6`; distinct ticks between decades keep distinct
+/// labels.
+fn log_tick(v: f64) -> String {
+    if !(v.is_finite() && v > 0.0) {
+        return String::new();
+    }
+    if !(1e-3..1e5).contains(&v) {
+        return format!("{v:.1e}");
+    }
+    let decimals = (1.0 - v.log10().floor()).max(0.0) as usize;
+    let text = format!("{v:.decimals$}");
+    if text.contains('.') {
+        text.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        text
     }
 }
 

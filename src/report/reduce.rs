@@ -17,7 +17,8 @@ use serde::Serialize;
 use crate::error::{Error, Result};
 use crate::reduce::Method;
 use crate::reduce::ReducedModel;
-use crate::reduce::check::{FrequencyCase, StaticCase};
+use crate::reduce::RitzSummary;
+use crate::reduce::check::{FrequencyCase, MethodSummary, ReducedFrequencies, StaticCase};
 use crate::reduce::export::MatrixFiles;
 use crate::report::matrix_market::{self, Symmetry};
 use crate::report::output::{CsvTable, ensure_dir, write_atomic, write_json};
@@ -43,7 +44,8 @@ fn dense_to_sparse(a: &Mat<f64>) -> Result<SparseColMat<usize, f64>> {
 }
 
 /// Writes `model` into `dir` (created if needed): `stiffness.mtx`, `mass.mtx`, `damping.mtx`
-/// (if the model has damping) and the sidecar [`SIDECAR_FILE`], last. Returns the paths.
+/// (if the model has damping), the Nastran deck `reduced.dmig` ([`crate::report::dmig`]) and
+/// the sidecar [`SIDECAR_FILE`], last. Returns the paths.
 pub fn write_reduced_model(dir: &Path, model: &ReducedModel) -> Result<Vec<PathBuf>> {
     ensure_dir(dir)?;
     let sidecar = model.to_sidecar(&MatrixFiles::default());
@@ -88,6 +90,9 @@ pub fn write_reduced_model(dir: &Path, model: &ReducedModel) -> Result<Vec<PathB
             ),
         )?;
     }
+    let path = dir.join(crate::report::dmig::DMIG_FILE);
+    crate::report::dmig::write_dmig(&path, model)?;
+    written.push(path);
     let path = dir.join(SIDECAR_FILE);
     write_json(&path, &sidecar)?;
     written.push(path);
@@ -111,6 +116,11 @@ pub struct ReductionReport {
     pub full_equations: usize,
     /// Groups left out of the reduction.
     pub excluded_groups: Vec<String>,
+    /// The Ritz vector generation of the exported reduction (Ritz method only).
+    pub ritz: Option<RitzSummary>,
+    /// The errors of every method of the study: largest error over the first 10 and 20
+    /// elastic modes per case and the reduced model's highest frequency.
+    pub summary: Vec<MethodSummary>,
     /// Frequency comparison.
     pub frequency_cases: Vec<FrequencyCase>,
     /// Static deflection check (of the exported reduction).
@@ -126,6 +136,14 @@ fn method_short(m: Method) -> String {
         Method::Guyan => "Guyan".into(),
         Method::CraigBampton { modes } => format!("CB {modes}"),
         Method::CraigBamptonCoupled { modes, .. } => format!("CBc {modes}"),
+        Method::Ritz {
+            vectors,
+            band_modes: 0,
+        } => format!("LDR {vectors}"),
+        Method::Ritz {
+            vectors,
+            band_modes,
+        } => format!("LDR {vectors}+{band_modes}"),
     }
 }
 
@@ -134,6 +152,10 @@ fn method_key(m: Method) -> String {
         Method::Guyan => "guyan".into(),
         Method::CraigBampton { modes } => format!("cb{modes}"),
         Method::CraigBamptonCoupled { modes, .. } => format!("cbc{modes}"),
+        Method::Ritz {
+            vectors,
+            band_modes,
+        } => format!("ritz{vectors}_{band_modes}"),
     }
 }
 
@@ -180,12 +202,48 @@ pub fn frequency_table(case: &FrequencyCase) -> String {
     out
 }
 
-/// Largest relative error (fraction) over the first `count` elastic modes.
-pub fn max_error(r: &crate::reduce::check::ReducedFrequencies, count: usize) -> f64 {
-    r.elastic_relative_errors
-        .iter()
-        .take(count)
-        .fold(0.0_f64, |a, e| a.max(e.abs()))
+pub use crate::reduce::check::max_error;
+
+/// The study summary as a terminal table: one row per method, per case the largest error over
+/// the first 10 and 20 elastic modes and the reduced model's highest frequency.
+pub fn summary_table(summary: &[MethodSummary]) -> String {
+    let mut out = String::new();
+    let Some(first) = summary.first() else {
+        return out;
+    };
+    let _ = write!(out, "{:<52} {:>6}", "method", "extra");
+    for c in &first.cases {
+        let _ = write!(
+            out,
+            " {:>11} {:>11} {:>10}",
+            format!("{} 1-10", short_case(&c.case)),
+            format!("{} 1-20", short_case(&c.case)),
+            "max Hz"
+        );
+    }
+    out.push('\n');
+    for m in summary {
+        let _ = write!(out, "{:<52} {:>6}", m.method.label(), m.modal_dofs);
+        for c in &m.cases {
+            let _ = write!(
+                out,
+                " {:>10.3}% {:>10.3}% {:>10.1}",
+                100.0 * c.max_error_first_10,
+                100.0 * c.max_error_first_20,
+                c.highest_frequency_hz
+            );
+        }
+        out.push('\n');
+    }
+    out
+}
+
+fn short_case(name: &str) -> &str {
+    match name {
+        "hub_fixed" => "hub",
+        "as_modelled" => "model",
+        other => other,
+    }
 }
 
 /// Writes `reduction.json`, `frequencies_<case>.csv`, `static.csv` and `convergence.svg`
@@ -255,15 +313,20 @@ pub fn write_reduction_report(dir: &Path, report: &ReductionReport) -> Result<Ve
         let path = dir.join("convergence.svg");
         write_atomic(
             &path,
-            convergence_svg(&report.frequency_cases, 10)?.as_bytes(),
+            convergence_svg(&report.frequency_cases, 20)?.as_bytes(),
         )?;
         written.push(path);
     }
     Ok(written)
 }
 
-/// Relative frequency error (%, log scale) of the first `modes` elastic modes against the
-/// number of fixed-interface modes, one chart per case.
+/// Floor of the error axis, %: errors below it (exact to rounding) are drawn on it.
+const ERROR_FLOOR_PERCENT: f64 = 1e-5;
+
+/// Largest relative frequency error (%, log scale) over the first 10 and the first `modes`
+/// elastic modes against the DOFs added to the boundary, one chart per case: Guyan and
+/// Craig-Bampton with the lowest fixed-interface modes as lines, every other method (the
+/// Ritz bases, coupled selection) as points.
 pub fn convergence_svg(cases: &[FrequencyCase], modes: usize) -> Result<String> {
     let charts: Vec<Chart> = cases
         .iter()
@@ -276,34 +339,39 @@ pub fn convergence_svg(cases: &[FrequencyCase], modes: usize) -> Result<String> 
                 .unwrap_or(0) as f64;
             let mut chart = Chart::new(
                 format!("Reduction error, {} frame", case.name.replace('_', "-")),
-                "fixed-interface modes (0 = Guyan)",
-                "|f_reduced - f_full| / f_full (%)",
+                "DOFs added to the boundary (0 = Guyan)",
+                "largest |f_reduced - f_full| / f_full (%)",
             )
             .with_log_y()
             .with_x_range(0.0, max_m.max(1.0));
-            let n = case
-                .reduced
-                .iter()
-                .map(|r| r.elastic_relative_errors.len())
-                .min()
-                .unwrap_or(0)
-                .min(modes);
-            for e in 0..n {
-                let points: Vec<(f64, f64)> = case
+            let err = |r: &ReducedFrequencies, n: usize| {
+                (100.0 * max_error(r, n)).max(ERROR_FLOOR_PERCENT)
+            };
+            let classical = |r: &&ReducedFrequencies| {
+                matches!(r.method, Method::Guyan | Method::CraigBampton { .. })
+            };
+            for (k, n) in [(0, 10.min(modes)), (1, modes)] {
+                let line: Vec<(f64, f64)> = case
                     .reduced
                     .iter()
-                    .map(|r| {
-                        (
-                            r.method.modal_dofs() as f64,
-                            100.0 * r.elastic_relative_errors[e].abs(),
-                        )
-                    })
+                    .filter(classical)
+                    .map(|r| (r.method.modal_dofs() as f64, err(r, n)))
                     .collect();
                 chart = chart.with_series(
-                    Series::line(format!("mode {}", e + 1), points)
+                    Series::line(format!("Craig-Bampton, lowest modes: modes 1-{n}"), line)
                         .with_style(SeriesStyle::LineAndPoints)
-                        .with_color(e),
+                        .with_color(k),
                 );
+                for (j, r) in case.reduced.iter().filter(|r| !classical(r)).enumerate() {
+                    chart = chart.with_series(
+                        Series::points(
+                            format!("{}: modes 1-{n}", r.method.label()),
+                            vec![(r.method.modal_dofs() as f64, err(r, n))],
+                        )
+                        .with_color(2 + 2 * j + k)
+                        .with_size(5),
+                    );
+                }
             }
             chart.with_series(
                 Series::line("1 %", vec![(0.0, 1.0), (max_m.max(1.0), 1.0)])
