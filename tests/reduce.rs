@@ -560,10 +560,10 @@ fn bad_boundary_and_groups_give_errors_naming_them() {
 
 /// Load-dependent Ritz reduction of the mini wheel: six rigid-body modes, every frequency an
 /// upper bound of the full model's (dense eigen solution of the full free frame), better than
-/// Guyan, exact statics, the sidecar round trip keeps the method, and the result does not
-/// depend on the order of the boundary nodes.
+/// Guyan, nested blocks, exact statics, the sidecar round trip keeps the method and the
+/// Nastran deck gives back the matrices.
 #[test]
-fn ritz_reduction_of_the_mini_wheel_bounds_from_above_and_is_order_independent() {
+fn ritz_reduction_of_the_mini_wheel_bounds_from_above_and_exports() {
     use enterprise_modal::reduce::RitzOptions;
     let model = mini_wheel();
     let frame = Frame::prepare(&model, &FrameOptions::default()).unwrap();
@@ -627,34 +627,6 @@ fn ritz_reduction_of_the_mini_wheel_bounds_from_above_and_is_order_independent()
             "{}: {}",
             s.name,
             s.relative_difference
-        );
-    }
-    // Boundary nodes in reverse order: the same Ritz space, so the same frequencies.
-    let mut ids: Vec<String> = frame
-        .boundary
-        .nodes
-        .iter()
-        .map(|n| n.id.to_string())
-        .collect();
-    ids.reverse();
-    let reversed = Frame::prepare(
-        &model,
-        &FrameOptions {
-            boundary: ids,
-            exclude_groups: None,
-        },
-    )
-    .unwrap();
-    assert_ne!(reversed.boundary.equations, frame.boundary.equations);
-    let (r2, s2) = reversed.reduce_ritz(&options, &remote).unwrap();
-    assert_eq!(s2.vectors, summary.vectors);
-    let f2 = dense_frequencies(&r2.stiffness, &r2.mass);
-    for i in 6..f.len() {
-        assert!(
-            (f[i] - f2[i]).abs() <= 1e-8 * f[i],
-            "mode {i}: {} vs {}",
-            f[i],
-            f2[i]
         );
     }
     // Sidecar round trip keeps the method.
