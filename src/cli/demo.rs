@@ -68,7 +68,7 @@ pub fn run(args: &Args, ctx: Context) -> Result<()> {
             ],
         ),
         (
-            "reduce the updated model onto its 22 boundary nodes (Craig-Bampton)",
+            "reduce the updated model onto its 22 boundary nodes (load-dependent Ritz)",
             vec![
                 "reduce".into(),
                 out(&format!("update/{UPDATED_MODEL_FILE}")),
