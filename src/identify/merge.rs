@@ -65,7 +65,22 @@ pub(crate) fn merge(
         }
         let in_band = c.frequency_hz >= input.stage.band.0 && c.frequency_hz <= input.stage.band.1;
         let max_order = ssi.and_then(|s| s.orders.last().copied()).unwrap_or(0);
-        if in_band && qualifies(c, &options.ssi_only, max_order) {
+        let reported: Vec<f64> = modes.iter().map(|m| m.frequency_hz).collect();
+        let twin = split_twin(
+            &reported,
+            c.frequency_hz,
+            options.ssi_only.min_separation_rel,
+        );
+        if let Some(f_twin) = twin {
+            warnings.push(format!(
+                "SSI-cov has a second stable cluster at {:.4} Hz within {} % of the mode at \
+                 {:.4} Hz: the same mode split over the model orders, not reported",
+                c.frequency_hz,
+                100.0 * options.ssi_only.min_separation_rel,
+                f_twin
+            ));
+            unmatched.push(c.clone());
+        } else if in_band && qualifies(c, &options.ssi_only, max_order) {
             modes.push(ssi_only_report(c, input)?);
         } else {
             warnings.push(format!(
@@ -108,6 +123,15 @@ fn pair(fdd: &[FddMode], clusters: &[SsiMode], tol: &Agreement) -> Vec<Option<us
         }
     }
     out
+}
+
+/// The reported frequency closer than `rel` (relative) to `f`, if any: a cluster there is the
+/// same mode split over the model orders.
+fn split_twin(reported_hz: &[f64], f: f64, rel: f64) -> Option<f64> {
+    reported_hz
+        .iter()
+        .copied()
+        .find(|r| (r / f - 1.0).abs() < rel)
 }
 
 /// Whether an unclaimed cluster is reported on its own ([`SsiOnlyRule`]); `max_order` is
@@ -367,5 +391,18 @@ fn flag_harmonic(m: &mut IdentifiedMode, df: f64, warnings: &mut Vec<String>) {
 fn flag_coherence(m: &mut IdentifiedMode) {
     if !m.frf.is_empty() && m.frf.iter().all(|f| f.coherence < 0.8) {
         m.flags.push(ModeFlag::LowCoherence);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_cluster_within_one_percent_of_a_reported_mode_is_its_twin() {
+        // 212.11 / 212.18 Hz: one hammer-test mode split over the orders (0.03 %).
+        assert_eq!(split_twin(&[34.05, 212.11], 212.18, 0.01), Some(212.11));
+        // 4.0 / 4.2 Hz: two modes 5 % apart (the closest pair of the randomised suite).
+        assert_eq!(split_twin(&[1.6, 4.0], 4.2, 0.01), None);
     }
 }

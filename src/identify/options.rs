@@ -125,6 +125,10 @@ pub struct SsiOnlyRule {
     pub max_damping: f64,
     /// Least MPC of the SSI shape (a standing mode).
     pub min_mpc: f64,
+    /// A cluster closer than this (relative) to an already reported mode is that mode split
+    /// over the model orders, not a mode of its own (SSI's own clustering tolerance is 1 %;
+    /// the closest distinct modes of the randomised suite are 5 % apart).
+    pub min_separation_rel: f64,
 }
 
 impl Default for SsiOnlyRule {
@@ -136,12 +140,13 @@ impl Default for SsiOnlyRule {
             early_max_frequency_std_rel: 0.01,
             max_damping: 0.1,
             min_mpc: 0.5,
+            min_separation_rel: 0.01,
         }
     }
 }
 
 /// Everything that controls an identification.
-#[derive(Debug, Clone, PartialEq, Default, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct IdentifyOptions {
     /// Reference channel for shapes (default: the first response channel).
     pub reference: Option<String>,
@@ -171,12 +176,30 @@ pub struct IdentifyOptions {
     pub ssi_only: SsiOnlyRule,
 }
 
-impl IdentifyOptions {
-    /// Default options with SSI enabled.
-    pub fn new() -> Self {
+/// The command's defaults: SSI-cov runs (it gives the reported estimates).
+impl Default for IdentifyOptions {
+    fn default() -> Self {
         Self {
+            reference: None,
+            force: None,
+            excitation: Excitation::default(),
+            preprocess: PreprocessOptions::default(),
+            band_hz: None,
+            welch: WelchSettings::default(),
+            guide: ModeGuide::default(),
+            peak_rule: PeakRule::default(),
+            efdd: EfddOptions::default(),
             ssi: Some(SsiOptions::default()),
-            ..Self::default()
+            nodal: NodalOptions::default(),
+            agreement: Agreement::default(),
+            ssi_only: SsiOnlyRule::default(),
         }
+    }
+}
+
+impl IdentifyOptions {
+    /// The defaults (SSI enabled), as [`Default`].
+    pub fn new() -> Self {
+        Self::default()
     }
 }

@@ -752,7 +752,7 @@ fn estimates_svg(r: &IdentifyResult) -> Result<String> {
     }
     chart = chart
         .with_series(
-            Series::points("SSI-cov (reported where present)", ssi)
+            Series::points("SSI-cov (reported)", ssi)
                 .with_color(1)
                 .with_size(5)
                 .with_x_errors(fx)

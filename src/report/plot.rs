@@ -256,6 +256,20 @@ impl Chart {
                     yr = (yr.0.min(py), yr.1.max(py));
                 }
             }
+            // Error bars stay inside the axes (the lower end of a log bar only if positive).
+            if let Some(errors) = &s.y_err {
+                for (&(x, y), e) in s.points.iter().zip(errors) {
+                    let inside = self.x_range.is_none_or(|(lo, hi)| x >= lo && x <= hi);
+                    if !inside || !e.is_finite() {
+                        continue;
+                    }
+                    for end in [y - e.abs(), y + e.abs()] {
+                        if let Some(py) = self.plotted_y(end) {
+                            yr = (yr.0.min(py), yr.1.max(py));
+                        }
+                    }
+                }
+            }
         }
         let x = self.x_range.unwrap_or(xr);
         let y = match self.y_range {
@@ -647,6 +661,15 @@ mod tests {
         let svg = chart.to_svg(600, 300).unwrap();
         assert!(svg.contains("SSI"));
         assert!(svg.matches("<polyline").count() + svg.matches("<path").count() >= 1);
+    }
+
+    #[test]
+    fn the_axis_range_holds_the_error_bars() {
+        let chart = Chart::new("e", "f (Hz)", "zeta (%)").with_series(
+            Series::points("SSI", vec![(1.0, 2.0), (2.0, 1.0)]).with_y_errors(vec![1.5, 0.1]),
+        );
+        let (_, (y0, y1)) = chart.data_ranges();
+        assert!(y0 <= 0.5 && y1 >= 3.5, "{y0} {y1}");
     }
 
     #[test]

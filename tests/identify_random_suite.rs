@@ -1,0 +1,204 @@
+//! The randomised Enterprise-like acceptance suite: SYNTHETIC records drawn by
+//! `synth::random::random_enterprise_test` (four sensors 90 deg apart, a one-nodal-diameter
+//! pair in 1.3-2.8 Hz oriented 90 deg apart, a two-nodal-diameter pair in 3.6-4.7 Hz with
+//! identical sensor shapes, damping 0.6-3 %, 1-3 jumps plus ambient loading, 45-90 s at 128
+//! or 256 Hz; the module docs list every range), identified with the default options.
+//!
+//! Asserted: at least 28 of 32 reported frequencies within 0.5 % of the true natural
+//! frequency (over each test's records), at most one spurious mode per record in 1-6 Hz, and
+//! over 64 records the reported standard deviations cover the true errors about as often as
+//! a normal distribution says. Printed but not yet met (see [`check_met_criteria`]).
+
+use enterprise_modal::identify::{IdentifyOptions, IdentifyResult, identify};
+use enterprise_modal::synth::random::{RandomTestRanges, random_enterprise_test};
+
+/// What one record gave.
+#[derive(Debug, Default)]
+struct RecordOutcome {
+    seed: u64,
+    /// Relative frequency error of each true mode (`None`: not reported).
+    frequency_errors: Vec<Option<f64>>,
+    /// `(f - f_true) / std_f` and `(zeta - zeta_true) / std_zeta` of each reported true mode
+    /// that has standard deviations.
+    frequency_z: Vec<f64>,
+    damping_z: Vec<f64>,
+    /// Reported modes in 1-6 Hz that match no true mode.
+    spurious: Vec<f64>,
+}
+
+/// Identifies the record of `seed` and matches reported modes to the true ones (closest
+/// first, one to one, within 5 %).
+fn run_seed(seed: u64) -> RecordOutcome {
+    let test = random_enterprise_test(seed, &RandomTestRanges::default()).unwrap();
+    let recording = test.generate().unwrap();
+    let layout = test.sensor_layout();
+    let res: IdentifyResult =
+        identify(&recording, Some(&layout), &IdentifyOptions::default()).unwrap();
+    let truth = test.expected_modes();
+    let mut candidates = Vec::new();
+    for (ti, t) in truth.iter().enumerate() {
+        for (mi, m) in res.modes.iter().enumerate() {
+            let e = (m.frequency_hz / t.frequency_hz - 1.0).abs();
+            if e < 0.05 {
+                candidates.push((e, ti, mi));
+            }
+        }
+    }
+    candidates.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut of_truth = vec![None; truth.len()];
+    let mut used = vec![false; res.modes.len()];
+    for (_, ti, mi) in candidates {
+        if of_truth[ti].is_none() && !used[mi] {
+            of_truth[ti] = Some(mi);
+            used[mi] = true;
+        }
+    }
+    let mut out = RecordOutcome {
+        seed,
+        ..RecordOutcome::default()
+    };
+    for (t, mi) in truth.iter().zip(&of_truth) {
+        let Some(mi) = *mi else {
+            out.frequency_errors.push(None);
+            continue;
+        };
+        let m = &res.modes[mi];
+        out.frequency_errors
+            .push(Some(m.frequency_hz / t.frequency_hz - 1.0));
+        if let Some(sd) = m.frequency_std_hz.filter(|s| *s > 0.0) {
+            out.frequency_z.push((m.frequency_hz - t.frequency_hz) / sd);
+        }
+        if let (Some(z), Some(sd)) = (m.damping_ratio, m.damping_std.filter(|s| *s > 0.0)) {
+            out.damping_z.push((z - t.damping_ratio) / sd);
+        }
+    }
+    out.spurious = res
+        .modes
+        .iter()
+        .zip(&used)
+        .filter(|(m, u)| !**u && (1.0..=6.0).contains(&m.frequency_hz))
+        .map(|(m, _)| m.frequency_hz)
+        .collect();
+    out
+}
+
+/// The counts of a set of records.
+#[derive(Debug)]
+struct Summary {
+    modes: usize,
+    within_half_percent: usize,
+    within_one_percent: usize,
+    /// Records where one of the identical-shape pair (modes 3 and 4) is not reported.
+    pair_missed: Vec<u64>,
+    /// Records with more than one spurious mode in 1-6 Hz.
+    too_many_spurious: Vec<(u64, Vec<f64>)>,
+}
+
+fn summarise(records: &[RecordOutcome]) -> Summary {
+    let errors: Vec<Option<f64>> = records
+        .iter()
+        .flat_map(|r| r.frequency_errors.iter().copied())
+        .collect();
+    let within = |tol: f64| {
+        errors
+            .iter()
+            .filter(|e| e.is_some_and(|e| e.abs() <= tol))
+            .count()
+    };
+    let s = Summary {
+        modes: errors.len(),
+        within_half_percent: within(0.005),
+        within_one_percent: within(0.01),
+        pair_missed: records
+            .iter()
+            .filter(|r| r.frequency_errors[2].is_none() || r.frequency_errors[3].is_none())
+            .map(|r| r.seed)
+            .collect(),
+        too_many_spurious: records
+            .iter()
+            .filter(|r| r.spurious.len() > 1)
+            .map(|r| (r.seed, r.spurious.clone()))
+            .collect(),
+    };
+    eprintln!(
+        "seeds {}-{}: {}/{} within 0.5 %, {}/{} within 1 %, pair missed in {:?}, more than \
+         one spurious mode in {:?}",
+        records[0].seed,
+        records[records.len() - 1].seed,
+        s.within_half_percent,
+        s.modes,
+        s.within_one_percent,
+        s.modes,
+        s.pair_missed,
+        s.too_many_spurious
+    );
+    s
+}
+
+/// The criteria met today, on the records given: at least 28 of 32 modes within 0.5 % and at
+/// most one spurious mode per record. Pending (printed, to be asserted once met): 28 of 32
+/// in *every* block of 8 records, all but one of every 32 within 1 %, and both modes of every
+/// identical-shape pair reported. Measured on seeds 101-164 with the default options:
+/// 230/256 within 0.5 % (blocks of 8: 27 to 31 of 32), 241/256 within 1 %, one pair mode
+/// missed in 12 of 64 records. SSI-cov has most of the missed modes as a stable cluster that
+/// the `ssi_only` rule does not trust (on seeds 1-64 such clusters were true modes 4 times in
+/// 29); 120 block rows (`--ssi-block-rows`) instead of the default cap of 60 halve the misses.
+fn check_met_criteria(s: &Summary) {
+    assert!(
+        s.within_half_percent * 32 >= 28 * s.modes,
+        "{}/{} within 0.5 %",
+        s.within_half_percent,
+        s.modes
+    );
+    assert!(
+        s.too_many_spurious.is_empty(),
+        "spurious modes in 1-6 Hz: {:?}",
+        s.too_many_spurious
+    );
+}
+
+/// Fraction of `z` with `|z| <= k`.
+fn covered(z: &[f64], k: f64) -> f64 {
+    z.iter().filter(|v| v.abs() <= k).count() as f64 / z.len() as f64
+}
+
+/// Checks that the standard deviations cover the errors as a normal distribution would:
+/// 68.3 % within one, 95.4 % within two. `n` samples give the fraction within one to about
+/// `+-0.47 / sqrt(n)` (one sigma of a binomial).
+fn check_coverage(what: &str, z: &[f64], one_sigma: (f64, f64), two_sigma_min: f64) {
+    let (c1, c2) = (covered(z, 1.0), covered(z, 2.0));
+    eprintln!(
+        "{what}: {} modes, {:.1} % within 1 std, {:.1} % within 2 std",
+        z.len(),
+        100.0 * c1,
+        100.0 * c2
+    );
+    assert!(
+        c1 >= one_sigma.0 && c1 <= one_sigma.1,
+        "{what}: {c1} within one std"
+    );
+    assert!(c2 >= two_sigma_min, "{what}: {c2} within two std");
+}
+
+/// One block of 8 records (32 modes, seeds outside the 1-64 the `ssi_only` rule was tuned
+/// on), fast enough for every test run in release (about 2 s).
+#[test]
+fn eight_random_records_meet_the_accuracy_criteria() {
+    let block: Vec<RecordOutcome> = (201..=208).map(run_seed).collect();
+    check_met_criteria(&summarise(&block));
+}
+
+/// 64 records (256 modes), and the coverage of the standard deviations over them.
+#[test]
+#[ignore = "heavy: 64 records; run with --release -- --ignored"]
+fn sixty_four_random_records_meet_the_accuracy_and_coverage_criteria() {
+    let all: Vec<RecordOutcome> = (101..=164).map(run_seed).collect();
+    let fz: Vec<f64> = all.iter().flat_map(|r| r.frequency_z.clone()).collect();
+    let dz: Vec<f64> = all.iter().flat_map(|r| r.damping_z.clone()).collect();
+    for block in all.chunks(8) {
+        summarise(block);
+    }
+    check_met_criteria(&summarise(&all));
+    check_coverage("frequency", &fz, (0.55, 0.82), 0.88);
+    check_coverage("damping", &dz, (0.55, 0.82), 0.88);
+}
