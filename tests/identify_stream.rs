@@ -216,8 +216,10 @@ fn a_long_record_streams_with_the_shape_buffer_capped_around_the_event() {
         "{:?}",
         r.warnings
     );
-    // The correlation accumulator keeps only the lags.
-    assert!(info.correlation_buffer_bytes < 1 << 20, "{info:?}");
+    // The correlation accumulator keeps only lag products, not the record (3.7 million
+    // values, 29 MB): the sums of the 12 blocks the SSI covariance is estimated from (16
+    // channels, up to 2 x 15 lags: 0.74 MB) and the work buffers of one pushed block of rows.
+    assert!(info.correlation_buffer_bytes < 2 << 20, "{info:?}");
     // And the modes come back.
     for (f, _, _) in GeneratedCsv::MODES {
         let m = r
