@@ -128,8 +128,8 @@ impl ModeFlag {
             }
             ModeFlag::Harmonic => {
                 "a harmonic (forced, e.g. machinery) component, not a free vibration mode: the \
-                 band-passed signal has the kurtosis of a sinusoid (near 1.5 instead of 3) and \
-                 the peak is no wider than the spectral window, with near-zero damping"
+                 band-passed signal has the kurtosis of a sinusoid (near 1.5 instead of 3), near-zero \
+                 damping, a steady envelope and the same level before the strongest onset"
             }
             ModeFlag::LowCoherence => {
                 "with a measured force: the coherence at the mode's frequency is below 0.8, so \

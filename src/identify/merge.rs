@@ -7,7 +7,9 @@
 //! damping under a bound, a standing shape), with the SSI mode vector as their shape.
 //! Two reported modes within four spectral lines, or with the same sensor shape (MAC > 0.9)
 //! and within 20 % in frequency, are both flagged `close_pair`; SSI-separated modes are
-//! never merged. Harmonic components are flagged by the kurtosis of the band-passed signal.
+//! never merged. Harmonic components are flagged by the kurtosis of the band-passed signal
+//! together with near-zero SSI damping, a steady envelope and presence before the
+//! strongest onset (a free decay has a low kurtosis too).
 
 use realfft::num_complex::Complex64;
 
@@ -27,8 +29,20 @@ use super::ssi_cov::{SsiMode, SsiResult};
 /// response 3; a decaying free response more than 3).
 pub const HARMONIC_KURTOSIS: f64 = 2.0;
 
-/// Damping ratio below which a low-kurtosis component is harmonic.
-pub const HARMONIC_DAMPING: f64 = 0.005;
+/// SSI damping ratio below which a low-kurtosis component can be harmonic. A sinusoid's
+/// pole has the damping of the noise and of its frequency drift only; lightly
+/// damped structures reach 0.1-0.3 % (the guyed-mast record: 0.14-0.28 %), and over a
+/// record of few envelope correlation times (`1 / (zeta omega)`, 24 s at 0.14 % and
+/// 4.8 Hz) their kurtosis estimate scatters down to 1.5-2, so the bound sits below them.
+pub const HARMONIC_DAMPING: f64 = 0.001;
+
+/// Largest change of the band-passed envelope (RMS of the first third of the analysed
+/// range over the last third, or its inverse) for a harmonic: a sinusoid of constant
+/// amplitude has 1, a free decay `exp(2 zeta omega T / 3)`.
+pub const HARMONIC_ENVELOPE_RATIO: f64 = 1.5;
+
+/// Smallest level before the strongest onset, relative to after it, for a harmonic.
+pub const HARMONIC_PRE_ONSET_LEVEL: f64 = 0.5;
 
 /// Lines within which two modes are a close pair.
 pub const CLOSE_PAIR_LINES: f64 = 4.0;
@@ -252,6 +266,8 @@ fn fdd_mode_report(
         mpc: estimate.phase.mpc,
         nodal,
         kurtosis: Some(estimate.phase.kurtosis),
+        envelope_decay: Some(estimate.phase.envelope_decay),
+        pre_onset_level: Some(estimate.phase.pre_onset_level),
         fdd: Some(estimate),
         ssi,
         frf,
@@ -287,9 +303,12 @@ fn ssi_only_report(c: &SsiMode, input: &ModalStageInput<'_>) -> Result<Identifie
         &[],
         input.stage.sv.frequencies_hz[1],
     );
-    let kurtosis = phase_shape(&chans, input.fs, r, band, c.frequency_hz)
+    let phase = phase_shape(&chans, input.fs, r, band, c.frequency_hz)
         .ok()
-        .map(|p| physical_phase_shape(p, scales, r).kurtosis);
+        .map(|p| physical_phase_shape(p, scales, r));
+    let kurtosis = phase.as_ref().map(|p| p.kurtosis);
+    let envelope_decay = phase.as_ref().map(|p| p.envelope_decay);
+    let pre_onset_level = phase.as_ref().map(|p| p.pre_onset_level);
     // MPC of the shape of normalised channels when the scales differ.
     let mpc_value = match scales {
         Some(s) => mpc(&c
@@ -329,6 +348,8 @@ fn ssi_only_report(c: &SsiMode, input: &ModalStageInput<'_>) -> Result<Identifie
             (c.frequency_hz / input.stage.spectra.resolution_hz()).round() as usize,
         ),
         kurtosis,
+        envelope_decay,
+        pre_onset_level,
         flags,
     })
 }
@@ -375,13 +396,25 @@ fn flag_harmonic(m: &mut IdentifiedMode, df: f64, warnings: &mut Vec<String>) {
             .is_none_or(|z| 2.0 * z * f.frequency_hz <= 2.0 * df),
         (None, None) => true,
     };
-    if k < HARMONIC_KURTOSIS && lightly_damped {
+    // A free decay also has a low kurtosis; its envelope falls over the record.
+    let stationary = m
+        .envelope_decay
+        .is_some_and(|r| r.is_finite() && r.max(1.0 / r) <= HARMONIC_ENVELOPE_RATIO);
+    // ... and starts at its hit: a forced component is there before the strongest onset.
+    // With too little record before it (a hit in the first periods, as in most hammer
+    // tests) a mode that barely decays over the record cannot be told from a sinusoid, so
+    // it is not flagged.
+    let before_onset = m
+        .pre_onset_level
+        .is_some_and(|l| l.is_finite() && l >= HARMONIC_PRE_ONSET_LEVEL);
+    if k < HARMONIC_KURTOSIS && lightly_damped && stationary && before_onset {
         m.flags.push(ModeFlag::Harmonic);
         warnings.push(format!(
             "component at {:.3} Hz: kurtosis {k:.2} of the band-passed signal (a sinusoid has \
-             1.5, random response 3) and damping {}: a harmonic (forced) component, not a \
-             free vibration mode",
+             1.5, random response 3), a steady envelope (first / last third {:.2}) and \
+             damping {}: a harmonic (forced) component, not a free vibration mode",
             m.frequency_hz,
+            m.envelope_decay.unwrap_or(f64::NAN),
             m.damping_ratio
                 .map_or("unknown".to_string(), |z| format!("{z:.4}"))
         ));

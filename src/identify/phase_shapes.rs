@@ -98,6 +98,16 @@ pub struct PhaseShape {
     /// constant amplitude (Brincker, Andersen & Møller 2000, "An indicator for separation of
     /// structural and harmonic modes in output-only modal testing", Proc. IMAC XVIII).
     pub kurtosis: f64,
+    /// Envelope change of that channel over the analysed range: RMS of its first third over
+    /// RMS of its last third. Near 1 for a stationary (harmonic or long ambient) signal,
+    /// `exp(2 zeta omega T / 3)` for a free decay over a range of `T` s, so an impulse
+    /// response, whose kurtosis is also low, is told apart from a sinusoid.
+    pub envelope_decay: f64,
+    /// RMS of that channel before the strongest onset (less three filter time constants)
+    /// over its RMS in the analysed range, when at least ten periods lie before the onset;
+    /// NaN otherwise. A forced component is there before a hit (about 1), a free mode
+    /// starts at it (about 0).
+    pub pre_onset_level: f64,
 }
 
 /// The band used around `frequency_hz` given the other modes' frequencies and, if known,
@@ -227,6 +237,13 @@ pub fn phase_shape(
         .max_by(|&a, &b| v[a].norm_sqr().total_cmp(&v[b].norm_sqr()))
         .unwrap_or(reference);
     let kurtosis = kurtosis(&filtered[strongest][range.clone()]);
+    let envelope_decay = envelope_decay(&filtered[strongest][range.clone()]);
+    let pre_end = onset.saturating_sub((3.0 * tau) as usize);
+    let pre_onset_level = if pre_end >= trim + (10.0 * sample_rate_hz / frequency_hz) as usize {
+        rms(&filtered[strongest][trim..pre_end]) / rms(&filtered[strongest][range.clone()])
+    } else {
+        f64::NAN
+    };
     let shape: Vec<Complex64> = if v[reference].norm() > 1e-12 {
         v.iter().map(|z| z / v[reference]).collect()
     } else {
@@ -247,7 +264,24 @@ pub fn phase_shape(
         excerpt_start_s: start as f64 / sample_rate_hz,
         excerpt: filtered.iter().map(|c| c[start..end].to_vec()).collect(),
         kurtosis,
+        envelope_decay,
+        pre_onset_level,
     })
+}
+
+fn rms(s: &[f64]) -> f64 {
+    (s.iter().map(|v| v * v).sum::<f64>() / s.len().max(1) as f64).sqrt()
+}
+
+/// RMS of the first third of `x` over RMS of its last third (NaN when the last third is
+/// silent or `x` has fewer than three samples).
+pub fn envelope_decay(x: &[f64]) -> f64 {
+    let third = x.len() / 3;
+    let last = rms(&x[x.len() - third..]);
+    if third == 0 || last <= 0.0 {
+        return f64::NAN;
+    }
+    rms(&x[..third]) / last
 }
 
 /// `E[x^4] / E[x^2]^2` of a zero-mean signal (NaN for a silent one).
@@ -311,6 +345,22 @@ mod tests {
             assert!(p.mpc > 0.99, "{}", p.mpc);
             assert_eq!(p.excerpt.len(), 3);
         }
+    }
+
+    #[test]
+    fn envelope_decay_of_a_sinusoid_and_of_a_free_decay() {
+        // 10 s at 200 Hz of a 5 Hz sinusoid: flat envelope (ratio 1).
+        let t: Vec<f64> = (0..2000).map(|i| i as f64 / 200.0).collect();
+        let sine: Vec<f64> = t.iter().map(|t| (2.0 * PI * 5.0 * t).sin()).collect();
+        assert!((envelope_decay(&sine) - 1.0).abs() < 0.01);
+        // Free decay at zeta = 0.01: the thirds' centres are 6.67 s apart, so the ratio is
+        // exp(zeta omega 6.67) = exp(2.09) = 8.1 (within the RMS-over-a-third averaging).
+        let decay: Vec<f64> = t
+            .iter()
+            .map(|t| (-0.01 * 2.0 * PI * 5.0 * t).exp() * (2.0 * PI * 5.0 * t).sin())
+            .collect();
+        let r = envelope_decay(&decay);
+        assert!(r > 7.0 && r < 10.0, "{r}");
     }
 
     #[test]

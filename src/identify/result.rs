@@ -203,6 +203,13 @@ pub struct IdentifiedMode {
     pub frf: Vec<FrfAtMode>,
     /// Kurtosis of the band-passed modal signal (3 for random response, 1.5 for a sinusoid).
     pub kurtosis: Option<f64>,
+    /// Envelope change of the band-passed modal signal, RMS of the first third of the
+    /// analysed range over that of the last third (1 for a stationary signal, large for a
+    /// free decay).
+    pub envelope_decay: Option<f64>,
+    /// Level of the band-passed modal signal before the strongest onset relative to after
+    /// it (NaN or absent without ten periods before the onset).
+    pub pre_onset_level: Option<f64>,
     /// Remarks.
     pub flags: Vec<ModeFlag>,
 }

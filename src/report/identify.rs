@@ -189,6 +189,11 @@ pub struct ModeEntry {
     pub shape: Vec<crate::identify::ShapeComponent>,
     /// Kurtosis of the band-passed signal (3 random, 1.5 sinusoid).
     pub kurtosis: Option<f64>,
+    /// RMS of the band-passed modal signal's first third over its last third (1 for a
+    /// stationary signal, large for a free decay).
+    pub envelope_decay: Option<f64>,
+    /// Level of the band-passed modal signal before the strongest onset over after it.
+    pub pre_onset_level: Option<f64>,
     /// Remarks (see `flag_meanings`).
     pub flags: Vec<ModeFlag>,
     /// The FDD estimate, `null` for SSI-only modes.
@@ -287,6 +292,8 @@ fn mode_entry(r: &IdentifyResult, m: &IdentifiedMode) -> ModeEntry {
         nodal_diameter: m.nodal.as_ref().and_then(|n| n.nodal_diameter),
         shape: m.shape.clone(),
         kurtosis: m.kurtosis,
+        envelope_decay: m.envelope_decay,
+        pre_onset_level: m.pre_onset_level.filter(|v| v.is_finite()),
         flags: m.flags.clone(),
         fdd: m.fdd.as_ref().map(|f| FddEntry {
             frequency_hz: f.frequency_hz,
