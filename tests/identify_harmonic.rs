@@ -56,8 +56,10 @@ fn mode_near(res: &IdentifyResult, f: f64) -> &IdentifiedMode {
 }
 
 fn run(rec: &Recording, freqs: Vec<f64>) -> IdentifyResult {
-    let mut o = IdentifyOptions::default();
-    o.guide = ModeGuide::Frequencies(freqs);
+    let o = IdentifyOptions {
+        guide: ModeGuide::Frequencies(freqs),
+        ..IdentifyOptions::default()
+    };
     identify(rec, None, &o).unwrap()
 }
 
