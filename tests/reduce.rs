@@ -576,7 +576,13 @@ fn ritz_reduction_of_the_mini_wheel_bounds_from_above_and_exports() {
     let (r, summary) = frame.reduce_ritz(&options, &remote).unwrap();
     assert_eq!(summary.blocks, 2);
     assert_eq!(r.modal_dofs(), summary.vectors);
-    assert!(summary.vectors > 4 && summary.vectors <= 16, "{summary:?}");
+    // At least 4 start modes per case, more where the 4th ends inside a degenerate pair;
+    // two blocks give at most two vectors per start mode.
+    assert!(summary.start_modes >= 8, "{summary:?}");
+    assert!(
+        summary.vectors > 4 && summary.vectors <= 2 * summary.start_modes,
+        "{summary:?}"
+    );
     let f = dense_frequencies(&r.stiffness, &r.mass);
     assert_eq!(f.iter().filter(|x| x.abs() < 1e-2).count(), 6, "{f:?}");
     let full = dense_eigen(
@@ -736,4 +742,55 @@ fn parse_dmig(deck: &str) -> (DmigTerms, DmigTerms, usize, usize) {
         }
     }
     (k, m, grids, spoints)
+}
+
+/// The Ritz reduction of the mini wheel does not depend on the order of the boundary nodes.
+/// The wheel is cyclically symmetric, so its Guyan modes come in degenerate pairs; the start
+/// vectors take whole clusters, so the Ritz space (and with it every reduced frequency) is the
+/// same whichever vectors of a pair the eigen solver returns. `guyan_modes: 7` ends inside a
+/// pair of the free mini wheel on purpose (and the default target error picks the blocks).
+#[test]
+fn ritz_reduction_does_not_depend_on_the_boundary_node_order() {
+    use enterprise_modal::reduce::RitzOptions;
+    let model = mini_wheel();
+    let frame = Frame::prepare(&model, &FrameOptions::default()).unwrap();
+    let remote = remote_ids(&model);
+    let mut ids: Vec<String> = frame
+        .boundary
+        .nodes
+        .iter()
+        .map(|n| n.id.to_string())
+        .collect();
+    ids.reverse();
+    let reversed = Frame::prepare(
+        &model,
+        &FrameOptions {
+            boundary: ids,
+            exclude_groups: None,
+        },
+    )
+    .unwrap();
+    assert_ne!(reversed.boundary.equations, frame.boundary.equations);
+    for guyan_modes in [4, 7, 10] {
+        let options = RitzOptions {
+            guyan_modes,
+            ..RitzOptions::default()
+        };
+        let (r1, s1) = frame.reduce_ritz(&options, &remote).unwrap();
+        let (r2, s2) = reversed.reduce_ritz(&options, &remote).unwrap();
+        assert_eq!(s2.vectors, s1.vectors, "guyan_modes {guyan_modes}");
+        assert_eq!(s2.blocks, s1.blocks, "guyan_modes {guyan_modes}");
+        assert_eq!(s2.start_modes, s1.start_modes, "guyan_modes {guyan_modes}");
+        let f1 = dense_frequencies(&r1.stiffness, &r1.mass);
+        let f2 = dense_frequencies(&r2.stiffness, &r2.mass);
+        let worst = (6..f1.len())
+            .map(|i| (f1[i] - f2[i]).abs() / f1[i])
+            .fold(0.0_f64, f64::max);
+        eprintln!(
+            "guyan_modes {guyan_modes}: {} start modes, {} vectors, largest relative \
+             difference {worst:.2e}",
+            s1.start_modes, s1.vectors
+        );
+        assert!(worst <= 1e-9, "guyan_modes {guyan_modes}: {worst:.2e}");
+    }
 }

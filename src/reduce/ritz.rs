@@ -15,7 +15,12 @@
 //! X_1 = K_ii^{-1} (M_ib + M_ii Psi) G,    X_{k+1} = K_ii^{-1} M_ii X_k,
 //! ```
 //!
-//! the block-Krylov sequence of the fixed-interface pencil started from those loads. Every
+//! the block-Krylov sequence of the fixed-interface pencil started from those loads. `G` holds
+//! the lowest `guyan_modes` elastic modes of each case and every further mode of the last one's
+//! cluster (within [`CLUSTER_TOLERANCE`] relative in frequency): the wheel is cyclically
+//! symmetric, its Guyan modes come in degenerate pairs, and a cut inside a pair would make the
+//! basis depend on which vectors of the pair the eigen solver returned (and so on the boundary
+//! order). Every
 //! block is `M_ii`-orthonormalised against the earlier vectors (modified Gram-Schmidt, twice)
 //! and deflated (a vector whose `M_ii`-norm drops below `1e-8` of its norm before the
 //! projection adds nothing new). Optionally the exact fixed-interface modes of a frequency band
@@ -31,7 +36,7 @@
 //!
 //! # How many blocks: the error estimate
 //! After each block the reduced frame's lowest `guyan_modes` elastic modes `(lambda, v)` of
-//! both cases (free and supported) are computed, with interior displacement
+//! both cases (free and supported, whole clusters as for the start loads) are computed, with interior displacement
 //! `u_i = Psi u_b + X q`. Their interior residual `r_i = K_ii X q - lambda [M T v]_i` (the
 //! interior rows of `(K - lambda M) T v`; the boundary rows are in the Ritz space) gives the
 //! first-order estimate of the relative frequency error
@@ -70,6 +75,16 @@ pub const DEFAULT_TARGET_ERROR: f64 = 1e-3;
 /// Default number of elastic Guyan modes per case whose inertia loads start the vectors.
 pub const DEFAULT_GUYAN_MODES: usize = 10;
 
+/// Relative frequency spread within which Guyan modes count as one cluster. The start vectors
+/// and the modes the error estimate watches never end inside a cluster: after the lowest
+/// `guyan_modes` elastic modes, every further mode within this relative distance of the last
+/// one taken is taken too. A cyclically symmetric frame (the wheel) has degenerate pairs whose
+/// computed frequencies differ only by rounding (below `1e-10` relative on the mini wheel of the
+/// tests); which vectors of a pair the eigen solver returns depends on rounding (and on the
+/// boundary order), while the pair's span does not, so taking whole clusters makes the Ritz
+/// space independent of the boundary order. Distinct modes closer than this only add a vector.
+pub const CLUSTER_TOLERANCE: f64 = 1e-6;
+
 /// Most Krylov blocks the error estimate may ask for.
 pub const MAX_BLOCKS: usize = 4;
 
@@ -77,7 +92,8 @@ pub const MAX_BLOCKS: usize = 4;
 #[derive(Debug, Clone, PartialEq)]
 pub struct RitzOptions {
     /// Elastic Guyan modes per case (free and supported) whose inertia loads start the
-    /// vectors; also the modes the error estimate looks at.
+    /// vectors; also the modes the error estimate looks at. Extended, per case, to the end of
+    /// a cluster (see [`CLUSTER_TOLERANCE`]).
     pub guyan_modes: usize,
     /// Positions (in the boundary order) of the boundary DOFs held in the supported case;
     /// empty: the free case only.
@@ -85,7 +101,9 @@ pub struct RitzOptions {
     /// Krylov blocks; `None`: as many as the error estimate needs (at most [`MAX_BLOCKS`]).
     pub blocks: Option<usize>,
     /// Keep only the first `vectors` Ritz vectors (in Krylov order, before the rotation);
-    /// blocks are added until there are that many (or the Krylov space is exhausted).
+    /// blocks are added until there are that many (or the Krylov space is exhausted). A count
+    /// that ends inside a block depends on the order of the start loads, so unlike the block
+    /// count it can depend on the boundary order.
     pub vectors: Option<usize>,
     /// Target of the error estimate (relative frequency error), when `blocks` is `None`.
     pub target_error: f64,
@@ -146,8 +164,12 @@ pub struct RitzSummary {
     pub vectors: usize,
     /// Fixed-interface modes of the band.
     pub band_modes: usize,
+    /// Elastic Guyan modes whose inertia loads started the vectors, both cases together:
+    /// `guyan_modes` per case, more where the cut would split a cluster of (nearly)
+    /// degenerate modes (see [`CLUSTER_TOLERANCE`]).
+    pub start_modes: usize,
     /// Largest estimated relative frequency error of the lowest `guyan_modes` elastic modes
-    /// (free and supported) after the last block.
+    /// (free and supported, whole clusters) after the last block.
     pub estimated_error: f64,
 }
 
@@ -216,6 +238,7 @@ pub fn load_dependent_ritz(
         ));
     }
     let start = guyan_start_vectors(&guyan, &options.held, options.guyan_modes)?;
+    let start_modes = start.ncols();
     let mut block = solver.solve_many(interior.inertia_load(start.as_ref()).as_ref())?;
     let mut blocks = 0;
     let mut estimated_error = f64::INFINITY;
@@ -258,8 +281,8 @@ pub fn load_dependent_ritz(
     let vectors = basis.len() - band_modes;
     notes.push(format!(
         "{vectors} load-dependent Ritz vectors from {blocks} Krylov block(s) started by the \
-         inertia loads of {} elastic Guyan modes per case; estimated largest frequency error \
-         of those modes {:.2e}",
+         inertia loads of {start_modes} elastic Guyan modes ({} per case, extended to whole \
+         clusters); estimated largest frequency error of those modes {:.2e}",
         options.guyan_modes, estimated_error
     ));
     let (x, eigenvalues) = rotate_to_ritz_vectors(&interior, basis.vectors())?;
@@ -285,25 +308,43 @@ pub fn load_dependent_ritz(
             blocks,
             vectors,
             band_modes,
+            start_modes,
             estimated_error,
         },
     ))
 }
 
-/// The boundary shapes (`n_b x k`) of the lowest `count` elastic modes of the free Guyan
-/// frame and, if `held` is not empty, of the Guyan frame with `held` fixed.
+/// Indices of the lowest `count` elastic modes (`|f| >= RIGID_BODY_HZ`) of the ascending
+/// `frequencies_hz`, followed by every further mode within [`CLUSTER_TOLERANCE`] (relative) of
+/// the last one taken, so a cluster of (nearly) degenerate modes is never split.
+fn lowest_elastic_whole_clusters(frequencies_hz: &[f64], count: usize) -> Vec<usize> {
+    let mut picked: Vec<usize> = Vec::new();
+    for (k, &f) in frequencies_hz.iter().enumerate() {
+        if f.abs() < RIGID_BODY_HZ {
+            continue;
+        }
+        match picked.last() {
+            Some(&last) if picked.len() >= count => {
+                let previous = frequencies_hz[last];
+                if (f - previous).abs() > CLUSTER_TOLERANCE * previous.abs() {
+                    break;
+                }
+            }
+            _ => {}
+        }
+        picked.push(k);
+    }
+    picked
+}
+
+/// The boundary shapes (`n_b x k`) of the lowest `count` elastic modes (whole clusters) of the
+/// free Guyan frame and, if `held` is not empty, of the Guyan frame with `held` fixed.
 fn guyan_start_vectors(guyan: &Reduction, held: &[usize], count: usize) -> Result<Mat<f64>> {
     let nb = guyan.boundary_dofs();
     let mut columns: Vec<Vec<f64>> = Vec::new();
     for case in guyan_cases(guyan, held) {
         let (modes, keep) = case_modes(&guyan.stiffness, &guyan.mass, nb, &case, 0)?;
-        for (k, _) in modes
-            .frequencies_hz()
-            .iter()
-            .enumerate()
-            .filter(|(_, f)| f.abs() >= RIGID_BODY_HZ)
-            .take(count)
-        {
+        for k in lowest_elastic_whole_clusters(&modes.frequencies_hz(), count) {
             let mut g = vec![0.0; nb];
             for (r, &p) in keep.iter().enumerate() {
                 g[p] = modes.vectors[(r, k)];
@@ -346,7 +387,8 @@ fn case_modes(
 }
 
 /// The largest estimated relative frequency error (see the module documentation) of the
-/// lowest `guyan_modes` elastic modes of the reduction with interior vectors `x`.
+/// lowest `guyan_modes` elastic modes (whole clusters) of the reduction with interior vectors
+/// `x`.
 fn estimate_error(
     interior: &Interior<'_>,
     solver: &mut StaticSolver,
@@ -384,14 +426,7 @@ fn estimate_error(
     let mut worst: f64 = 0.0;
     for case in guyan_cases(guyan, &options.held) {
         let (modes, keep) = case_modes(&stiffness, &mass, nb, &case, m)?;
-        let picked: Vec<usize> = modes
-            .frequencies_hz()
-            .iter()
-            .enumerate()
-            .filter(|(_, f)| f.abs() >= RIGID_BODY_HZ)
-            .map(|(k, _)| k)
-            .take(options.guyan_modes)
-            .collect();
+        let picked = lowest_elastic_whole_clusters(&modes.frequencies_hz(), options.guyan_modes);
         let p = picked.len();
         let mut ub = Mat::<f64>::zeros(nb, p);
         let mut q = Mat::<f64>::zeros(m, p);
@@ -589,6 +624,37 @@ mod tests {
             assert!(rr - e <= gg - e + 1e-12, "mode {i}: ritz {rr}, guyan {gg}");
         }
         assert!(summary.estimated_error.is_finite());
+    }
+
+    #[test]
+    fn start_modes_never_split_a_cluster() {
+        // Three rigid-body modes, then a pair, a single mode, a triple.
+        let f = [
+            1e-7,
+            -2e-7,
+            3e-7,
+            1.0,
+            1.0 * (1.0 + 1e-9),
+            2.0,
+            3.0,
+            3.0 * (1.0 + 5e-7),
+            3.0 * (1.0 + 9e-7),
+            3.1,
+        ];
+        assert_eq!(lowest_elastic_whole_clusters(&f, 1), vec![3, 4]);
+        assert_eq!(lowest_elastic_whole_clusters(&f, 2), vec![3, 4]);
+        assert_eq!(lowest_elastic_whole_clusters(&f, 3), vec![3, 4, 5]);
+        assert_eq!(lowest_elastic_whole_clusters(&f, 4), vec![3, 4, 5, 6, 7, 8]);
+        assert_eq!(
+            lowest_elastic_whole_clusters(&f, 7),
+            vec![3, 4, 5, 6, 7, 8, 9]
+        );
+        assert_eq!(lowest_elastic_whole_clusters(&f, 20).len(), 7);
+        // Modes 1e-5 apart are distinct.
+        assert_eq!(
+            lowest_elastic_whole_clusters(&[1.0, 1.0 + 1e-5], 1),
+            vec![0]
+        );
     }
 
     #[test]
