@@ -140,6 +140,12 @@ point_masses = [ { node = 3, mass_kg = 50.0 } ]
             && w.contains("at node 3"),
         "{w}"
     );
+    // ... and printed (to stderr, even with --quiet), not only written.
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        stderr.contains("warning: ") && stderr.contains("a mechanism"),
+        "{stderr}"
+    );
 }
 
 #[test]

@@ -111,10 +111,18 @@ struct Plan {
 }
 
 /// Names every command writes into its `--out` directory (beside `run.json`).
-const IDENTIFY_FILES: &[&str] = &["modes.json", "spectra.csv", "frf.csv", "*.svg"];
+const IDENTIFY_FILES: &[&str] = &[
+    "modes.json",
+    "modes.csv",
+    "modes.uff",
+    "spectra.csv",
+    "frf.csv",
+    "*.svg",
+];
 const MODES_FILES: &[&str] = &[
     "modes.json",
     "modes.csv",
+    "modes.uff",
     "dof_map.csv",
     "stiffness.mtx",
     "mass.mtx",
@@ -125,13 +133,15 @@ const REDUCE_FILES: &[&str] = &[
     "stiffness.mtx",
     "mass.mtx",
     "damping.mtx",
+    "inertia_*.mtx",
+    "reduced.dmig",
     "reduced.json",
     "reduction.json",
     "frequencies_*.csv",
     "static.csv",
     "*.svg",
 ];
-const SIMULATE_FILES: &[&str] = &["ride.csv", "ride.json", "frame.csv", "*.svg"];
+const SIMULATE_FILES: &[&str] = &["ride.csv", "ride.json", "frame.csv", "compare.csv", "*.svg"];
 const EQUILIBRIUM_FILES: &[&str] = &["equilibrium.csv", "equilibrium.json", "*.svg"];
 
 fn dir(path: &std::path::Path, names: &'static [&'static str]) -> OutputTarget {

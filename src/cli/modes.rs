@@ -142,8 +142,16 @@ pub fn run(args: &Args, ctx: Context) -> Result<()> {
             format!(", without {}", analysis.excluded_groups.join(", "))
         }
     ));
-    for w in analysis.system.warnings() {
-        ctx.say(format!("warning: {w}"));
+    // The same warnings as modes.json: the model's own and, for a held model with
+    // zero-frequency modes, the mechanism.
+    let mechanism = enterprise_modal::fe::modal::mechanism_warning(
+        &analysis.system,
+        &analysis.modes.frequencies_hz(),
+        &|j| analysis.modes.vectors.col_as_slice(j).to_vec(),
+    );
+    // Diagnostics go to stderr, so `--quiet` does not hide them.
+    for w in analysis.system.warnings().iter().chain(&mechanism) {
+        eprintln!("warning: {w}");
     }
     for n in &analysis.modes.notes {
         ctx.say(format!("note: {n}"));

@@ -125,7 +125,8 @@ pub fn should_stream(path: &Path, forced: bool) -> bool {
 
 /// Counts the lines of a file (a byte scan, no parsing).
 pub fn count_lines(path: &Path) -> Result<usize> {
-    let mut file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    // Regular files only: a device such as /dev/zero has no end to count to.
+    let mut file = crate::files::open_input(path)?;
     let mut buf = vec![0u8; 1 << 20];
     let (mut lines, mut last) = (0usize, b'\n');
     loop {

@@ -470,6 +470,14 @@ pub fn write_modes_report(
     let p = dir.join("modes.csv");
     write_atomic(&p, analysis.csv().as_bytes())?;
     written.push(p);
+    // Universal File (datasets 15, 82, 55): the mesh and the mode shapes for test engineers'
+    // tools (pyuff, ME'scope, Simcenter).
+    written.push(crate::report::uff::write_fe_modes_uff(
+        dir,
+        &analysis.model,
+        &analysis.system,
+        &analysis.modes,
+    )?);
     if options.plots {
         let frame = FrameGeometry::new(&analysis.model, &analysis.excluded_groups);
         let f = analysis.modes.frequencies_hz();
