@@ -889,7 +889,8 @@ mod tests {
             },
         )
         .unwrap();
-        assert_eq!(files.len(), 2 + 6 + 1 + 3);
+        // modes.json, modes.csv, modes.uff, 6 mode views, static view, K, M and the DOF map.
+        assert_eq!(files.len(), 3 + 6 + 1 + 3);
         let svg = std::fs::read_to_string(dir.path().join("mode_01.svg")).unwrap();
         assert!(svg.contains("plan view") && svg.contains("Mode 1"));
         let csv = std::fs::read_to_string(dir.path().join("modes.csv")).unwrap();
