@@ -9,6 +9,7 @@ use std::time::Instant;
 
 use clap::Parser;
 
+use enterprise_modal::report::index_page::{self, DemoStep, RunKind};
 use enterprise_modal::report::update::UPDATED_MODEL_FILE;
 use enterprise_modal::{Error, Result};
 
@@ -103,6 +104,7 @@ pub fn run(args: &Args, ctx: Context) -> Result<()> {
     ];
 
     let total = Instant::now();
+    let mut done = Vec::new();
     for (i, (what, argv)) in steps.iter().enumerate() {
         ctx.say(format!(
             "\n== step {}/{}: {what}\n$ enterprise-modal {}",
@@ -120,14 +122,48 @@ pub fn run(args: &Args, ctx: Context) -> Result<()> {
             Error::analysis(format!("demo step {} has invalid arguments: {e}", i + 1))
         })?;
         super::run_recorded(cli, full)?;
-        ctx.say(format!("   ({:.2} s)", start.elapsed().as_secs_f64()));
+        let seconds = start.elapsed().as_secs_f64();
+        ctx.say(format!("   ({seconds:.2} s)"));
+        done.push(demo_step(what, argv, &args.out, seconds));
     }
+    let page = index_page::write_demo_index(&args.out, &done)?;
+    ctx.say(format!("\nwrote {}", page.display()));
     ctx.say(format!(
         "\ndemo finished in {:.1} s; reports in {}",
         total.elapsed().as_secs_f64(),
         args.out.display()
     ));
     Ok(())
+}
+
+/// A finished step as the demo page shows it: its `--out` directory relative to `out`.
+fn demo_step(what: &str, argv: &[String], out: &Path, seconds: f64) -> DemoStep {
+    let dir = argv
+        .iter()
+        .position(|a| a == "--out")
+        .and_then(|i| argv.get(i + 1))
+        .map(|d| {
+            Path::new(d)
+                .strip_prefix(out)
+                .map_or_else(|_| d.clone(), |rel| rel.display().to_string())
+        })
+        .unwrap_or_default();
+    let kind = match argv.first().map(String::as_str) {
+        Some("identify") => Some(RunKind::Identify),
+        Some("modes") => Some(RunKind::Modes),
+        Some("update") => Some(RunKind::Update),
+        Some("reduce") => Some(RunKind::Reduce),
+        Some("simulate") => Some(RunKind::Simulate),
+        Some("equilibrium") => Some(RunKind::Equilibrium),
+        _ => None,
+    };
+    DemoStep {
+        description: what.to_string(),
+        command: argv.to_vec(),
+        dir,
+        kind,
+        seconds,
+    }
 }
 
 /// The directory that holds the shipped `measurements/` and `models/`.

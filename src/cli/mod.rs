@@ -23,6 +23,7 @@ use std::path::PathBuf;
 use clap::{Parser, Subcommand};
 
 use enterprise_modal::Result;
+use enterprise_modal::report::index_page::{self, RunKind};
 use enterprise_modal::report::output::{OutputTarget, RunOutputs};
 
 /// Experimental modal analysis, FE model updating and ride simulation for the Huss
@@ -91,8 +92,8 @@ pub fn run_recorded(cli: Cli, argv: Vec<String>) -> Result<()> {
     let Some(plan) = plan(&cli.command) else {
         return dispatch(&cli);
     };
-    let outputs = RunOutputs::begin(argv, &plan.targets, &plan.inputs)?;
-    match dispatch(&cli) {
+    let outputs = RunOutputs::begin(argv.clone(), &plan.targets, &plan.inputs)?;
+    match dispatch(&cli).and_then(|()| write_index_pages(&cli.command, &plan, &argv)) {
         Ok(()) => {
             outputs.finish()?;
             Ok(())
@@ -104,6 +105,36 @@ pub fn run_recorded(cli: Cli, argv: Vec<String>) -> Result<()> {
     }
 }
 
+/// Writes `index.html` into every output directory of a command that has a page, after its
+/// results and before the manifest (so the manifest lists the page too).
+fn write_index_pages(command: &Command, plan: &Plan, argv: &[String]) -> Result<()> {
+    let kind = match command {
+        Command::Identify(_) => RunKind::Identify,
+        Command::Modes(_) => RunKind::Modes,
+        Command::Update(_) => RunKind::Update,
+        Command::Reduce(_) => RunKind::Reduce,
+        Command::Simulate(_) => RunKind::Simulate,
+        Command::Equilibrium(_) => RunKind::Equilibrium,
+        Command::Synth(_) | Command::Generate(_) | Command::Demo(_) => return Ok(()),
+    };
+    let dirs: Vec<PathBuf> = plan
+        .targets
+        .iter()
+        .filter_map(|t| match t {
+            OutputTarget::Dir { path, .. } => Some(path.clone()),
+            OutputTarget::File { .. } => None,
+        })
+        .collect();
+    // The results (JSON) are in the last directory: `reduce --report-dir` comes after --out.
+    let Some(results) = dirs.last() else {
+        return Ok(());
+    };
+    for dir in &dirs {
+        index_page::write_run_index(kind, dir, results, argv)?;
+    }
+    Ok(())
+}
+
 /// What a command writes and which inputs it names on the command line.
 struct Plan {
     targets: Vec<OutputTarget>,
@@ -112,6 +143,7 @@ struct Plan {
 
 /// Names every command writes into its `--out` directory (beside `run.json`).
 const IDENTIFY_FILES: &[&str] = &[
+    "index.html",
     "modes.json",
     "modes.csv",
     "modes.uff",
@@ -120,6 +152,7 @@ const IDENTIFY_FILES: &[&str] = &[
     "*.svg",
 ];
 const MODES_FILES: &[&str] = &[
+    "index.html",
     "modes.json",
     "modes.csv",
     "modes.uff",
@@ -128,8 +161,9 @@ const MODES_FILES: &[&str] = &[
     "mass.mtx",
     "*.svg",
 ];
-const UPDATE_FILES: &[&str] = &["updated-model.toml", "update.json", "*.svg"];
+const UPDATE_FILES: &[&str] = &["index.html", "updated-model.toml", "update.json", "*.svg"];
 const REDUCE_FILES: &[&str] = &[
+    "index.html",
     "stiffness.mtx",
     "mass.mtx",
     "damping.mtx",
@@ -141,8 +175,15 @@ const REDUCE_FILES: &[&str] = &[
     "static.csv",
     "*.svg",
 ];
-const SIMULATE_FILES: &[&str] = &["ride.csv", "ride.json", "frame.csv", "compare.csv", "*.svg"];
-const EQUILIBRIUM_FILES: &[&str] = &["equilibrium.csv", "equilibrium.json", "*.svg"];
+const SIMULATE_FILES: &[&str] = &[
+    "index.html",
+    "ride.csv",
+    "ride.json",
+    "frame.csv",
+    "compare.csv",
+    "*.svg",
+];
+const EQUILIBRIUM_FILES: &[&str] = &["index.html", "equilibrium.csv", "equilibrium.json", "*.svg"];
 
 fn dir(path: &std::path::Path, names: &'static [&'static str]) -> OutputTarget {
     OutputTarget::Dir {

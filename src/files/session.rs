@@ -138,6 +138,11 @@ pub fn end() -> Option<Record> {
     guard.take().map(|s| s.record)
 }
 
+/// The files written so far in the open session, in order (empty without a session).
+pub fn outputs() -> Vec<OutputRecord> {
+    with_state(|s| s.record.outputs.clone()).unwrap_or_default()
+}
+
 /// Whether a session is open.
 pub fn active() -> bool {
     with_state(|_| ()).is_some()

@@ -1,6 +1,6 @@
-//! The remarks `identify` attaches to a mode, with what each means: the glossary printed in
-//! the README is generated from [`ModeFlag::ALL`] and [`ModeFlag::meaning`] (a test checks
-//! they agree).
+//! The remarks `identify` attaches to a mode, with what each means: the glossary in
+//! docs/identify.md is written from [`ModeFlag::ALL`] and [`ModeFlag::meaning`]
+//! (`tests/docs.rs` checks that every flag has its row there).
 
 use serde::Serialize;
 

@@ -4,6 +4,8 @@
 pub mod dmig;
 pub mod fe;
 pub mod identify;
+pub mod index_page;
+pub mod index_tables;
 pub mod matrix_market;
 pub mod output;
 pub mod plot;
