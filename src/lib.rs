@@ -12,12 +12,14 @@
 //! 5. [`fe`]: the finite-element model and the Enterprise wheel-frame generator;
 //! 6. [`eigen`]: sparse factorisation, shift-invert Lanczos, static solves;
 //! 7. [`update`]: model updating against measured modes;
-//! 8. [`reduce`]: Guyan and Craig-Bampton reduction and export;
+//! 8. [`reduce`]: load-dependent Ritz, Craig-Bampton and Guyan reduction and export;
 //! 9. [`sim`]: the ride simulator;
 //! 10. [`report`]: SVG figures and JSON/CSV results.
 //!
 //! [`error`] holds the error type shared by all of them, [`files`] the bounded reading of
 //! input files and the record of what a command run read and wrote.
+
+#![warn(missing_docs)]
 
 pub mod eigen;
 pub mod error;

@@ -184,16 +184,28 @@ fn hints_text(hints: &[OptionHint]) -> String {
 pub enum Error {
     /// Input data that cannot be used: a malformed file, an invalid value.
     #[error("{location}: {message}")]
-    InvalidInput { location: Location, message: String },
+    InvalidInput {
+        /// Where in which file.
+        location: Location,
+        /// What is wrong and what was expected.
+        message: String,
+    },
 
     /// A parameter (option, job-file key, function argument) outside its allowed range.
     #[error("invalid parameter `{name}`: {message}")]
-    InvalidParameter { name: String, message: String },
+    InvalidParameter {
+        /// The parameter as the caller named it (a flag, a job-file key).
+        name: String,
+        /// What is wrong and what was expected.
+        message: String,
+    },
 
     /// Reading an input file failed (missing, unreadable, not a regular file).
     #[error("{}: {source}", path.display())]
     Io {
+        /// The file.
         path: PathBuf,
+        /// The operating system's error.
         #[source]
         source: std::io::Error,
     },
@@ -202,7 +214,9 @@ pub enum Error {
     /// input, so exit status 1.
     #[error("cannot write {}: {source}", path.display())]
     Write {
+        /// The file being written.
         path: PathBuf,
+        /// The operating system's error.
         #[source]
         source: std::io::Error,
     },
@@ -214,14 +228,22 @@ pub enum Error {
 
     /// The analysis ran on valid input and failed in the way `failure` says.
     #[error("analysis failed: {message}")]
-    Failed { failure: Failure, message: String },
+    Failed {
+        /// The kind of failure (singular matrix, no convergence, ...).
+        failure: Failure,
+        /// What failed, with the figures.
+        message: String,
+    },
 
     /// A file that does not parse as its format (TOML, JSON): where, the parser's message,
     /// and the parser's error kept as the source.
     #[error("{location}: {message}")]
     Parse {
+        /// Where in which file.
         location: Location,
+        /// The parser's message, in the project's words.
         message: String,
+        /// The parser's own error.
         #[source]
         source: Box<dyn std::error::Error + Send + Sync>,
     },
@@ -229,7 +251,9 @@ pub enum Error {
     /// `source`, met while doing what `context` says (`reading the model the job names`).
     #[error("{context}: {source}")]
     Context {
+        /// What was being done.
         context: String,
+        /// The error met while doing it.
         #[source]
         source: Box<Error>,
     },
@@ -237,8 +261,10 @@ pub enum Error {
     /// `source`, and the options that would remedy it.
     #[error("{source} ({})", hints_text(hints))]
     Hinted {
+        /// The error.
         #[source]
         source: Box<Error>,
+        /// The options that would remedy it.
         hints: Vec<OptionHint>,
     },
 }

@@ -71,12 +71,25 @@ pub fn physical_limit(unit: &Unit) -> f64 {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum OutlierKind {
     /// Non-finite or beyond `limit` (in the channel's SI unit).
-    OutOfRange { limit: f64 },
+    OutOfRange {
+        /// The largest magnitude accepted (SI).
+        limit: f64,
+    },
     /// An isolated spike: `deviation` from the mean of its neighbours, `spread` the local
     /// spread it was compared with.
-    Spike { deviation: f64, spread: f64 },
+    Spike {
+        /// Distance from the mean of the two neighbours (SI).
+        deviation: f64,
+        /// The local spread it was compared with (SI).
+        spread: f64,
+    },
     /// More than [`MAX_MASKED_RUN`] bad samples in a row, ending on this line.
-    LongRun { first_line: usize, limit: f64 },
+    LongRun {
+        /// The line of the first bad sample of the run.
+        first_line: usize,
+        /// The range limit in force (SI).
+        limit: f64,
+    },
 }
 
 /// One outlier: channel index, line, value (in SI) and kind.
