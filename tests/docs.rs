@@ -51,10 +51,7 @@ fn every_docs_page_is_linked_once_from_the_readme() {
         }
         let target = format!("docs/{name}");
         // Linked from the documentation list; other links in the README may repeat it.
-        assert!(
-            links.contains(&target),
-            "README.md does not link {target}"
-        );
+        assert!(links.contains(&target), "README.md does not link {target}");
         let listed = readme
             .split("## Documentation")
             .nth(1)
