@@ -126,12 +126,7 @@ fn main_beam_springs_split_the_one_nodal_diameter_pair() {
     let mut model = generate(&coarse()).unwrap();
     let rigid = System::build(&model, &AssemblyOptions::default()).unwrap();
     let f_rigid = lanczos(&rigid, 6).frequencies_hz();
-    model
-        .set_parameter(names::MAIN_BEAM_TORSION, 2.0e7)
-        .unwrap();
-    model
-        .set_parameter(names::MAIN_BEAM_BENDING, 5.0e7)
-        .unwrap();
+    support::spring_the_main_beam(&mut model, 2.0e7, 5.0e7);
     let s = System::build(&model, &AssemblyOptions::default()).unwrap();
     let modes = lanczos(&s, 8);
     let f = modes.frequencies_hz();
@@ -171,12 +166,7 @@ fn main_beam_springs_split_the_one_nodal_diameter_pair() {
 fn arm_rest_splits_the_saddle_pair_and_saturates() {
     let sprung = |config: &EnterpriseConfig| {
         let mut model = generate(config).unwrap();
-        model
-            .set_parameter(names::MAIN_BEAM_TORSION, 2.0e7)
-            .unwrap();
-        model
-            .set_parameter(names::MAIN_BEAM_BENDING, 5.0e7)
-            .unwrap();
+        support::spring_the_main_beam(&mut model, 2.0e7, 5.0e7);
         let s = System::build(&model, &AssemblyOptions::default()).unwrap();
         let modes = lanczos(&s, 8);
         let k = kinds(&model, &s, &modes);

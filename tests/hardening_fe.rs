@@ -1,29 +1,13 @@
 //! Regression tests for models that fall apart: a point mass on an unconnected node, a part
 //! held by nothing, a mechanism; each named by node ids.
 
+mod support;
+
 use std::path::Path;
 use std::process::Command;
 
-const HEAD: &str = r#"
-format = "enterprise-modal/model/v1"
-name = "t"
-
-[[materials]]
-name = "steel"
-youngs_modulus_pa = 2.1e11
-poisson_ratio = 0.3
-density_kg_m3 = 7850
-
-[[sections]]
-name = "tube"
-shape = "rectangular_hollow"
-width_m = 0.03
-height_m = 0.05
-thickness_m = 0.0029
-"#;
-
 fn model(mesh: &str) -> String {
-    format!("{HEAD}\n[mesh]\n{mesh}")
+    format!("{}\n[mesh]\n{mesh}", support::steel_tube_model_header("t"))
 }
 
 fn modes(text: &str) -> (std::process::Output, tempfile::TempDir) {

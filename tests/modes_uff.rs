@@ -2,25 +2,12 @@
 //! dataset 55 per mode. Parsed here from the dataset layout (fixed-width records, each dataset
 //! between `    -1` lines), not with the writer's code.
 
+mod support;
+
 use std::process::Command;
 
-const MODEL: &str = r#"
-format = "enterprise-modal/model/v1"
-name = "cantilever"
-
-[[materials]]
-name = "steel"
-youngs_modulus_pa = 2.1e11
-poisson_ratio = 0.3
-density_kg_m3 = 7850
-
-[[sections]]
-name = "tube"
-shape = "rectangular_hollow"
-width_m = 0.03
-height_m = 0.05
-thickness_m = 0.0029
-
+/// The `[mesh]` of a cantilever of three beams held at node 1.
+const MESH: &str = r#"
 [mesh]
 nodes = [
   { id = 1, xyz_m = [0.0, 0.0, 0.0] },
@@ -59,7 +46,8 @@ fn datasets(text: &str) -> Vec<(u32, Vec<String>)> {
 #[test]
 fn modes_writes_nodes_trace_lines_and_one_dataset_55_per_mode() {
     let dir = tempfile::tempdir().unwrap();
-    std::fs::write(dir.path().join("m.toml"), MODEL).unwrap();
+    let model = format!("{}{MESH}", support::steel_tube_model_header("cantilever"));
+    std::fs::write(dir.path().join("m.toml"), model).unwrap();
     let o = Command::new(env!("CARGO_BIN_EXE_enterprise-modal"))
         .args([
             "--quiet",

@@ -2,6 +2,8 @@
 //! or an independent computation, the supports attached after the reduction, the static
 //! check, the sidecar round trip and the error paths.
 
+mod support;
+
 use enterprise_modal::eigen::dense_eigen;
 use enterprise_modal::fe::builder::{MemberSpec, ModelBuilder};
 use enterprise_modal::fe::element::BeamTheory;
@@ -296,19 +298,14 @@ fn craig_bampton_frequencies_converge_from_above_monotonically() {
     );
 }
 
-/// A small Enterprise-like wheel: 6 booms, 2 panels, 1 element per panel.
+/// A small Enterprise-like wheel: the small test wheel with 6 booms, a 0.8 m hub and the
+/// interface at 4 m.
 fn mini_wheel() -> Model {
     generate(&EnterpriseConfig {
         booms: 6,
-        panels: 2,
-        mesh: 1,
-        lower_rings: vec![1, 2],
-        upper_rings: vec![2],
-        lower_bracing_panels: vec![0],
-        upper_bracing_panels: vec![1],
         hub_radius_m: 0.8,
         interface_radius_m: 4.0,
-        ..EnterpriseConfig::default()
+        ..support::small_wheel_config()
     })
     .unwrap()
 }
@@ -384,12 +381,7 @@ fn hub_fixed_and_main_beam_supports_attached_after_reduction_are_exact() {
     // must reproduce the supported full model's spectrum: this checks that attaching supports
     // on the boundary after the reduction equals reducing the supported model.
     let mut model = mini_wheel();
-    model
-        .set_parameter(names::MAIN_BEAM_TORSION, 2.0e6)
-        .unwrap();
-    model
-        .set_parameter(names::MAIN_BEAM_BENDING, 5.0e6)
-        .unwrap();
+    support::spring_the_main_beam(&mut model, 2.0e6, 5.0e6);
     model.set_parameter(names::DRIVE, 0.0).unwrap();
     let frame = Frame::prepare(&model, &FrameOptions::default()).unwrap();
     let ni = frame.system.equation_count() - frame.boundary.dof_count();

@@ -14,7 +14,7 @@ use enterprise_modal::fe::enterprise::{EnterpriseConfig, generate};
 use enterprise_modal::fe::{AssemblyOptions, System};
 use enterprise_modal::update::evaluate::{ModeOptions, ModelEvaluator};
 use enterprise_modal::update::sensitivity::{frequency_derivative, mode_sensitivities};
-use enterprise_modal::update::sensors::{SensorAxis, SensorSpec, resolve_sensors};
+use enterprise_modal::update::sensors::{SensorSpec, resolve_sensors};
 use enterprise_modal::update::{parse_job, read_job, run_job};
 use update_common::tuned;
 
@@ -148,17 +148,7 @@ fn hub_only_support_cannot_split_the_saddle_pair() {
 }
 
 fn sensor_specs() -> Vec<SensorSpec> {
-    [0.0, 90.0, 180.0, 270.0]
-        .iter()
-        .enumerate()
-        .map(|(i, a)| SensorSpec {
-            channel: format!("s{}", i + 1),
-            node: None,
-            boom_angle_deg: Some(*a),
-            direction: SensorAxis::Named("normal".into()),
-            polarity: 1,
-        })
-        .collect()
+    update_common::normal_sensors(&[0.0, 90.0, 180.0, 270.0])
 }
 
 fn wheel_evaluator(p: &[f64], count: usize) -> ModelEvaluator {

@@ -3,7 +3,9 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use enterprise_modal::eigen::modal_analysis::{ModesRequest, ModesTarget, modal_analysis};
+use enterprise_modal::eigen::modal_analysis::{
+    ModesAnalysis, ModesRequest, ModesTarget, modal_analysis,
+};
 use enterprise_modal::fe::model_file::read_model;
 use enterprise_modal::report::fe::{ReportOptions, write_modes_report};
 use enterprise_modal::{Error, Result};
@@ -91,30 +93,7 @@ pub fn run(args: &Args, ctx: Context) -> Result<()> {
     let start = Instant::now();
     let (model, source) = read_model(&args.model)?;
     let read_s = start.elapsed().as_secs_f64();
-    let target = match &args.band {
-        Some(b) => {
-            let (low_hz, high_hz) = parse_band(b)?;
-            ModesTarget::Band { low_hz, high_hz }
-        }
-        None => ModesTarget::Lowest(args.count),
-    };
-    let mut exclude_groups = args.exclude.clone();
-    if args.no_gondolas && !exclude_groups.iter().any(|g| g == "gondolas") {
-        exclude_groups.push("gondolas".into());
-    }
-    let request = ModesRequest {
-        target,
-        shift_hz: args.shift,
-        exclude_groups,
-        parameters: args
-            .set
-            .iter()
-            .map(|s| parse_set(s))
-            .collect::<Result<_>>()?,
-        static_gravity: args.static_gravity,
-        block_size: args.block_size,
-        basis_size: args.basis_size,
-    };
+    let request = request(args)?;
     let analysis = modal_analysis(&model, &request).map_err(|e| source.locate(e))?;
     let t = Instant::now();
     let files = write_modes_report(
@@ -127,6 +106,51 @@ pub fn run(args: &Args, ctx: Context) -> Result<()> {
         },
     )?;
     let write_s = t.elapsed().as_secs_f64();
+    print_summary(args, &analysis, &ctx);
+    let t = analysis.timings;
+    ctx.say(format!(
+        "time: read {read_s:.3} s, assemble {:.3} s, eigen {:.3} s, post {:.3} s, static {:.3} s, write {write_s:.3} s",
+        t.assembly_s, t.eigen_s, t.post_processing_s, t.static_s
+    ));
+    ctx.say(format!(
+        "wrote {} files to {}",
+        files.len(),
+        args.out.display()
+    ));
+    Ok(())
+}
+
+/// The modal analysis the flags ask for.
+fn request(args: &Args) -> Result<ModesRequest> {
+    let target = match &args.band {
+        Some(b) => {
+            let (low_hz, high_hz) = parse_band(b)?;
+            ModesTarget::Band { low_hz, high_hz }
+        }
+        None => ModesTarget::Lowest(args.count),
+    };
+    let mut exclude_groups = args.exclude.clone();
+    if args.no_gondolas && !exclude_groups.iter().any(|g| g == "gondolas") {
+        exclude_groups.push("gondolas".into());
+    }
+    Ok(ModesRequest {
+        target,
+        shift_hz: args.shift,
+        exclude_groups,
+        parameters: args
+            .set
+            .iter()
+            .map(|s| parse_set(s))
+            .collect::<Result<_>>()?,
+        static_gravity: args.static_gravity,
+        block_size: args.block_size,
+        basis_size: args.basis_size,
+    })
+}
+
+/// The terminal lines: model size, warnings, the mode table, the Sturm check and the static
+/// deflection.
+fn print_summary(args: &Args, analysis: &ModesAnalysis, ctx: &Context) {
     let s = analysis.system.stats();
     ctx.say(format!(
         "{}: {} nodes, {} equations ({} beams, {} bars, {} point masses){}",
@@ -142,15 +166,8 @@ pub fn run(args: &Args, ctx: Context) -> Result<()> {
             format!(", without {}", analysis.excluded_groups.join(", "))
         }
     ));
-    // The same warnings as modes.json: the model's own and, for a held model with
-    // zero-frequency modes, the mechanism.
-    let mechanism = enterprise_modal::fe::modal::mechanism_warning(
-        &analysis.system,
-        &analysis.modes.frequencies_hz(),
-        &|j| analysis.modes.vectors.col_as_slice(j).to_vec(),
-    );
     // Diagnostics go to stderr, so `--quiet` does not hide them.
-    for w in analysis.system.warnings().iter().chain(&mechanism) {
+    for w in analysis.warnings() {
         eprintln!("warning: {w}");
     }
     for n in &analysis.modes.notes {
@@ -187,35 +204,22 @@ pub fn run(args: &Args, ctx: Context) -> Result<()> {
         "max residual {:.1e}",
         analysis.modes.max_residual()
     ));
-    {
-        if let Some(st) = analysis.static_report() {
-            if let Some(mean) = st.interface_mean_along_gravity_m {
-                ctx.say(format!(
-                    "static gravity load of the supported model (M g on its free DOFs): interface points move {:.3} mm along g; largest translation {:.3} mm at node {}",
-                    mean * 1e3,
-                    st.max_translation_m * 1e3,
-                    st.max_translation_node
-                ));
-            } else {
-                ctx.say(format!(
-                    "static gravity load of the supported model (M g on its free DOFs): largest translation {:.3} mm at node {}",
-                    st.max_translation_m * 1e3,
-                    st.max_translation_node
-                ));
-            }
+    if let Some(st) = analysis.static_report() {
+        if let Some(mean) = st.interface_mean_along_gravity_m {
+            ctx.say(format!(
+                "static gravity load of the supported model (M g on its free DOFs): interface points move {:.3} mm along g; largest translation {:.3} mm at node {}",
+                mean * 1e3,
+                st.max_translation_m * 1e3,
+                st.max_translation_node
+            ));
+        } else {
+            ctx.say(format!(
+                "static gravity load of the supported model (M g on its free DOFs): largest translation {:.3} mm at node {}",
+                st.max_translation_m * 1e3,
+                st.max_translation_node
+            ));
         }
     }
-    let t = analysis.timings;
-    ctx.say(format!(
-        "time: read {read_s:.3} s, assemble {:.3} s, eigen {:.3} s, post {:.3} s, static {:.3} s, write {write_s:.3} s",
-        t.assembly_s, t.eigen_s, t.post_processing_s, t.static_s
-    ));
-    ctx.say(format!(
-        "wrote {} files to {}",
-        files.len(),
-        args.out.display()
-    ));
-    Ok(())
 }
 
 #[cfg(test)]

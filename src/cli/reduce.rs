@@ -7,11 +7,12 @@ use std::time::Instant;
 use enterprise_modal::fe::model_file::read_model;
 use enterprise_modal::fe::{Model, NodeId};
 use enterprise_modal::reduce::boundary::resolve_names;
-use enterprise_modal::reduce::request::{MethodRequest, ReduceRequest, StudyRequest, reduce_frame};
-use enterprise_modal::reduce::{Frame, FrameOptions, Method, RitzOptions};
+use enterprise_modal::reduce::request::{
+    MethodRequest, ReduceRequest, StudyOutcome, StudyRequest, reduce_frame,
+};
+use enterprise_modal::reduce::{Frame, FrameOptions, Method, ReducedModel, RitzOptions};
 use enterprise_modal::report::reduce::{
-    REPORT_FORMAT, ReductionReport, frequency_table, summary_table, write_reduced_model,
-    write_reduction_report,
+    ReductionReport, frequency_table, summary_table, write_reduced_model, write_reduction_report,
 };
 use enterprise_modal::{Error, Result};
 
@@ -268,11 +269,37 @@ pub fn run(args: &Args, ctx: Context) -> Result<()> {
         frame.boundary.nodes.len(),
         frame.boundary.dof_count()
     ));
+    let request = request(args, &model, method)?;
+    let mut progress = |line: &str| ctx.say(line);
+    let outcome = reduce_frame(&frame, &request, &mut progress)?;
+    let t = Instant::now();
+    let written = write_reduced_model(&args.out, &outcome.reduced)?;
+    let export_s = t.elapsed().as_secs_f64();
+    print_reduced(&ctx, &outcome.reduced, &written);
+    let Some(study) = &outcome.study else {
+        return Ok(());
+    };
+    print_study(&ctx, study);
+    let mut timings = outcome.timings_s.clone();
+    timings.insert("read_and_assemble".to_string(), read_s);
+    timings.insert("export".to_string(), export_s);
+    timings.insert("total".to_string(), t0.elapsed().as_secs_f64());
+    let model_file = args.model.display().to_string();
+    let report = ReductionReport::new(&model_file, &frame, &outcome, study, timings);
+    let dir = args.report_dir.clone().unwrap_or_else(|| args.out.clone());
+    for p in write_reduction_report(&dir, &report)? {
+        ctx.say(format!("wrote {}", p.display()));
+    }
+    Ok(())
+}
+
+/// The reduction of `model` the flags ask for, with the reduction `method`.
+fn request(args: &Args, model: &Model, method: MethodRequest) -> Result<ReduceRequest> {
     let request = ReduceRequest {
         method,
         damping_ratio: args.damping_ratio,
         model_file: Some(args.model.display().to_string()),
-        held_nodes: fixed_nodes(args, &model)?,
+        held_nodes: fixed_nodes(args, model)?,
         study: (!args.no_check)
             .then(|| -> Result<StudyRequest> {
                 Ok(StudyRequest {
@@ -290,12 +317,11 @@ pub fn run(args: &Args, ctx: Context) -> Result<()> {
     if args.compare_modes == 0 {
         return Err(Error::parameter("--compare-modes", "must be at least 1"));
     }
-    let mut progress = |line: &str| ctx.say(line);
-    let outcome = reduce_frame(&frame, &request, &mut progress)?;
-    let reduced = &outcome.reduced;
-    let t = Instant::now();
-    let written = write_reduced_model(&args.out, reduced)?;
-    let export_s = t.elapsed().as_secs_f64();
+    Ok(request)
+}
+
+/// The terminal lines of the exported model: size, mass, damping, notes, files `written`.
+fn print_reduced(ctx: &Context, reduced: &ReducedModel, written: &[PathBuf]) {
     let rb = reduced.rigid_body_properties();
     ctx.say(format!(
         "{}: {} DOF ({} boundary + {} modal); mass {:.1} kg, centre of mass ({:.3}, {:.3}, {:.3}) m",
@@ -317,12 +343,13 @@ pub fn run(args: &Args, ctx: Context) -> Result<()> {
     for note in &reduced.notes {
         ctx.say(format!("note: {note}"));
     }
-    for p in &written {
+    for p in written {
         ctx.say(format!("wrote {}", p.display()));
     }
-    let Some(study) = &outcome.study else {
-        return Ok(());
-    };
+}
+
+/// The terminal lines of the error study: frequency tables, summary, static checks.
+fn print_study(ctx: &Context, study: &StudyOutcome) {
     for case in &study.cases {
         ctx.say("");
         ctx.say(frequency_table(case).trim_end());
@@ -340,28 +367,4 @@ pub fn run(args: &Args, ctx: Context) -> Result<()> {
             s.relative_difference
         ));
     }
-    let mut timings = outcome.timings_s.clone();
-    timings.insert("read_and_assemble".to_string(), read_s);
-    timings.insert("export".to_string(), export_s);
-    timings.insert("total".to_string(), t0.elapsed().as_secs_f64());
-    let report = ReductionReport {
-        format: REPORT_FORMAT.into(),
-        model_file: args.model.display().to_string(),
-        exported_method: reduced.method,
-        boundary_dof_count: frame.boundary.dof_count(),
-        boundary_node_count: frame.boundary.nodes.len(),
-        full_equations: frame.system.equation_count(),
-        excluded_groups: frame.excluded_groups.clone(),
-        ritz: outcome.ritz.clone(),
-        summary: study.summary.clone(),
-        frequency_cases: study.cases.clone(),
-        static_cases: study.statics.clone(),
-        timings_s: timings,
-        notes: reduced.notes.clone(),
-    };
-    let dir = args.report_dir.clone().unwrap_or_else(|| args.out.clone());
-    for p in write_reduction_report(&dir, &report)? {
-        ctx.say(format!("wrote {}", p.display()));
-    }
-    Ok(())
 }

@@ -25,7 +25,7 @@ use faer::{Mat, MatRef, Par, Side};
 use crate::error::{Error, Result};
 
 use super::pencil::{AsSparse, backward_error, check_pencil};
-use super::{ModeSet, SolveStats, normalise_signs};
+use super::{ModeSet, normalise_signs};
 
 /// Largest dimension the dense solver accepts (its memory grows as `n^2`, time as `n^3`).
 pub const DENSE_LIMIT: usize = 6000;
@@ -98,15 +98,7 @@ pub fn dense_eigen_matrices(stiffness: MatRef<'_, f64>, mass: MatRef<'_, f64>) -
     };
     normalise_signs(&mut vectors);
     let residuals = dense_residuals(&k, &m, &eigenvalues, vectors.as_ref());
-    Ok(ModeSet {
-        eigenvalues,
-        vectors,
-        residuals,
-        sturm: None,
-        shift: None,
-        notes,
-        stats: SolveStats::default(),
-    })
+    Ok(ModeSet::of_pairs(eigenvalues, vectors, residuals, notes))
 }
 
 /// `(A + A^T) / 2` built from the lower triangle of `a` (the upper is ignored).

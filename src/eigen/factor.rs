@@ -37,7 +37,7 @@ use faer::{Conj, Mat, MatMut, MatRef, Par, Side};
 
 use crate::error::{Error, Result};
 
-use super::pencil::{AsSparse, SparseMatrix, check_square, sym_matmul};
+use super::pencil::{AsSparse, SparseMatrix, check_same_size, check_square, sym_matmul};
 
 /// Pivot ratio `|a_ii / d_i|` above which the matrix counts as singular to working precision.
 ///
@@ -523,18 +523,7 @@ pub fn union_pattern(
     let (stiffness, mass) = (stiffness.as_sparse(), mass.as_sparse());
     check_square("stiffness", stiffness)?;
     check_square("mass", mass)?;
-    if stiffness.nrows() != mass.nrows() {
-        return Err(Error::parameter(
-            "mass",
-            format!(
-                "is {} x {}, the stiffness is {} x {}",
-                mass.nrows(),
-                mass.ncols(),
-                stiffness.nrows(),
-                stiffness.ncols()
-            ),
-        ));
-    }
+    check_same_size(stiffness, mass)?;
     let n = stiffness.ncols();
     let mut col_ptr = Vec::with_capacity(n + 1);
     let mut row_idx = Vec::with_capacity(stiffness.row_idx().len() + mass.row_idx().len());

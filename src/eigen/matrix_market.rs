@@ -143,58 +143,11 @@ fn push_comment(text: &mut String, comment: &str) {
 /// `symmetric`). Complex and Hermitian files are refused. Duplicate coordinate entries are
 /// summed (as scipy does). `path` is only used in error messages.
 pub fn parse(text: &str, path: &Path) -> Result<MatrixMarket> {
-    let at = |line: usize| Location::file(path).line(line);
     let mut lines = text.lines().enumerate().map(|(i, l)| (i + 1, l));
     let (_, header) = lines
         .next()
-        .ok_or_else(|| Error::input(at(1), "empty file, expected a %%MatrixMarket header"))?;
-    let words: Vec<String> = header.split_whitespace().map(str::to_lowercase).collect();
-    if words.len() != 5 || words[0] != "%%matrixmarket" || words[1] != "matrix" {
-        return Err(Error::input(
-            at(1),
-            format!(
-                "expected `%%MatrixMarket matrix <coordinate|array> <field> <symmetry>`, found \
-                 `{header}`"
-            ),
-        ));
-    }
-    let format = words[2].as_str();
-    let field = words[3].as_str();
-    let symmetry = words[4].as_str();
-    if !matches!(format, "coordinate" | "array") {
-        return Err(Error::input(
-            at(1).column(3),
-            format!("format must be `coordinate` or `array`, found `{format}`"),
-        ));
-    }
-    let allowed_fields: &[&str] = if format == "coordinate" {
-        &["real", "integer", "pattern"]
-    } else {
-        &["real", "integer"]
-    };
-    if !allowed_fields.contains(&field) {
-        return Err(Error::input(
-            at(1).column(4),
-            format!(
-                "field must be one of {} for `{format}` files, found `{field}`",
-                allowed_fields.join(", ")
-            ),
-        ));
-    }
-    let allowed_sym: &[&str] = if format == "coordinate" {
-        &["general", "symmetric", "skew-symmetric"]
-    } else {
-        &["general", "symmetric"]
-    };
-    if !allowed_sym.contains(&symmetry) {
-        return Err(Error::input(
-            at(1).column(5),
-            format!(
-                "symmetry must be one of {} for `{format}` files, found `{symmetry}`",
-                allowed_sym.join(", ")
-            ),
-        ));
-    }
+        .ok_or_else(|| Error::input(at(path, 1), "empty file, expected a %%MatrixMarket header"))?;
+    let header = Header::parse(header, path)?;
     // Skip comments and blank lines up to the size line.
     let mut data = lines.filter(|(_, l)| {
         let t = l.trim();
@@ -202,101 +155,219 @@ pub fn parse(text: &str, path: &Path) -> Result<MatrixMarket> {
     });
     let (size_line, size) = data
         .next()
-        .ok_or_else(|| Error::input(at(1), "missing the size line after the header"))?;
-    let dims: Vec<usize> = size
-        .split_whitespace()
-        .enumerate()
-        .map(|(c, w)| {
-            w.parse::<usize>().map_err(|_| {
-                Error::input(
-                    at(size_line).column(c + 1),
-                    format!("expected a non-negative integer, found `{w}`"),
-                )
-            })
-        })
-        .collect::<Result<_>>()?;
-    let expected = if format == "coordinate" { 3 } else { 2 };
-    if dims.len() != expected {
-        return Err(Error::input(
-            at(size_line),
-            format!(
-                "the size line of a `{format}` file has {expected} integers, found {}",
-                dims.len()
-            ),
-        ));
+        .ok_or_else(|| Error::input(at(path, 1), "missing the size line after the header"))?;
+    let dims = header.size(size_line, size, path)?;
+    if header.format == "array" {
+        parse_array(&header, (dims[0], dims[1]), data, path).map(MatrixMarket::Dense)
+    } else {
+        let size = CoordinateSize {
+            nrows: dims[0],
+            ncols: dims[1],
+            entries: dims[2],
+        };
+        parse_coordinate(&header, size, data, path).map(MatrixMarket::Sparse)
     }
-    let (nrows, ncols) = (dims[0], dims[1]);
-    if symmetry != "general" && nrows != ncols {
-        return Err(Error::input(
-            at(size_line),
-            format!("a {symmetry} matrix must be square, the size is {nrows} x {ncols}"),
-        ));
-    }
-    let number = |w: &str, line: usize, col: usize| -> Result<f64> {
-        let v: f64 = w.parse().map_err(|_| {
-            Error::input(
-                at(line).column(col),
-                format!("expected a number, found `{w}`"),
-            )
-        })?;
-        if !v.is_finite() {
+}
+
+/// The `line` of the file `path`.
+fn at(path: &Path, line: usize) -> Location {
+    Location::file(path).line(line)
+}
+
+/// The header line's `format`, `field` and `symmetry` words, lower case and checked.
+struct Header {
+    format: String,
+    field: String,
+    symmetry: String,
+}
+
+impl Header {
+    /// Reads and checks the header line (line 1 of `path`).
+    fn parse(header: &str, path: &Path) -> Result<Self> {
+        let words: Vec<String> = header.split_whitespace().map(str::to_lowercase).collect();
+        if words.len() != 5 || words[0] != "%%matrixmarket" || words[1] != "matrix" {
             return Err(Error::input(
-                at(line).column(col),
-                format!("value `{w}` is not finite"),
+                at(path, 1),
+                format!(
+                    "expected `%%MatrixMarket matrix <coordinate|array> <field> <symmetry>`, \
+                     found `{header}`"
+                ),
             ));
         }
-        Ok(v)
-    };
-    if format == "array" {
-        let mut a = Mat::<f64>::zeros(nrows, ncols);
-        // Column-major; a symmetric array lists the lower triangle only.
-        let positions: Vec<(usize, usize)> = if symmetry == "symmetric" {
-            (0..ncols)
-                .flat_map(|j| (j..nrows).map(move |i| (i, j)))
-                .collect()
+        let format = words[2].as_str();
+        let field = words[3].as_str();
+        let symmetry = words[4].as_str();
+        if !matches!(format, "coordinate" | "array") {
+            return Err(Error::input(
+                at(path, 1).column(3),
+                format!("format must be `coordinate` or `array`, found `{format}`"),
+            ));
+        }
+        let (allowed_fields, allowed_sym): (&[&str], &[&str]) = if format == "coordinate" {
+            (
+                &["real", "integer", "pattern"],
+                &["general", "symmetric", "skew-symmetric"],
+            )
         } else {
-            (0..ncols)
-                .flat_map(|j| (0..nrows).map(move |i| (i, j)))
-                .collect()
+            (&["real", "integer"], &["general", "symmetric"])
         };
-        let mut k = 0;
-        for (line, l) in data {
-            for (c, w) in l.split_whitespace().enumerate() {
-                if k >= positions.len() {
-                    return Err(Error::input(
-                        at(line).column(c + 1),
-                        format!(
-                            "more than the {} values the size line announces",
-                            positions.len()
-                        ),
-                    ));
-                }
-                let (i, j) = positions[k];
-                let v = number(w, line, c + 1)?;
-                a[(i, j)] = v;
-                if symmetry == "symmetric" {
-                    a[(j, i)] = v;
-                }
-                k += 1;
+        for (column, what, word, allowed) in [
+            (4, "field", field, allowed_fields),
+            (5, "symmetry", symmetry, allowed_sym),
+        ] {
+            if !allowed.contains(&word) {
+                return Err(Error::input(
+                    at(path, 1).column(column),
+                    format!(
+                        "{what} must be one of {} for `{format}` files, found `{word}`",
+                        allowed.join(", ")
+                    ),
+                ));
             }
         }
-        if k != positions.len() {
+        Ok(Self {
+            format: format.to_string(),
+            field: field.to_string(),
+            symmetry: symmetry.to_string(),
+        })
+    }
+
+    /// Reads the size line (`line` of `path`): rows and columns, and the number of entries
+    /// of a coordinate file.
+    fn size(&self, line: usize, size: &str, path: &Path) -> Result<Vec<usize>> {
+        let format = &self.format;
+        let dims: Vec<usize> = size
+            .split_whitespace()
+            .enumerate()
+            .map(|(c, w)| {
+                w.parse::<usize>().map_err(|_| {
+                    Error::input(
+                        at(path, line).column(c + 1),
+                        format!("expected a non-negative integer, found `{w}`"),
+                    )
+                })
+            })
+            .collect::<Result<_>>()?;
+        let expected = if format == "coordinate" { 3 } else { 2 };
+        if dims.len() != expected {
             return Err(Error::input(
-                Location::file(path),
-                format!("expected {} values, found {k}", positions.len()),
+                at(path, line),
+                format!(
+                    "the size line of a `{format}` file has {expected} integers, found {}",
+                    dims.len()
+                ),
             ));
         }
-        return Ok(MatrixMarket::Dense(a));
+        let (nrows, ncols) = (dims[0], dims[1]);
+        if self.symmetry != "general" && nrows != ncols {
+            return Err(Error::input(
+                at(path, line),
+                format!(
+                    "a {} matrix must be square, the size is {nrows} x {ncols}",
+                    self.symmetry
+                ),
+            ));
+        }
+        Ok(dims)
     }
-    let nnz = dims[2];
+}
+
+/// The finite number `w` at `line` and `column` of `path`.
+fn number(w: &str, path: &Path, line: usize, column: usize) -> Result<f64> {
+    let v: f64 = w.parse().map_err(|_| {
+        Error::input(
+            at(path, line).column(column),
+            format!("expected a number, found `{w}`"),
+        )
+    })?;
+    if !v.is_finite() {
+        return Err(Error::input(
+            at(path, line).column(column),
+            format!("value `{w}` is not finite"),
+        ));
+    }
+    Ok(v)
+}
+
+/// The values of an `array` file after its size line: column-major, the lower triangle
+/// only for a symmetric one.
+fn parse_array<'a>(
+    header: &Header,
+    (nrows, ncols): (usize, usize),
+    data: impl Iterator<Item = (usize, &'a str)>,
+    path: &Path,
+) -> Result<Mat<f64>> {
+    let symmetric = header.symmetry == "symmetric";
+    let mut a = Mat::<f64>::zeros(nrows, ncols);
+    let positions: Vec<(usize, usize)> = if symmetric {
+        (0..ncols)
+            .flat_map(|j| (j..nrows).map(move |i| (i, j)))
+            .collect()
+    } else {
+        (0..ncols)
+            .flat_map(|j| (0..nrows).map(move |i| (i, j)))
+            .collect()
+    };
+    let mut k = 0;
+    for (line, l) in data {
+        for (c, w) in l.split_whitespace().enumerate() {
+            if k >= positions.len() {
+                return Err(Error::input(
+                    at(path, line).column(c + 1),
+                    format!(
+                        "more than the {} values the size line announces",
+                        positions.len()
+                    ),
+                ));
+            }
+            let (i, j) = positions[k];
+            let v = number(w, path, line, c + 1)?;
+            a[(i, j)] = v;
+            if symmetric {
+                a[(j, i)] = v;
+            }
+            k += 1;
+        }
+    }
+    if k != positions.len() {
+        return Err(Error::input(
+            Location::file(path),
+            format!("expected {} values, found {k}", positions.len()),
+        ));
+    }
+    Ok(a)
+}
+
+/// The size line of a `coordinate` file.
+struct CoordinateSize {
+    nrows: usize,
+    ncols: usize,
+    entries: usize,
+}
+
+/// The entries of a `coordinate` file after its size line; a symmetric or skew-symmetric
+/// one is expanded to both triangles.
+fn parse_coordinate<'a>(
+    header: &Header,
+    size: CoordinateSize,
+    data: impl Iterator<Item = (usize, &'a str)>,
+    path: &Path,
+) -> Result<SparseColMat<usize, f64>> {
+    let CoordinateSize {
+        nrows,
+        ncols,
+        entries: nnz,
+    } = size;
+    let symmetry = header.symmetry.as_str();
+    let pattern = header.field == "pattern";
     let mut triplets = Vec::with_capacity(if symmetry == "general" { nnz } else { 2 * nnz });
     let mut count = 0;
     for (line, l) in data {
         let w: Vec<&str> = l.split_whitespace().collect();
-        let want = if field == "pattern" { 2 } else { 3 };
+        let want = if pattern { 2 } else { 3 };
         if w.len() != want {
             return Err(Error::input(
-                at(line),
+                at(path, line),
                 format!(
                     "expected {want} fields (row column{}), found {}",
                     if want == 3 { " value" } else { "" },
@@ -307,13 +378,13 @@ pub fn parse(text: &str, path: &Path) -> Result<MatrixMarket> {
         let index = |c: usize, limit: usize| -> Result<usize> {
             let v: usize = w[c].parse().map_err(|_| {
                 Error::input(
-                    at(line).column(c + 1),
+                    at(path, line).column(c + 1),
                     format!("expected a 1-based index, found `{}`", w[c]),
                 )
             })?;
             if v == 0 || v > limit {
                 return Err(Error::input(
-                    at(line).column(c + 1),
+                    at(path, line).column(c + 1),
                     format!("index {v} outside 1..={limit}"),
                 ));
             }
@@ -321,14 +392,14 @@ pub fn parse(text: &str, path: &Path) -> Result<MatrixMarket> {
         };
         let i = index(0, nrows)?;
         let j = index(1, ncols)?;
-        let v = if field == "pattern" {
+        let v = if pattern {
             1.0
         } else {
-            number(w[2], line, 3)?
+            number(w[2], path, line, 3)?
         };
         if symmetry != "general" && i < j {
             return Err(Error::input(
-                at(line),
+                at(path, line),
                 format!(
                     "a {symmetry} file lists the lower triangle only, found entry ({}, {})",
                     i + 1,
@@ -338,7 +409,7 @@ pub fn parse(text: &str, path: &Path) -> Result<MatrixMarket> {
         }
         if symmetry == "skew-symmetric" && i == j {
             return Err(Error::input(
-                at(line),
+                at(path, line),
                 "a skew-symmetric matrix has no diagonal entries",
             ));
         }
@@ -359,6 +430,5 @@ pub fn parse(text: &str, path: &Path) -> Result<MatrixMarket> {
         ));
     }
     SparseColMat::try_new_from_triplets(nrows, ncols, &triplets)
-        .map(MatrixMarket::Sparse)
         .map_err(|e| Error::analysis(format!("cannot build the sparse matrix: {e:?}")))
 }

@@ -62,6 +62,24 @@ pub struct ModeSet {
 }
 
 impl ModeSet {
+    /// The pairs of a direct solve: no Sturm check, no shift, no work counters.
+    pub(crate) fn of_pairs(
+        eigenvalues: Vec<f64>,
+        vectors: Mat<f64>,
+        residuals: Vec<f64>,
+        notes: Vec<String>,
+    ) -> Self {
+        Self {
+            eigenvalues,
+            vectors,
+            residuals,
+            sturm: None,
+            shift: None,
+            notes,
+            stats: SolveStats::default(),
+        }
+    }
+
     /// Number of modes.
     pub fn len(&self) -> usize {
         self.eigenvalues.len()

@@ -100,6 +100,23 @@ pub struct ModesAnalysis {
     pub excluded_groups: Vec<String>,
 }
 
+impl ModesAnalysis {
+    /// The warnings of the analysis: the assembly's and, for a held model with
+    /// zero-frequency modes, the mechanism (those of `modes.json` and the terminal).
+    pub fn warnings(&self) -> Vec<String> {
+        let mechanism =
+            crate::fe::modal::mechanism_warning(&self.system, &self.modes.frequencies_hz(), &|j| {
+                self.modes.vectors.col_as_slice(j).to_vec()
+            });
+        self.system
+            .warnings()
+            .iter()
+            .cloned()
+            .chain(mechanism)
+            .collect()
+    }
+}
+
 fn two_pi() -> f64 {
     2.0 * std::f64::consts::PI
 }

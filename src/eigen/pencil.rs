@@ -219,6 +219,11 @@ fn asymmetry(name: &str, i: usize, j: usize, aij: f64, aji: f64) -> Error {
 pub fn check_pencil(stiffness: SparseMatrix<'_>, mass: SparseMatrix<'_>) -> Result<()> {
     check_symmetric("stiffness", stiffness)?;
     check_symmetric("mass", mass)?;
+    check_same_size(stiffness, mass)
+}
+
+/// Fails unless the square `stiffness` and `mass` have the same size.
+pub fn check_same_size(stiffness: SparseMatrix<'_>, mass: SparseMatrix<'_>) -> Result<()> {
     if stiffness.nrows() != mass.nrows() {
         return Err(Error::parameter(
             "mass",

@@ -252,6 +252,24 @@ impl Error {
         }
     }
 
+    /// `Ok(value)` when `valid`, else an [`Error::InvalidParameter`] for `name` saying
+    /// `must be {expected}, got {value}`: the one check of a builder's setter.
+    pub fn require<T: std::fmt::Display>(
+        name: &str,
+        value: T,
+        valid: bool,
+        expected: &str,
+    ) -> Result<T> {
+        if valid {
+            Ok(value)
+        } else {
+            Err(Self::parameter(
+                name,
+                format!("must be {expected}, got {value}"),
+            ))
+        }
+    }
+
     /// An [`Error::InvalidParameter`] for the parameter `name`.
     pub fn parameter(name: impl Into<String>, message: impl Into<String>) -> Self {
         Self::InvalidParameter {

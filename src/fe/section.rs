@@ -278,15 +278,7 @@ fn solid_round(diameter_m: f64) -> Result<SectionProperties> {
     let d = positive("diameter_m", diameter_m)?;
     let area = PI * d * d / 4.0;
     let i = PI * d.powi(4) / 64.0;
-    Ok(SectionProperties {
-        area_m2: area,
-        iy_m4: i,
-        iz_m4: i,
-        torsion_constant_m4: 2.0 * i,
-        polar_moment_m4: 2.0 * i,
-        shear_area_y_m2: Some(0.9 * area),
-        shear_area_z_m2: Some(0.9 * area),
-    })
+    Ok(round(area, i, 0.9))
 }
 
 /// Circular tube of outer diameter `diameter_m` and wall `thickness_m`: shear coefficient 0.5.
@@ -303,15 +295,21 @@ fn hollow_round(diameter_m: f64, thickness_m: f64) -> Result<SectionProperties> 
     let di = d - 2.0 * t;
     let area = PI * (d * d - di * di) / 4.0;
     let i = PI * (d.powi(4) - di.powi(4)) / 64.0;
-    Ok(SectionProperties {
+    Ok(round(area, i, 0.5))
+}
+
+/// An axisymmetric section of `area` and second moment `i` about any diameter: torsion
+/// constant and polar moment `2 i`, shear area `shear_coefficient * area` in both directions.
+fn round(area: f64, i: f64, shear_coefficient: f64) -> SectionProperties {
+    SectionProperties {
         area_m2: area,
         iy_m4: i,
         iz_m4: i,
         torsion_constant_m4: 2.0 * i,
         polar_moment_m4: 2.0 * i,
-        shear_area_y_m2: Some(0.5 * area),
-        shear_area_z_m2: Some(0.5 * area),
-    })
+        shear_area_y_m2: Some(shear_coefficient * area),
+        shear_area_z_m2: Some(shear_coefficient * area),
+    }
 }
 
 #[cfg(test)]

@@ -110,20 +110,56 @@ pub fn parse_header(
     source: &Path,
     options: &IngestOptions,
 ) -> Result<ColumnLayout> {
-    let at = |column: Option<String>| {
-        let loc = Location::file(source).line(line);
+    let at = HeaderLine { source, line };
+    let labels = header_labels(fields, &at)?;
+    let Columns {
+        roles,
+        time,
+        mut channels,
+        mut warnings,
+    } = classify_columns(&labels, &at)?;
+    if let Some(override_unit) = &options.units_override {
+        apply_units_override(&mut channels, override_unit, &mut warnings)?;
+    }
+    check_columns(time.as_ref(), &channels, options, &at)?;
+    Ok(ColumnLayout {
+        width: labels.len(),
+        roles,
+        labels,
+        time,
+        channels,
+        line,
+        warnings,
+    })
+}
+
+/// The header row's place in its file, for error locations.
+struct HeaderLine<'a> {
+    source: &'a Path,
+    line: usize,
+}
+
+impl HeaderLine<'_> {
+    /// The header line, at `column` if given.
+    fn at(&self, column: Option<String>) -> Location {
+        let loc = Location::file(self.source).line(self.line);
         match column {
             Some(c) => loc.column(c),
             None => loc,
         }
-    };
+    }
+}
+
+/// The trimmed column names of the header `fields` (one empty trailing field dropped);
+/// fails unless every column has a printable name and the row is not a row of numbers.
+fn header_labels(fields: &[String], header: &HeaderLine<'_>) -> Result<Vec<String>> {
     let mut labels: Vec<String> = fields.iter().map(|f| f.trim().to_string()).collect();
     if labels.len() > 1 && labels.last().is_some_and(String::is_empty) {
         labels.pop();
     }
     if labels.iter().all(String::is_empty) {
         return Err(Error::input(
-            at(None),
+            header.at(None),
             "the header row is empty: expected column names such as `time,s1,s2`",
         ));
     }
@@ -132,7 +168,7 @@ pub fn parse_header(
         .all(|l| cell::parse_number(l.as_bytes(), false).is_ok())
     {
         return Err(Error::input(
-            at(None),
+            header.at(None),
             format!(
                 "expected a header row with column names, found numbers (`{}`); add a first \
                  line such as `time,s1,s2` (time in s) or `s1,s2`",
@@ -147,18 +183,17 @@ pub fn parse_header(
     }
     if let Some(i) = labels.iter().position(String::is_empty) {
         return Err(Error::input(
-            at(Some(format!("{}", i + 1))),
+            header.at(Some(format!("{}", i + 1))),
             "the header names no column here: every column needs a name",
         ));
     }
-
     if let Some((i, c)) = labels
         .iter()
         .enumerate()
         .find_map(|(i, l)| l.chars().find(|c| c.is_control()).map(|c| (i, c)))
     {
         return Err(Error::input(
-            at(Some(format!("{}", i + 1))),
+            header.at(Some(format!("{}", i + 1))),
             format!(
                 "the column name holds a control character (U+{:04X}{}): column names must be \
                  printable text on one line",
@@ -171,7 +206,19 @@ pub fn parse_header(
             ),
         ));
     }
+    Ok(labels)
+}
 
+/// The columns of a header as [`classify_columns`] sorts them.
+struct Columns {
+    roles: Vec<ColumnRole>,
+    time: Option<TimeColumn>,
+    channels: Vec<ChannelColumn>,
+    warnings: Vec<String>,
+}
+
+/// Sorts the columns named `labels` into the time axis, channels and ignored ones.
+fn classify_columns(labels: &[String], header: &HeaderLine<'_>) -> Result<Columns> {
     let mut warnings = Vec::new();
     let mut roles = Vec::with_capacity(labels.len());
     // Channel name -> column index, so that duplicates are found in linear time (10^5
@@ -218,7 +265,7 @@ pub fn parse_header(
         };
         if let Some(previous) = seen.insert(field.name.clone(), index) {
             return Err(Error::input(
-                at(Some(format!("{} ({label})", index + 1))),
+                header.at(Some(format!("{} ({label})", index + 1))),
                 format!(
                     "duplicate channel name `{}` (also column {}); channel names must be unique",
                     field.name,
@@ -235,14 +282,24 @@ pub fn parse_header(
             label: label.clone(),
         });
     }
+    Ok(Columns {
+        roles,
+        time,
+        channels,
+        warnings,
+    })
+}
 
-    if let Some(override_unit) = &options.units_override {
-        apply_units_override(&mut channels, override_unit, &mut warnings)?;
-    }
-
+/// Fails unless there is a time axis (a column or the sample rate) and enough channels.
+fn check_columns(
+    time: Option<&TimeColumn>,
+    channels: &[ChannelColumn],
+    options: &IngestOptions,
+    header: &HeaderLine<'_>,
+) -> Result<()> {
     if time.is_none() && options.sample_rate_hz.is_none() {
         return Err(Error::input(
-            at(None),
+            header.at(None),
             format!(
                 "no time column (looked for a column named {}, with an optional unit such as \
                  `Time (s)` or `t_ms`) and no sample rate given: add a time column in s",
@@ -258,7 +315,7 @@ pub fn parse_header(
     if channels.len() < options.min_channels {
         let names: Vec<&str> = channels.iter().map(|c| c.name.as_str()).collect();
         return Err(Error::input(
-            at(None),
+            header.at(None),
             format!(
                 "found {} channel{} ({}) but this analysis needs at least {}",
                 channels.len(),
@@ -272,15 +329,7 @@ pub fn parse_header(
             ),
         ));
     }
-    Ok(ColumnLayout {
-        width: labels.len(),
-        roles,
-        labels,
-        time,
-        channels,
-        line,
-        warnings,
-    })
+    Ok(())
 }
 
 /// Sets the unit of every acceleration (or unit-less) channel to `--units`.

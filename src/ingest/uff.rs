@@ -326,61 +326,15 @@ fn read_58(
         skip_dataset(cursor);
         return Ok(None);
     }
-    if matches!(h.ordinate_type, 5 | 6) {
-        return Err(err(
-            lines[6].1,
-            format!(
-                "dataset 58 `{}`: complex ordinates; a time response must be real",
-                h.name
-            ),
-        ));
-    }
-    let double = match h.ordinate_type {
-        2 => false,
-        4 => true,
-        other => {
-            return Err(err(
-                lines[6].1,
-                format!(
-                    "dataset 58 `{}`: ordinate data type {other}; expected 2 or 4 (real)",
-                    h.name
-                ),
-            ));
-        }
-    };
+    let double = double_precision(&h, lines[6].1, source)?;
     let per_point = if h.even { 1 } else { 2 };
     let values: Vec<f64> = if binary {
-        let width = if double { 8 } else { 4 };
-        let fields: Vec<i64> = [(7, 6), (13, 6), (19, 12), (31, 12)]
-            .iter()
-            .map(|&(s, w)| field(head, s, w).parse().unwrap_or(0))
-            .collect();
-        let little = fields[0] != 2;
-        let n_bytes = if fields[3] > 0 {
-            fields[3] as usize
-        } else {
-            h.points * per_point * width
+        let layout = BinaryLayout {
+            head,
+            double,
+            data_line,
         };
-        let raw = cursor.take_bytes(n_bytes).ok_or_else(|| {
-            err(
-                data_line,
-                format!(
-                    "dataset 58b `{}`: the file ends inside its {n_bytes} bytes of data",
-                    h.name
-                ),
-            )
-        })?;
-        let v: Vec<f64> = raw
-            .chunks_exact(width)
-            .map(|c| match (double, little) {
-                (true, true) => f64::from_le_bytes(c.try_into().unwrap_or([0; 8])),
-                (true, false) => f64::from_be_bytes(c.try_into().unwrap_or([0; 8])),
-                (false, true) => f64::from(f32::from_le_bytes(c.try_into().unwrap_or([0; 4]))),
-                (false, false) => f64::from(f32::from_be_bytes(c.try_into().unwrap_or([0; 4]))),
-            })
-            .collect();
-        skip_dataset(cursor);
-        v
+        read_binary_values(cursor, &h, &layout, source)?
     } else {
         read_ascii_values(cursor, double, h.even, &h.name, source)?
     };
@@ -418,6 +372,84 @@ fn read_58(
         values: ys.iter().map(|v| v * h.to_si).collect(),
         line: head_line,
     }))
+}
+
+/// Whether the ordinates of dataset 58 `h` are double precision (type 4) or single (2);
+/// complex ones are refused. `line` is record 7's.
+fn double_precision(h: &Header58, line: usize, source: &Path) -> Result<bool> {
+    let at = Location::file(source).line(line);
+    match h.ordinate_type {
+        2 => Ok(false),
+        4 => Ok(true),
+        5 | 6 => Err(Error::input(
+            at,
+            format!(
+                "dataset 58 `{}`: complex ordinates; a time response must be real",
+                h.name
+            ),
+        )),
+        other => Err(Error::input(
+            at,
+            format!(
+                "dataset 58 `{}`: ordinate data type {other}; expected 2 or 4 (real)",
+                h.name
+            ),
+        )),
+    }
+}
+
+/// How the data of a dataset 58b are stored: its number line `head` (byte order, byte
+/// count), the precision, and the line the data start on.
+struct BinaryLayout<'a> {
+    head: &'a str,
+    double: bool,
+    data_line: usize,
+}
+
+/// The binary values of dataset 58b `h`; skips to the end of the dataset.
+fn read_binary_values(
+    cursor: &mut Cursor<'_>,
+    h: &Header58,
+    layout: &BinaryLayout<'_>,
+    source: &Path,
+) -> Result<Vec<f64>> {
+    let &BinaryLayout {
+        head,
+        double,
+        data_line,
+    } = layout;
+    let per_point = if h.even { 1 } else { 2 };
+    let width = if double { 8 } else { 4 };
+    let fields: Vec<i64> = [(7, 6), (13, 6), (19, 12), (31, 12)]
+        .iter()
+        .map(|&(s, w)| field(head, s, w).parse().unwrap_or(0))
+        .collect();
+    let little = fields[0] != 2;
+    let n_bytes = if fields[3] > 0 {
+        fields[3] as usize
+    } else {
+        h.points * per_point * width
+    };
+    let raw = cursor.take_bytes(n_bytes).ok_or_else(|| {
+        Error::input(
+            Location::file(source).line(data_line),
+            format!(
+                "dataset 58b `{}`: the file ends inside its {n_bytes} bytes of data",
+                h.name
+            ),
+        )
+    })?;
+    let v: Vec<f64> = raw
+        .chunks_exact(width)
+        .map(|c| match (double, little) {
+            (true, true) => f64::from_le_bytes(c.try_into().unwrap_or([0; 8])),
+            (true, false) => f64::from_be_bytes(c.try_into().unwrap_or([0; 8])),
+            (false, true) => f64::from(f32::from_le_bytes(c.try_into().unwrap_or([0; 4]))),
+            (false, false) => f64::from(f32::from_be_bytes(c.try_into().unwrap_or([0; 4]))),
+        })
+        .collect();
+    skip_dataset(cursor);
+    Ok(v)
 }
 
 /// The values of an ASCII dataset up to its closing `-1`: fixed fields (13 or 20 characters
@@ -610,6 +642,11 @@ fn assemble_recording(
 mod tests {
     use super::*;
 
+    /// `text` read as the file `name` with the default options.
+    fn parse_default(text: &[u8], name: &str) -> Result<Recording> {
+        parse_uff_recording(text, Path::new(name), &IngestOptions::default())
+    }
+
     fn ds58(name: &str, node: i64, values: &[f64], step: f64, unit: &str, spec: i64) -> String {
         let mut s = String::new();
         s.push_str("    -1\n    58\n");
@@ -662,12 +699,7 @@ mod tests {
             ds58("s1", 1, &a, 0.01, "m/s^2", 12),
             ds58("NONE", 7, &b, 0.01, "g", 12)
         );
-        let r = parse_uff_recording(
-            text.as_bytes(),
-            Path::new("run.uff"),
-            &IngestOptions::default(),
-        )
-        .unwrap();
+        let r = parse_default(text.as_bytes(), "run.uff").unwrap();
         assert_eq!(r.channel_names(), ["s1", "7+Z"]);
         assert!((r.sample_rate_hz - 100.0).abs() < 1e-9);
         assert_eq!(r.len(), 20);
@@ -684,33 +716,18 @@ mod tests {
             ds58("s1", 1, &a, 0.01, "m/s^2", 12),
             ds58("s2", 2, &a, 0.02, "m/s^2", 12)
         );
-        let e = parse_uff_recording(
-            text.as_bytes(),
-            Path::new("x.uff"),
-            &IngestOptions::default(),
-        )
-        .unwrap_err();
+        let e = parse_default(text.as_bytes(), "x.uff").unwrap_err();
         let msg = e.to_string();
         assert!(
             msg.contains("x.uff") && msg.contains("line") && msg.contains("one time axis"),
             "{msg}"
         );
         assert_eq!(e.exit_code(), 2);
-        let e = parse_uff_recording(
-            b"    -1\n    15\n    -1\n",
-            Path::new("y.uff"),
-            &IngestOptions::default(),
-        )
-        .unwrap_err();
+        let e = parse_default(b"    -1\n    15\n    -1\n", "y.uff").unwrap_err();
         assert!(e.to_string().contains("no time response"), "{e}");
         let whole = ds58("s1", 1, &a, 0.01, "m/s^2", 12);
         let truncated = &whole[..whole.len() - 7];
-        let e = parse_uff_recording(
-            truncated.as_bytes(),
-            Path::new("z.uff"),
-            &IngestOptions::default(),
-        )
-        .unwrap_err();
+        let e = parse_default(truncated.as_bytes(), "z.uff").unwrap_err();
         assert!(e.to_string().contains("not closed"), "{e}");
     }
 }

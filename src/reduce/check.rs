@@ -529,6 +529,12 @@ pub fn static_check(
     let k = system.stiffness();
     let mut solver = crate::eigen::StaticSolver::new(k.as_ref())?;
     let names = node_names(frame, fixed_nodes);
+    let held = HeldFrame {
+        frame,
+        system: &system,
+        fixed_nodes,
+        method: reduction.method,
+    };
     let mut out = Vec::new();
     for (name, what, free_load) in loads {
         let load = restrict(&frame.system, &system, &free_load)?;
@@ -536,14 +542,11 @@ pub fn static_check(
         let q = solve_supported(&supported, &reduction.reduce_load(&free_load)?)?;
         let x = supported.to_reduced(&q);
         out.push(compare_static(
-            frame,
-            &system,
+            &held,
+            name,
+            format!("{what}, nodes {names} fixed"),
             &u_full,
             &x,
-            fixed_nodes,
-            format!("{what}, nodes {names} fixed"),
-            name,
-            reduction.method,
         ));
     }
     Ok(out)
@@ -590,17 +593,30 @@ fn solve_supported(s: &SupportedModel, reduced_load: &[f64]) -> Result<Vec<f64>>
     Ok(x.col_as_slice(0).to_vec())
 }
 
-#[allow(clippy::too_many_arguments)]
+/// The frame of a static check with its held nodes: the full system assembled with them
+/// held, and the reduction method compared.
+struct HeldFrame<'a> {
+    frame: &'a Frame,
+    system: &'a System,
+    fixed_nodes: &'a [NodeId],
+    method: Method,
+}
+
+/// The static case `name`: the full solution `u_full` (per node of the held system) against
+/// the `reduced` boundary displacements, at the unheld boundary nodes.
 fn compare_static(
-    frame: &Frame,
-    system: &System,
+    held: &HeldFrame<'_>,
+    name: &str,
+    description: String,
     u_full: &[[f64; 6]],
     reduced: &[f64],
-    fixed_nodes: &[NodeId],
-    description: String,
-    name: &str,
-    method: Method,
 ) -> StaticCase {
+    let &HeldFrame {
+        frame,
+        system,
+        fixed_nodes,
+        method,
+    } = held;
     let g = frame.model.gravity_m_s2;
     let gn = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2])
         .sqrt()

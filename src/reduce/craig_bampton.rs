@@ -52,7 +52,7 @@ use crate::error::{Error, Result};
 
 use super::guyan::constraint_modes;
 use super::partition::Partition;
-use super::projection::project;
+use super::projection::{Condensation, project};
 use super::{Method, Reduction};
 
 /// Interiors up to this many DOFs use the dense eigen solver with [`FixedInterfaceSolver::Auto`].
@@ -99,13 +99,7 @@ impl CraigBamptonOptions {
 
     /// Lanczos convergence tolerance, in `[1e-15, 1e-2]`.
     pub fn with_tolerance(mut self, tolerance: f64) -> Result<Self> {
-        if !(1e-15..=1e-2).contains(&tolerance) {
-            return Err(Error::parameter(
-                "tolerance",
-                format!("must be in [1e-15, 1e-2], got {tolerance}"),
-            ));
-        }
-        self.tolerance = tolerance;
+        self.tolerance = crate::eigen::lanczos::check_tolerance(tolerance)?;
         Ok(self)
     }
 
@@ -246,25 +240,20 @@ pub fn craig_bampton(
     let kii = partition.interior_block(stiffness)?;
     let kib = partition.coupling_block(stiffness)?;
     let constraint = constraint_modes(&kii, &kib)?;
+    let base = Condensation {
+        stiffness,
+        mass,
+        partition: &partition,
+        constraint: &constraint,
+    };
     if options.modes == 0 {
-        return project(
-            stiffness,
-            mass,
-            &partition,
-            &constraint,
-            None,
-            Method::Guyan,
-            Vec::new(),
-        );
+        return base.guyan();
     }
     let mii = partition.interior_block(mass)?;
     let Some(candidates) = options.candidates else {
         let (modes, notes) = fixed_interface_modes(&kii, &mii, options.modes, options)?;
         return project(
-            stiffness,
-            mass,
-            &partition,
-            &constraint,
+            &base,
             Some((&modes).into()),
             Method::CraigBampton {
                 modes: options.modes,
@@ -274,10 +263,7 @@ pub fn craig_bampton(
     };
     let (pool, mut notes) = fixed_interface_modes(&kii, &mii, candidates, options)?;
     let all = project(
-        stiffness,
-        mass,
-        &partition,
-        &constraint,
+        &base,
         Some((&pool).into()),
         Method::CraigBampton { modes: candidates },
         Vec::new(),
@@ -330,26 +316,8 @@ pub fn interface_coupling(reduction: &Reduction) -> Result<Vec<f64>> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use faer::sparse::Triplet;
 
-    /// A free-free chain of `n` masses (mass 1 + 0.1 j) joined by unit springs.
-    fn chain(n: usize) -> (SparseColMat<usize, f64>, SparseColMat<usize, f64>) {
-        let mut k = Vec::new();
-        let mut m = Vec::new();
-        for i in 0..n {
-            let deg = if i == 0 || i + 1 == n { 1.0 } else { 2.0 };
-            k.push(Triplet::new(i, i, deg));
-            m.push(Triplet::new(i, i, 1.0 + 0.1 * i as f64));
-            if i + 1 < n {
-                k.push(Triplet::new(i, i + 1, -1.0));
-                k.push(Triplet::new(i + 1, i, -1.0));
-            }
-        }
-        (
-            SparseColMat::try_new_from_triplets(n, n, &k).unwrap(),
-            SparseColMat::try_new_from_triplets(n, n, &m).unwrap(),
-        )
-    }
+    use crate::reduce::test_chains::free_free_chain as chain;
 
     #[test]
     fn modal_blocks_are_lambda_and_identity_and_uncoupled_in_stiffness() {

@@ -326,98 +326,10 @@ impl ReducedModel {
         context: &str,
     ) -> Result<Self> {
         let bad = |what: String| Error::parameter(context, what);
-        if sidecar.format != REDUCED_FORMAT {
-            return Err(bad(format!(
-                "unsupported format `{}`: expected \"{REDUCED_FORMAT}\"",
-                sidecar.format
-            )));
-        }
+        sidecar.check_counts(context)?;
+        let method = sidecar.method(context)?;
+        let boundary_dofs = sidecar.boundary_dofs(context)?;
         let n = sidecar.dimension;
-        if sidecar.boundary_dof_count + sidecar.modal_dof_count != n {
-            return Err(bad(format!(
-                "boundary_dof_count {} + modal_dof_count {} != dimension {n}",
-                sidecar.boundary_dof_count, sidecar.modal_dof_count
-            )));
-        }
-        if sidecar.dofs.len() != n {
-            return Err(bad(format!(
-                "lists {} dofs, dimension is {n}",
-                sidecar.dofs.len()
-            )));
-        }
-        if sidecar.fixed_interface_frequencies_hz.len() != sidecar.modal_dof_count
-            || sidecar.fixed_interface_modes != sidecar.modal_dof_count
-        {
-            return Err(bad(format!(
-                "modal_dof_count {} disagrees with fixed_interface_modes {} / {} frequencies",
-                sidecar.modal_dof_count,
-                sidecar.fixed_interface_modes,
-                sidecar.fixed_interface_frequencies_hz.len()
-            )));
-        }
-        if let (Some(b), true) = (sidecar.band_modes, sidecar.method != "ritz") {
-            return Err(bad(format!(
-                "band_modes ({b}) is only valid with method `ritz`, not `{}`",
-                sidecar.method
-            )));
-        }
-        let method = match (
-            sidecar.method.as_str(),
-            sidecar.fixed_interface_selection.as_str(),
-            sidecar.modal_dof_count,
-            sidecar.fixed_interface_candidates,
-        ) {
-            ("ritz", "load_dependent", m, None) if m >= sidecar.band_modes.unwrap_or(0) => {
-                let band_modes = sidecar.band_modes.unwrap_or(0);
-                Method::Ritz {
-                    vectors: m - band_modes,
-                    band_modes,
-                }
-            }
-            ("guyan", "none", 0, None) => Method::Guyan,
-            ("craig-bampton", "lowest", m, None) if m > 0 => Method::CraigBampton { modes: m },
-            ("craig-bampton", "interface_coupling", m, Some(c)) if m > 0 && c >= m => {
-                Method::CraigBamptonCoupled {
-                    modes: m,
-                    candidates: c,
-                }
-            }
-            (method, selection, m, c) => {
-                return Err(bad(format!(
-                    "method `{method}` with selection `{selection}`, {m} modal DOFs and \
-                     candidates {c:?}: expected guyan / none / 0 modes, craig-bampton / lowest, \
-                     craig-bampton / interface_coupling with candidates >= modes, or ritz / \
-                     load_dependent"
-                )));
-            }
-        };
-        let mut boundary_dofs = Vec::with_capacity(sidecar.boundary_dof_count);
-        for (i, d) in sidecar.dofs.iter().enumerate() {
-            match *d {
-                DofEntry::Boundary {
-                    row,
-                    node,
-                    component,
-                } if row == i && i < sidecar.boundary_dof_count => {
-                    if !sidecar.boundary_nodes.iter().any(|b| b.id == node) {
-                        return Err(bad(format!(
-                            "dofs[{i}] refers to node {node}, which is not in boundary_nodes"
-                        )));
-                    }
-                    boundary_dofs.push(BoundaryDof { node, component });
-                }
-                DofEntry::Modal { row, mode, .. }
-                    if row == i
-                        && i >= sidecar.boundary_dof_count
-                        && mode == i - sidecar.boundary_dof_count + 1 => {}
-                _ => {
-                    return Err(bad(format!(
-                        "dofs[{i}] is out of order: boundary rows come first, then modal rows \
-                         with mode = 1, 2, ...; every row equal to its position"
-                    )));
-                }
-            }
-        }
         for (name, a) in [("stiffness", Some(&stiffness)), ("mass", Some(&mass))]
             .into_iter()
             .chain(std::iter::once(("damping", damping.as_ref())))
@@ -459,5 +371,119 @@ impl ReducedModel {
             notes: sidecar.notes,
             inertia: None,
         })
+    }
+}
+
+impl Sidecar {
+    /// Fails unless the DOF counts of the sidecar agree with each other (`context` names
+    /// the sidecar).
+    fn check_counts(&self, context: &str) -> Result<()> {
+        let bad = |what: String| Error::parameter(context, what);
+        if self.format != REDUCED_FORMAT {
+            return Err(bad(format!(
+                "unsupported format `{}`: expected \"{REDUCED_FORMAT}\"",
+                self.format
+            )));
+        }
+        let n = self.dimension;
+        if self.boundary_dof_count + self.modal_dof_count != n {
+            return Err(bad(format!(
+                "boundary_dof_count {} + modal_dof_count {} != dimension {n}",
+                self.boundary_dof_count, self.modal_dof_count
+            )));
+        }
+        if self.dofs.len() != n {
+            return Err(bad(format!(
+                "lists {} dofs, dimension is {n}",
+                self.dofs.len()
+            )));
+        }
+        if self.fixed_interface_frequencies_hz.len() != self.modal_dof_count
+            || self.fixed_interface_modes != self.modal_dof_count
+        {
+            return Err(bad(format!(
+                "modal_dof_count {} disagrees with fixed_interface_modes {} / {} frequencies",
+                self.modal_dof_count,
+                self.fixed_interface_modes,
+                self.fixed_interface_frequencies_hz.len()
+            )));
+        }
+        if let (Some(b), true) = (self.band_modes, self.method != "ritz") {
+            return Err(bad(format!(
+                "band_modes ({b}) is only valid with method `ritz`, not `{}`",
+                self.method
+            )));
+        }
+        Ok(())
+    }
+
+    /// The reduction method the sidecar's method, selection and counts describe.
+    fn method(&self, context: &str) -> Result<Method> {
+        let bad = |what: String| Error::parameter(context, what);
+        Ok(
+            match (
+                self.method.as_str(),
+                self.fixed_interface_selection.as_str(),
+                self.modal_dof_count,
+                self.fixed_interface_candidates,
+            ) {
+                ("ritz", "load_dependent", m, None) if m >= self.band_modes.unwrap_or(0) => {
+                    let band_modes = self.band_modes.unwrap_or(0);
+                    Method::Ritz {
+                        vectors: m - band_modes,
+                        band_modes,
+                    }
+                }
+                ("guyan", "none", 0, None) => Method::Guyan,
+                ("craig-bampton", "lowest", m, None) if m > 0 => Method::CraigBampton { modes: m },
+                ("craig-bampton", "interface_coupling", m, Some(c)) if m > 0 && c >= m => {
+                    Method::CraigBamptonCoupled {
+                        modes: m,
+                        candidates: c,
+                    }
+                }
+                (method, selection, m, c) => {
+                    return Err(bad(format!(
+                        "method `{method}` with selection `{selection}`, {m} modal DOFs and \
+                     candidates {c:?}: expected guyan / none / 0 modes, craig-bampton / lowest, \
+                     craig-bampton / interface_coupling with candidates >= modes, or ritz / \
+                     load_dependent"
+                    )));
+                }
+            },
+        )
+    }
+
+    /// The boundary DOFs of the sidecar's DOF list, checked to come first and in order.
+    fn boundary_dofs(&self, context: &str) -> Result<Vec<BoundaryDof>> {
+        let bad = |what: String| Error::parameter(context, what);
+        let mut boundary_dofs = Vec::with_capacity(self.boundary_dof_count);
+        for (i, d) in self.dofs.iter().enumerate() {
+            match *d {
+                DofEntry::Boundary {
+                    row,
+                    node,
+                    component,
+                } if row == i && i < self.boundary_dof_count => {
+                    if !self.boundary_nodes.iter().any(|b| b.id == node) {
+                        return Err(bad(format!(
+                            "dofs[{i}] refers to node {node}, which is not in boundary_nodes"
+                        )));
+                    }
+                    boundary_dofs.push(BoundaryDof { node, component });
+                }
+                DofEntry::Modal { row, mode, .. }
+                    if row == i
+                        && i >= self.boundary_dof_count
+                        && mode == i - self.boundary_dof_count + 1 => {}
+                _ => {
+                    return Err(bad(format!(
+                        "dofs[{i}] is out of order: boundary rows come first, then modal rows \
+                         with mode = 1, 2, ...; every row equal to its position"
+                    )));
+                }
+            }
+        }
+        Ok(boundary_dofs)
     }
 }

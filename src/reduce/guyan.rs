@@ -28,9 +28,9 @@ use crate::eigen::pencil::{norm_inf, sym_matmul};
 use crate::eigen::{FactorInfo, SparseMatrix, StaticSolver};
 use crate::error::{Error, Result};
 
+use super::Reduction;
 use super::partition::Partition;
-use super::projection::project;
-use super::{Method, Reduction};
+use super::projection::Condensation;
 
 /// The constraint modes `Psi = -K_ii^{-1} K_ib` and how accurately they were computed.
 #[derive(Debug, Clone)]
@@ -107,15 +107,13 @@ pub fn guyan(
     let kii = partition.interior_block(stiffness)?;
     let kib = partition.coupling_block(stiffness)?;
     let modes = constraint_modes(&kii, &kib)?;
-    project(
+    Condensation {
         stiffness,
         mass,
-        &partition,
-        &modes,
-        None,
-        Method::Guyan,
-        Vec::new(),
-    )
+        partition: &partition,
+        constraint: &modes,
+    }
+    .guyan()
 }
 
 #[cfg(test)]
@@ -125,20 +123,7 @@ mod tests {
 
     /// A fixed-free chain of `n` unit springs and unit masses (DOF 0 next to the wall).
     fn chain(n: usize) -> (SparseColMat<usize, f64>, SparseColMat<usize, f64>) {
-        let mut k = Vec::new();
-        let mut m = Vec::new();
-        for i in 0..n {
-            k.push(Triplet::new(i, i, if i + 1 < n { 2.0 } else { 1.0 }));
-            m.push(Triplet::new(i, i, 1.0));
-            if i + 1 < n {
-                k.push(Triplet::new(i, i + 1, -1.0));
-                k.push(Triplet::new(i + 1, i, -1.0));
-            }
-        }
-        (
-            SparseColMat::try_new_from_triplets(n, n, &k).unwrap(),
-            SparseColMat::try_new_from_triplets(n, n, &m).unwrap(),
-        )
+        crate::reduce::test_chains::spring_chain(n, true, |_| 1.0)
     }
 
     #[test]

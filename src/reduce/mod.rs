@@ -42,6 +42,8 @@ pub mod reduced_model;
 pub mod request;
 pub mod ritz;
 pub mod supports;
+#[cfg(test)]
+mod test_chains;
 
 pub use boundary::{Boundary, BoundaryDof, BoundaryNode, DEFAULT_BOUNDARY};
 pub use craig_bampton::{

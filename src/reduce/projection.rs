@@ -35,17 +35,37 @@ impl<'a> From<&'a ModeSet> for InteriorBasis<'a> {
     }
 }
 
+/// A pencil partitioned into boundary and interior with its constraint modes: what every
+/// reduction projects.
+#[derive(Clone, Copy)]
+pub(crate) struct Condensation<'a> {
+    pub stiffness: SparseMatrix<'a>,
+    pub mass: SparseMatrix<'a>,
+    pub partition: &'a Partition,
+    pub constraint: &'a ConstraintModes,
+}
+
+impl Condensation<'_> {
+    /// The Guyan reduction: the projection onto the constraint modes alone.
+    pub(crate) fn guyan(&self) -> Result<Reduction> {
+        project(self, None, Method::Guyan, Vec::new())
+    }
+}
+
 /// Builds `T` from the constraint modes and (optionally) interior vectors, and projects
-/// `stiffness` and `mass` onto it.
+/// the stiffness and mass of `base` onto it.
 pub(crate) fn project(
-    stiffness: SparseMatrix<'_>,
-    mass: SparseMatrix<'_>,
-    partition: &Partition,
-    constraint: &ConstraintModes,
+    base: &Condensation<'_>,
     fixed_interface: Option<InteriorBasis<'_>>,
     method: Method,
     notes: Vec<String>,
 ) -> Result<Reduction> {
+    let Condensation {
+        stiffness,
+        mass,
+        partition,
+        constraint,
+    } = *base;
     let n = partition.len();
     if stiffness.nrows() != n || mass.nrows() != n {
         return Err(Error::parameter(

@@ -11,7 +11,7 @@ use super::boundary::{BoundaryDof, BoundaryNode};
 use super::damping::{ModalDamping, modal_damping};
 use super::frame::{ExcludedMass, Frame};
 use super::inertia::{FrameInertia, frame_inertia};
-use super::supports::{Support, SupportedModel, attach};
+use super::supports::{ReducedMatrices, Support, SupportedModel, attach};
 use super::{Method, Reduction};
 
 /// Where a reduced model came from.
@@ -244,15 +244,15 @@ impl ReducedModel {
 
     /// Attaches supports to the boundary (see [`super::supports`]).
     pub fn with_supports(&self, supports: &[Support]) -> Result<SupportedModel> {
-        attach(
-            &self.nodes,
-            &self.boundary_dofs,
-            self.modal_dofs(),
-            &self.stiffness,
-            &self.mass,
-            self.damping.as_ref().map(|d| &d.matrix),
-            supports,
-        )
+        let matrices = ReducedMatrices {
+            nodes: &self.nodes,
+            dofs: &self.boundary_dofs,
+            modal_dofs: self.modal_dofs(),
+            stiffness: &self.stiffness,
+            mass: &self.mass,
+            damping: self.damping.as_ref().map(|d| &d.matrix),
+        };
+        attach(&matrices, supports)
     }
 
     /// The boundary nodes fully fixed.

@@ -63,7 +63,7 @@ use crate::error::{Error, Result};
 use super::check::RIGID_BODY_HZ;
 use super::guyan::constraint_modes_and_solver;
 use super::partition::Partition;
-use super::projection::{InteriorBasis, congruence, project};
+use super::projection::{Condensation, InteriorBasis, congruence, project};
 use super::{Method, Reduction};
 
 /// Relative `M_ii`-norm below which a new vector counts as dependent on the earlier ones.
@@ -207,16 +207,14 @@ pub fn load_dependent_ritz(
     let mii = partition.interior_block(mass)?;
     let mib = partition.coupling_block(mass)?;
     let (constraint, mut solver) = constraint_modes_and_solver(&kii, &kib)?;
-    // Guyan matrices: the projection with no interior vectors.
-    let guyan = project(
+    let base = Condensation {
         stiffness,
         mass,
-        &partition,
-        &constraint,
-        None,
-        Method::Guyan,
-        Vec::new(),
-    )?;
+        partition: &partition,
+        constraint: &constraint,
+    };
+    // Guyan matrices: the projection with no interior vectors.
+    let guyan = base.guyan()?;
     let interior = Interior {
         kii: kii.as_ref(),
         mii: mii.as_ref(),
@@ -287,10 +285,7 @@ pub fn load_dependent_ritz(
     ));
     let (x, eigenvalues) = rotate_to_ritz_vectors(&interior, basis.vectors())?;
     let reduction = project(
-        stiffness,
-        mass,
-        &partition,
-        &constraint,
+        &base,
         Some(InteriorBasis {
             vectors: &x,
             eigenvalues: &eigenvalues,
@@ -557,26 +552,8 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use faer::sparse::{SparseColMat, Triplet};
 
-    /// A free-free chain of `n` masses (mass 1 + 0.1 j) joined by unit springs.
-    fn chain(n: usize) -> (SparseColMat<usize, f64>, SparseColMat<usize, f64>) {
-        let mut k = Vec::new();
-        let mut m = Vec::new();
-        for i in 0..n {
-            let deg = if i == 0 || i + 1 == n { 1.0 } else { 2.0 };
-            k.push(Triplet::new(i, i, deg));
-            m.push(Triplet::new(i, i, 1.0 + 0.1 * i as f64));
-            if i + 1 < n {
-                k.push(Triplet::new(i, i + 1, -1.0));
-                k.push(Triplet::new(i + 1, i, -1.0));
-            }
-        }
-        (
-            SparseColMat::try_new_from_triplets(n, n, &k).unwrap(),
-            SparseColMat::try_new_from_triplets(n, n, &m).unwrap(),
-        )
-    }
+    use crate::reduce::test_chains::free_free_chain as chain;
 
     #[test]
     fn ritz_blocks_have_craig_bampton_structure_and_bound_from_above() {

@@ -172,18 +172,28 @@ impl SupportedModel {
     }
 }
 
-/// Attaches `supports` to a reduced model with boundary `nodes` / `dofs` (its first
-/// `dofs.len()` rows) and `modal_dofs` modal rows.
-pub fn attach(
-    nodes: &[BoundaryNode],
-    dofs: &[BoundaryDof],
-    modal_dofs: usize,
-    stiffness: &Mat<f64>,
-    mass: &Mat<f64>,
-    damping: Option<&Mat<f64>>,
-    supports: &[Support],
-) -> Result<SupportedModel> {
-    let nr = dofs.len() + modal_dofs;
+/// A reduced model's matrices with their boundary, as [`attach`] reads them: the boundary
+/// `nodes`, the boundary `dofs` (the first `dofs.len()` rows) and `modal_dofs` modal rows.
+#[derive(Debug, Clone, Copy)]
+pub struct ReducedMatrices<'a> {
+    /// The boundary nodes (positions of the coupled ones are needed).
+    pub nodes: &'a [BoundaryNode],
+    /// The boundary DOFs, in row order.
+    pub dofs: &'a [BoundaryDof],
+    /// Number of modal rows after the boundary rows.
+    pub modal_dofs: usize,
+    /// Reduced stiffness.
+    pub stiffness: &'a Mat<f64>,
+    /// Reduced mass.
+    pub mass: &'a Mat<f64>,
+    /// Reduced damping, if any.
+    pub damping: Option<&'a Mat<f64>>,
+}
+
+/// Attaches `supports` to a reduced model.
+pub fn attach(reduced: &ReducedMatrices<'_>, supports: &[Support]) -> Result<SupportedModel> {
+    let nr = reduced.dofs.len() + reduced.modal_dofs;
+    let (stiffness, mass) = (reduced.stiffness, reduced.mass);
     if stiffness.nrows() != nr || mass.nrows() != nr {
         return Err(Error::parameter(
             "supports",
@@ -194,166 +204,231 @@ pub fn attach(
             ),
         ));
     }
-    let position: HashMap<NodeId, [f64; 3]> = nodes.iter().map(|n| (n.id, n.xyz_m)).collect();
-    // What happens to each boundary node: fixed components, or coupled to support s.
-    let mut fixed: HashMap<NodeId, Vec<Component>> = HashMap::new();
-    let mut coupled: HashMap<NodeId, usize> = HashMap::new();
-    let unknown = |id: NodeId| {
-        Error::parameter(
-            "supports",
-            format!("node {id} is not a boundary node of the reduced model"),
-        )
-    };
-    for (s, support) in supports.iter().enumerate() {
-        match support {
-            Support::Fixed { node, components } => {
-                if !position.contains_key(node) {
-                    return Err(unknown(*node));
-                }
-                fixed.entry(*node).or_default().extend(components);
-            }
-            Support::RigidCoupling {
-                name,
-                nodes: members,
-                point_m,
-                springs,
-            } => {
-                if members.is_empty() {
-                    return Err(Error::parameter(
-                        "supports",
-                        format!("rigid coupling `{name}` couples no node"),
-                    ));
-                }
-                if point_m.iter().any(|v| !v.is_finite()) {
-                    return Err(Error::parameter(
-                        "supports",
-                        format!("rigid coupling `{name}`: point_m must be finite"),
-                    ));
-                }
-                for sp in springs {
-                    let v = sp.stiffness.value();
-                    if v.is_nan() || v < 0.0 {
-                        return Err(Error::parameter(
-                            "supports",
-                            format!(
-                                "rigid coupling `{name}`: stiffness of {} must be >= 0 or \
-                                 \"rigid\", got {v}",
-                                sp.component.name()
-                            ),
-                        ));
-                    }
-                }
-                for id in members {
-                    if !position.contains_key(id) {
-                        return Err(unknown(*id));
-                    }
-                    if coupled.insert(*id, s).is_some() {
-                        return Err(Error::parameter(
-                            "supports",
-                            format!("node {id} is in more than one rigid coupling"),
-                        ));
-                    }
-                }
-            }
-        }
-    }
-    if let Some(id) = fixed.keys().find(|id| coupled.contains_key(id)) {
-        return Err(Error::parameter(
-            "supports",
-            format!(
-                "node {id} is both fixed and rigidly coupled; fix the coupling's master instead"
-            ),
-        ));
-    }
-
-    // Supported coordinates: kept boundary DOFs, free master components, modal DOFs.
-    let mut out_dofs = Vec::new();
-    let mut kept = Vec::new(); // (reduced row, supported column)
-    for (row, d) in dofs.iter().enumerate() {
-        let is_fixed = fixed.get(&d.node).is_some_and(|c| c.contains(&d.component));
-        if is_fixed || coupled.contains_key(&d.node) {
-            continue;
-        }
-        kept.push((row, out_dofs.len()));
-        out_dofs.push(SupportedDof::Boundary {
-            node: d.node,
-            component: d.component,
-        });
-    }
-    // master_col[s][c] = supported column of component c of support s's master (None: rigid).
-    let mut master_col: Vec<[Option<usize>; 6]> = vec![[None; 6]; supports.len()];
-    let mut springs_out = Vec::new(); // (column, stiffness)
-    for (s, support) in supports.iter().enumerate() {
-        let Support::RigidCoupling { name, springs, .. } = support else {
-            continue;
-        };
-        for c in Component::ALL {
-            let spring = springs
-                .iter()
-                .filter(|sp| sp.component == c)
-                .map(|sp| sp.stiffness.value())
-                .fold(0.0, |a, v| a + v);
-            if spring.is_infinite() {
-                continue;
-            }
-            let col = out_dofs.len();
-            master_col[s][c.index()] = Some(col);
-            out_dofs.push(SupportedDof::Master {
-                support: name.clone(),
-                component: c,
-            });
-            if spring > 0.0 {
-                springs_out.push((col, spring));
-            }
-        }
-    }
-    let modal_start = out_dofs.len();
-    for k in 0..modal_dofs {
-        out_dofs.push(SupportedDof::Modal { mode: k + 1 });
-    }
-    let ns = out_dofs.len();
-    let mut g = Mat::<f64>::zeros(nr, ns);
-    for &(row, col) in &kept {
-        g[(row, col)] = 1.0;
-    }
-    for k in 0..modal_dofs {
-        g[(dofs.len() + k, modal_start + k)] = 1.0;
-    }
-    for (row, d) in dofs.iter().enumerate() {
-        let Some(&s) = coupled.get(&d.node) else {
-            continue;
-        };
-        let Support::RigidCoupling { point_m, .. } = &supports[s] else {
-            continue;
-        };
-        let x = position[&d.node];
-        let r = [x[0] - point_m[0], x[1] - point_m[1], x[2] - point_m[2]];
-        // u_s = u_m + theta_m x r ; theta_s = theta_m.
-        let combo: Vec<(usize, f64)> = match d.component {
-            Component::Ux => vec![(0, 1.0), (4, r[2]), (5, -r[1])],
-            Component::Uy => vec![(1, 1.0), (5, r[0]), (3, -r[2])],
-            Component::Uz => vec![(2, 1.0), (3, r[1]), (4, -r[0])],
-            c => vec![(c.index(), 1.0)],
-        };
-        for (c, w) in combo {
-            if let Some(col) = master_col[s][c] {
-                g[(row, col)] += w;
-            }
-        }
-    }
+    let position: HashMap<NodeId, [f64; 3]> =
+        reduced.nodes.iter().map(|n| (n.id, n.xyz_m)).collect();
+    let held = HeldNodes::of(supports, &position)?;
+    let coordinates = Coordinates::new(reduced, supports, &held);
+    let g = coordinates.map(reduced, supports, &held, &position);
     let mut k_s = congruence_dense(stiffness, &g);
-    for (col, k) in springs_out {
+    for &(col, k) in &coordinates.springs {
         k_s[(col, col)] += k;
     }
     let m_s = congruence_dense(mass, &g);
-    let c_s = damping.map(|c| congruence_dense(c, &g));
+    let c_s = reduced.damping.map(|c| congruence_dense(c, &g));
     Ok(SupportedModel {
         map: g,
-        dofs: out_dofs,
+        dofs: coordinates.dofs,
         stiffness: k_s,
         mass: m_s,
         damping: c_s,
     })
+}
+
+/// What the supports do to each boundary node: fixed components, or coupled to support `s`.
+struct HeldNodes {
+    fixed: HashMap<NodeId, Vec<Component>>,
+    coupled: HashMap<NodeId, usize>,
+}
+
+impl HeldNodes {
+    /// Checks `supports` against the boundary nodes at `position` and sorts their nodes.
+    fn of(supports: &[Support], position: &HashMap<NodeId, [f64; 3]>) -> Result<Self> {
+        let mut fixed: HashMap<NodeId, Vec<Component>> = HashMap::new();
+        let mut coupled: HashMap<NodeId, usize> = HashMap::new();
+        let unknown = |id: NodeId| {
+            Error::parameter(
+                "supports",
+                format!("node {id} is not a boundary node of the reduced model"),
+            )
+        };
+        for (s, support) in supports.iter().enumerate() {
+            match support {
+                Support::Fixed { node, components } => {
+                    if !position.contains_key(node) {
+                        return Err(unknown(*node));
+                    }
+                    fixed.entry(*node).or_default().extend(components);
+                }
+                Support::RigidCoupling {
+                    name,
+                    nodes: members,
+                    point_m,
+                    springs,
+                } => {
+                    check_coupling(name, members, point_m, springs)?;
+                    for id in members {
+                        if !position.contains_key(id) {
+                            return Err(unknown(*id));
+                        }
+                        if coupled.insert(*id, s).is_some() {
+                            return Err(Error::parameter(
+                                "supports",
+                                format!("node {id} is in more than one rigid coupling"),
+                            ));
+                        }
+                    }
+                }
+            }
+        }
+        if let Some(id) = fixed.keys().find(|id| coupled.contains_key(id)) {
+            return Err(Error::parameter(
+                "supports",
+                format!(
+                    "node {id} is both fixed and rigidly coupled; fix the coupling's master \
+                     instead"
+                ),
+            ));
+        }
+        Ok(Self { fixed, coupled })
+    }
+}
+
+/// Fails unless the rigid coupling `name` couples some node to a finite point with
+/// non-negative springs.
+fn check_coupling(
+    name: &str,
+    members: &[NodeId],
+    point_m: &[f64; 3],
+    springs: &[SupportSpring],
+) -> Result<()> {
+    if members.is_empty() {
+        return Err(Error::parameter(
+            "supports",
+            format!("rigid coupling `{name}` couples no node"),
+        ));
+    }
+    if point_m.iter().any(|v| !v.is_finite()) {
+        return Err(Error::parameter(
+            "supports",
+            format!("rigid coupling `{name}`: point_m must be finite"),
+        ));
+    }
+    for sp in springs {
+        let v = sp.stiffness.value();
+        if v.is_nan() || v < 0.0 {
+            return Err(Error::parameter(
+                "supports",
+                format!(
+                    "rigid coupling `{name}`: stiffness of {} must be >= 0 or \"rigid\", got {v}",
+                    sp.component.name()
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The supported coordinates: kept boundary DOFs, free master components, modal DOFs.
+struct Coordinates {
+    dofs: Vec<SupportedDof>,
+    /// (reduced row, supported column) of each kept boundary DOF.
+    kept: Vec<(usize, usize)>,
+    /// `master_column[s][c]`: supported column of component `c` of support `s`'s master
+    /// (None: rigid, or not a coupling).
+    master_column: Vec<[Option<usize>; 6]>,
+    /// (column, stiffness) of each master spring to ground.
+    springs: Vec<(usize, f64)>,
+    /// Supported column of the first modal DOF.
+    modal_start: usize,
+}
+
+impl Coordinates {
+    fn new(reduced: &ReducedMatrices<'_>, supports: &[Support], held: &HeldNodes) -> Self {
+        let mut dofs = Vec::new();
+        let mut kept = Vec::new();
+        for (row, d) in reduced.dofs.iter().enumerate() {
+            let is_fixed = held
+                .fixed
+                .get(&d.node)
+                .is_some_and(|c| c.contains(&d.component));
+            if is_fixed || held.coupled.contains_key(&d.node) {
+                continue;
+            }
+            kept.push((row, dofs.len()));
+            dofs.push(SupportedDof::Boundary {
+                node: d.node,
+                component: d.component,
+            });
+        }
+        let mut master_column: Vec<[Option<usize>; 6]> = vec![[None; 6]; supports.len()];
+        let mut springs_out = Vec::new();
+        for (s, support) in supports.iter().enumerate() {
+            let Support::RigidCoupling { name, springs, .. } = support else {
+                continue;
+            };
+            for c in Component::ALL {
+                let spring = springs
+                    .iter()
+                    .filter(|sp| sp.component == c)
+                    .map(|sp| sp.stiffness.value())
+                    .fold(0.0, |a, v| a + v);
+                if spring.is_infinite() {
+                    continue;
+                }
+                let col = dofs.len();
+                master_column[s][c.index()] = Some(col);
+                dofs.push(SupportedDof::Master {
+                    support: name.clone(),
+                    component: c,
+                });
+                if spring > 0.0 {
+                    springs_out.push((col, spring));
+                }
+            }
+        }
+        let modal_start = dofs.len();
+        for k in 0..reduced.modal_dofs {
+            dofs.push(SupportedDof::Modal { mode: k + 1 });
+        }
+        Self {
+            dofs,
+            kept,
+            master_column,
+            springs: springs_out,
+            modal_start,
+        }
+    }
+
+    /// `G`: reduced coordinates from these supported coordinates.
+    fn map(
+        &self,
+        reduced: &ReducedMatrices<'_>,
+        supports: &[Support],
+        held: &HeldNodes,
+        position: &HashMap<NodeId, [f64; 3]>,
+    ) -> Mat<f64> {
+        let boundary = reduced.dofs.len();
+        let mut g = Mat::<f64>::zeros(boundary + reduced.modal_dofs, self.dofs.len());
+        for &(row, col) in &self.kept {
+            g[(row, col)] = 1.0;
+        }
+        for k in 0..reduced.modal_dofs {
+            g[(boundary + k, self.modal_start + k)] = 1.0;
+        }
+        for (row, d) in reduced.dofs.iter().enumerate() {
+            let Some(&s) = held.coupled.get(&d.node) else {
+                continue;
+            };
+            let Support::RigidCoupling { point_m, .. } = &supports[s] else {
+                continue;
+            };
+            let x = position[&d.node];
+            let r = [x[0] - point_m[0], x[1] - point_m[1], x[2] - point_m[2]];
+            // u_s = u_m + theta_m x r ; theta_s = theta_m.
+            let combo: Vec<(usize, f64)> = match d.component {
+                Component::Ux => vec![(0, 1.0), (4, r[2]), (5, -r[1])],
+                Component::Uy => vec![(1, 1.0), (5, r[0]), (3, -r[2])],
+                Component::Uz => vec![(2, 1.0), (3, r[1]), (4, -r[0])],
+                c => vec![(c.index(), 1.0)],
+            };
+            for (c, w) in combo {
+                if let Some(col) = self.master_column[s][c] {
+                    g[(row, col)] += w;
+                }
+            }
+        }
+        g
+    }
 }
 
 fn congruence_dense(a: &Mat<f64>, g: &Mat<f64>) -> Mat<f64> {
@@ -384,12 +459,29 @@ mod tests {
             .collect()
     }
 
+    /// The matrices of a test model: `k` as stiffness and mass, no damping.
+    fn matrices<'a>(
+        nodes: &'a [BoundaryNode],
+        dofs: &'a [BoundaryDof],
+        modal_dofs: usize,
+        k: &'a Mat<f64>,
+    ) -> ReducedMatrices<'a> {
+        ReducedMatrices {
+            nodes,
+            dofs,
+            modal_dofs,
+            stiffness: k,
+            mass: k,
+            damping: None,
+        }
+    }
+
     #[test]
     fn fixing_removes_rows_and_columns() {
         let nodes = [node(1, 0.0, 0.0), node(2, 1.0, 0.0)];
         let d = dofs(&[1, 2]);
         let k = Mat::from_fn(13, 13, |i, j| if i == j { 1.0 + i as f64 } else { 0.0 });
-        let s = attach(&nodes, &d, 1, &k, &k, None, &[Support::fixed_node(1)]).unwrap();
+        let s = attach(&matrices(&nodes, &d, 1, &k), &[Support::fixed_node(1)]).unwrap();
         assert_eq!(s.dofs.len(), 7);
         assert_eq!(s.stiffness[(0, 0)], 7.0);
         assert_eq!(s.stiffness[(6, 6)], 13.0);
@@ -420,7 +512,7 @@ mod tests {
             point_m: [0.0, 0.0, 0.0],
             springs,
         };
-        let s = attach(&nodes, &d, 0, &k, &k, None, &[support]).unwrap();
+        let s = attach(&matrices(&nodes, &d, 0, &k), &[support]).unwrap();
         assert_eq!(s.dofs.len(), 1);
         assert_eq!(s.stiffness[(0, 0)], 5.0);
         let u = s.to_reduced(&[0.1]);
@@ -433,7 +525,7 @@ mod tests {
         let nodes = [node(1, 0.0, 0.0)];
         let d = dofs(&[1]);
         let k = Mat::<f64>::zeros(6, 6);
-        let e = attach(&nodes, &d, 0, &k, &k, None, &[Support::fixed_node(9)])
+        let e = attach(&matrices(&nodes, &d, 0, &k), &[Support::fixed_node(9)])
             .unwrap_err()
             .to_string();
         assert!(e.contains("node 9"), "{e}");
@@ -446,7 +538,7 @@ mod tests {
                 springs: vec![],
             },
         ];
-        assert!(attach(&nodes, &d, 0, &k, &k, None, &both).is_err());
+        assert!(attach(&matrices(&nodes, &d, 0, &k), &both).is_err());
     }
 
     #[test]

@@ -386,17 +386,7 @@ impl ModesAnalysis {
                     lanczos_runs: self.modes.stats.runs,
                 },
                 notes: self.modes.notes.clone(),
-                warnings: self
-                    .system
-                    .warnings()
-                    .iter()
-                    .cloned()
-                    .chain(crate::fe::modal::mechanism_warning(
-                        &self.system,
-                        &self.modes.frequencies_hz(),
-                        &|j| self.modes.vectors.col_as_slice(j).to_vec(),
-                    ))
-                    .collect(),
+                warnings: self.warnings(),
             },
             shape_normalisation: "mass: phi^T M phi = 1; translations in m/kg^0.5, rotations in rad/kg^0.5",
             modes,
@@ -673,47 +663,46 @@ impl FrameGeometry {
             let cx = 0.5 * (lo[0] + hi[0]);
             let cy = 0.5 * (lo[1] + hi[1]);
             let half = 0.5 * (hi[0] - lo[0]).max(hi[1] - lo[1]) + pad;
-            self.draw_view(
-                &left,
-                "plan view",
-                ("x (m)", "y (m)"),
-                (cx - half, cx + half),
-                (cy - half, cy + half),
-                (0, 1),
-                &deformed,
-                displacement,
-            )?;
+            let plan = View {
+                caption: "plan view",
+                labels: ("x (m)", "y (m)"),
+                x_range: (cx - half, cx + half),
+                y_range: (cy - half, cy + half),
+                axes: (0, 1),
+            };
+            self.draw_view(&left, &plan, &deformed, displacement)?;
             // Side view: the z range is widened to show the deflection.
             let zlo = deformed.iter().map(|x| x[2]).fold(lo[2], f64::min);
             let zhi = deformed.iter().map(|x| x[2]).fold(hi[2], f64::max);
             let zpad = 0.15 * (zhi - zlo).max(0.05 * size);
-            self.draw_view(
-                &right,
-                "side view",
-                ("x (m)", "z (m)"),
-                (lo[0] - pad, hi[0] + pad),
-                (zlo - zpad, zhi + zpad),
-                (0, 2),
-                &deformed,
-                displacement,
-            )?;
+            let side = View {
+                caption: "side view",
+                labels: ("x (m)", "z (m)"),
+                x_range: (lo[0] - pad, hi[0] + pad),
+                y_range: (zlo - zpad, zhi + zpad),
+                axes: (0, 2),
+            };
+            self.draw_view(&right, &side, &deformed, displacement)?;
             root.present().map_err(draw_error)?;
         }
         Ok(svg)
     }
 
-    #[allow(clippy::too_many_arguments)]
+    /// Draws the frame (undeformed and `deformed`) projected onto `view`'s two axes.
     fn draw_view(
         &self,
         area: &DrawingArea<SVGBackend<'_>, plotters::coord::Shift>,
-        caption: &str,
-        labels: (&str, &str),
-        xr: (f64, f64),
-        yr: (f64, f64),
-        axes: (usize, usize),
+        view: &View<'_>,
         deformed: &[[f64; 3]],
         displacement: &[[f64; 6]],
     ) -> Result<()> {
+        let View {
+            caption,
+            labels,
+            x_range: xr,
+            y_range: yr,
+            axes,
+        } = *view;
         let mut chart = ChartBuilder::on(area)
             .caption(caption, ("sans-serif", LABEL_FONT_PX))
             .margin(10)
@@ -780,6 +769,16 @@ impl FrameGeometry {
             .map_err(draw_error)?;
         Ok(())
     }
+}
+
+/// One projection of the frame: a caption, axis labels, the ranges in m and the two
+/// coordinate axes (0 = x, 1 = y, 2 = z) it shows.
+struct View<'a> {
+    caption: &'a str,
+    labels: (&'a str, &'a str),
+    x_range: (f64, f64),
+    y_range: (f64, f64),
+    axes: (usize, usize),
 }
 
 /// Colour of an interface point moving along +normal to a view.

@@ -15,11 +15,12 @@ use faer::sparse::{SparseColMat, Triplet};
 use serde::Serialize;
 
 use crate::error::{Error, Result};
-use crate::reduce::Method;
 use crate::reduce::ReducedModel;
 use crate::reduce::RitzSummary;
 use crate::reduce::check::{FrequencyCase, MethodSummary, ReducedFrequencies, StaticCase};
 use crate::reduce::export::MatrixFiles;
+use crate::reduce::request::{ReduceOutcome, StudyOutcome};
+use crate::reduce::{Frame, Method};
 use crate::report::matrix_market::{self, Symmetry};
 use crate::report::output::{CsvTable, ensure_dir, write_atomic, write_json};
 use crate::report::plot::{Chart, Series, SeriesStyle, render_grid};
@@ -151,6 +152,34 @@ pub struct ReductionReport {
     pub timings_s: BTreeMap<String, f64>,
     /// Notes.
     pub notes: Vec<String>,
+}
+
+impl ReductionReport {
+    /// The report of a `reduce` run of `model_file` on `frame`, with its error `study` and
+    /// the wall-clock `timings_s` of every step.
+    pub fn new(
+        model_file: &str,
+        frame: &Frame,
+        outcome: &ReduceOutcome,
+        study: &StudyOutcome,
+        timings_s: BTreeMap<String, f64>,
+    ) -> Self {
+        Self {
+            format: REPORT_FORMAT.into(),
+            model_file: model_file.to_string(),
+            exported_method: outcome.reduced.method,
+            boundary_dof_count: frame.boundary.dof_count(),
+            boundary_node_count: frame.boundary.nodes.len(),
+            full_equations: frame.system.equation_count(),
+            excluded_groups: frame.excluded_groups.clone(),
+            ritz: outcome.ritz.clone(),
+            summary: study.summary.clone(),
+            frequency_cases: study.cases.clone(),
+            static_cases: study.statics.clone(),
+            timings_s,
+            notes: outcome.reduced.notes.clone(),
+        }
+    }
 }
 
 fn method_short(m: Method) -> String {

@@ -202,29 +202,46 @@ impl std::fmt::Debug for WelchAccumulator {
     }
 }
 
-/// Adds `sum_b X_i,b conj(X_j,b)` over the upper-triangle pairs to the accumulator.
-/// `batch_*` hold `used` segments per channel at stride `batch * lines`.
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn cross_products_body(
-    acc_re: &mut [Vec<f64>],
-    acc_im: &mut [Vec<f64>],
-    batch_re: &[f64],
-    batch_im: &[f64],
+/// The spectra of one batch of segments as the cross-product kernel reads them: channel
+/// `ch`, segment `b`, line `k` at `(ch * stride + b) * lines + k` of `re` and `im`.
+struct SegmentBatch<'a> {
+    re: &'a [f64],
+    im: &'a [f64],
     channels: usize,
     lines: usize,
-    batch: usize,
+    /// Segments the batch has room for per channel.
+    stride: usize,
+    /// Segments filled per channel (`<= stride`).
     used: usize,
-) {
-    let row = |ch: usize, b: usize| (ch * batch + b) * lines;
+}
+
+/// The upper-triangle sums `sum X_i conj(X_j)`, one vector of lines per pair, real and
+/// imaginary parts apart.
+struct PairSums<'a> {
+    re: &'a mut [Vec<f64>],
+    im: &'a mut [Vec<f64>],
+}
+
+/// Adds `sum_b X_i,b conj(X_j,b)` over the upper-triangle pairs of `batch` to `sums`.
+#[inline(always)]
+fn cross_products_body(sums: &mut PairSums<'_>, batch: &SegmentBatch<'_>) {
+    let SegmentBatch {
+        re: batch_re,
+        im: batch_im,
+        channels,
+        lines,
+        stride,
+        used,
+    } = *batch;
+    let row = |ch: usize, b: usize| (ch * stride + b) * lines;
     let mut start = 0;
     while start < lines {
         let len = TILE.min(lines - start);
         let mut p = 0;
         for i in 0..channels {
             for j in i..channels {
-                let a_re = &mut acc_re[p][start..start + len];
-                let a_im = &mut acc_im[p][start..start + len];
+                let a_re = &mut sums.re[p][start..start + len];
+                let a_im = &mut sums.im[p][start..start + len];
                 for b in 0..used {
                     let ri = &batch_re[row(i, b) + start..][..len];
                     let ii = &batch_im[row(i, b) + start..][..len];
@@ -249,48 +266,22 @@ fn cross_products_body(
 /// The CPU must support AVX2 (checked by the caller at run time).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-#[allow(clippy::too_many_arguments)]
-unsafe fn cross_products_avx2(
-    acc_re: &mut [Vec<f64>],
-    acc_im: &mut [Vec<f64>],
-    batch_re: &[f64],
-    batch_im: &[f64],
-    channels: usize,
-    lines: usize,
-    batch: usize,
-    used: usize,
-) {
-    cross_products_body(
-        acc_re, acc_im, batch_re, batch_im, channels, lines, batch, used,
-    );
+unsafe fn cross_products_avx2(sums: &mut PairSums<'_>, batch: &SegmentBatch<'_>) {
+    cross_products_body(sums, batch);
 }
 
 /// Dispatches to the widest kernel the CPU runs. Every kernel performs the same operations
 /// in the same order (no fused multiply-add), so results do not depend on the CPU.
-#[allow(clippy::too_many_arguments)]
-fn cross_products(
-    acc_re: &mut [Vec<f64>],
-    acc_im: &mut [Vec<f64>],
-    batch_re: &[f64],
-    batch_im: &[f64],
-    channels: usize,
-    lines: usize,
-    batch: usize,
-    used: usize,
-) {
+fn cross_products(sums: &mut PairSums<'_>, batch: &SegmentBatch<'_>) {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: AVX2 support was just checked.
         unsafe {
-            cross_products_avx2(
-                acc_re, acc_im, batch_re, batch_im, channels, lines, batch, used,
-            );
+            cross_products_avx2(sums, batch);
         }
         return;
     }
-    cross_products_body(
-        acc_re, acc_im, batch_re, batch_im, channels, lines, batch, used,
-    );
+    cross_products_body(sums, batch);
 }
 
 impl WelchAccumulator {
@@ -420,14 +411,18 @@ impl WelchAccumulator {
             return;
         }
         cross_products(
-            &mut self.acc_re,
-            &mut self.acc_im,
-            &self.batch_re,
-            &self.batch_im,
-            self.channels,
-            self.lines,
-            self.batch,
-            self.in_batch,
+            &mut PairSums {
+                re: &mut self.acc_re,
+                im: &mut self.acc_im,
+            },
+            &SegmentBatch {
+                re: &self.batch_re,
+                im: &self.batch_im,
+                channels: self.channels,
+                lines: self.lines,
+                stride: self.batch,
+                used: self.in_batch,
+            },
         );
         self.in_batch = 0;
     }

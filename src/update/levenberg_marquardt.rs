@@ -86,62 +86,42 @@ impl LevenbergMarquardt {
 
     /// Initial damping `mu` relative to the scaled diagonal, in `(0, 1e6]`.
     pub fn with_initial_damping(mut self, mu: f64) -> Result<Self> {
-        if !(mu > 0.0 && mu <= 1e6) {
-            return Err(Error::parameter(
-                "optimiser.initial_damping",
-                format!("must be in (0, 1e6], got {mu}"),
-            ));
-        }
-        self.initial_mu = mu;
+        self.initial_mu = Error::require(
+            "optimiser.initial_damping",
+            mu,
+            mu > 0.0 && mu <= 1e6,
+            "in (0, 1e6]",
+        )?;
         self.mu = mu;
         Ok(self)
     }
 
     /// Stop when `(J_prev - J) / J_prev` of an accepted step is below this, in `[0, 1)`.
     pub fn with_cost_tolerance(mut self, tol: f64) -> Result<Self> {
-        if !(0.0..1.0).contains(&tol) {
-            return Err(Error::parameter(
-                "optimiser.cost_tolerance",
-                format!("must be in [0, 1), got {tol}"),
-            ));
-        }
-        self.cost_tolerance = tol;
+        self.cost_tolerance = Error::require(
+            "optimiser.cost_tolerance",
+            tol,
+            (0.0..1.0).contains(&tol),
+            "in [0, 1)",
+        )?;
         Ok(self)
     }
 
     /// Stop when `||delta|| <= tol (||x|| + tol)`, `tol >= 0`.
     pub fn with_step_tolerance(mut self, tol: f64) -> Result<Self> {
-        if !(tol.is_finite() && tol >= 0.0) {
-            return Err(Error::parameter(
-                "optimiser.step_tolerance",
-                format!("must be finite and >= 0, got {tol}"),
-            ));
-        }
-        self.step_tolerance = tol;
+        self.step_tolerance = finite_non_negative("optimiser.step_tolerance", tol)?;
         Ok(self)
     }
 
     /// Stop when `||J^T r||_inf` is below this, `>= 0`.
     pub fn with_gradient_tolerance(mut self, tol: f64) -> Result<Self> {
-        if !(tol.is_finite() && tol >= 0.0) {
-            return Err(Error::parameter(
-                "optimiser.gradient_tolerance",
-                format!("must be finite and >= 0, got {tol}"),
-            ));
-        }
-        self.gradient_tolerance = tol;
+        self.gradient_tolerance = finite_non_negative("optimiser.gradient_tolerance", tol)?;
         Ok(self)
     }
 
     /// Stop when the cost falls to this value (`>= 0`; 0: never).
     pub fn with_target_cost(mut self, cost: f64) -> Result<Self> {
-        if !(cost.is_finite() && cost >= 0.0) {
-            return Err(Error::parameter(
-                "optimiser.target_cost",
-                format!("must be finite and >= 0, got {cost}"),
-            ));
-        }
-        self.target_cost = cost;
+        self.target_cost = finite_non_negative("optimiser.target_cost", cost)?;
         Ok(self)
     }
 
@@ -151,27 +131,51 @@ impl LevenbergMarquardt {
     /// a flat region (a nearly rigid spring, where frequencies hardly depend on it) from
     /// jumping across the whole range.
     pub fn with_max_step(mut self, step: f64) -> Result<Self> {
-        if !(step.is_finite() && step > 0.0) {
-            return Err(Error::parameter(
-                "optimiser.max_step",
-                format!("must be finite and > 0, got {step}"),
-            ));
-        }
-        self.max_step = step;
+        self.max_step = Error::require(
+            "optimiser.max_step",
+            step,
+            step.is_finite() && step > 0.0,
+            "finite and > 0",
+        )?;
         Ok(self)
     }
 
     /// Damping increases allowed in one iteration before giving up, in `1..=50`.
     pub fn with_max_trials(mut self, trials: usize) -> Result<Self> {
-        if !(1..=50).contains(&trials) {
-            return Err(Error::parameter(
-                "optimiser.max_trials",
-                format!("must be in 1..=50, got {trials}"),
-            ));
-        }
-        self.max_trials = trials;
+        self.max_trials = Error::require(
+            "optimiser.max_trials",
+            trials,
+            (1..=50).contains(&trials),
+            "in 1..=50",
+        )?;
         Ok(self)
     }
+}
+
+/// `value` if it is finite and `>= 0`, else an error naming the option `name`.
+fn finite_non_negative(name: &str, value: f64) -> Result<f64> {
+    Error::require(
+        name,
+        value,
+        value.is_finite() && value >= 0.0,
+        "finite and >= 0",
+    )
+}
+
+/// The state after an iteration: the point `(x, r, cost)` it stands at, and the gradient and
+/// Jacobian evaluated at the start of the iteration.
+fn next_state(
+    state: LmState,
+    (x, r, cost): (Vec<f64>, Vec<f64>, f64),
+    grad: Vec<f64>,
+    jac: Vec<Vec<f64>>,
+) -> LmState {
+    state
+        .param(x)
+        .residuals(r)
+        .cost(cost)
+        .gradient(grad)
+        .jacobian(jac)
 }
 
 fn cost_of(r: &[f64]) -> f64 {
@@ -226,12 +230,7 @@ where
         if g.amax() <= self.gradient_tolerance {
             self.stop = Some(TerminationReason::SolverConverged);
             return Ok((
-                state
-                    .param(x)
-                    .residuals(r)
-                    .cost(cost)
-                    .gradient(grad)
-                    .jacobian(jac),
+                next_state(state, (x, r, cost), grad, jac),
                 Some(argmin::kv!("mu" => self.mu; "trials" => 0_u64;)),
             ));
         }
@@ -295,12 +294,7 @@ where
                     });
                 }
                 return Ok((
-                    state
-                        .param(x_new)
-                        .residuals(r_new)
-                        .cost(cost_new)
-                        .gradient(grad)
-                        .jacobian(jac),
+                    next_state(state, (x_new, r_new, cost_new), grad, jac),
                     Some(argmin::kv!("mu" => self.mu; "trials" => trials; "rho" => rho;)),
                 ));
             }
@@ -314,12 +308,7 @@ where
             }
         }
         Ok((
-            state
-                .param(x)
-                .residuals(r)
-                .cost(cost)
-                .gradient(grad)
-                .jacobian(jac),
+            next_state(state, (x, r, cost), grad, jac),
             Some(argmin::kv!("mu" => self.mu; "trials" => trials;)),
         ))
     }

@@ -384,6 +384,21 @@ mod tests {
         }
     }
 
+    static NO_DIAMETERS: [Option<usize>; 4] = [None; 4];
+
+    /// Model modes with no nodal diameters and no visibility check (at most 4 modes).
+    fn without_cyclic_data<'a>(
+        frequencies_hz: &'a [f64],
+        sensor_shapes: &'a [Vec<f64>],
+    ) -> ModelModes<'a> {
+        ModelModes {
+            frequencies_hz,
+            sensor_shapes,
+            nodal_diameters: &NO_DIAMETERS[..frequencies_hz.len()],
+            visibility: &[],
+        }
+    }
+
     /// Values of `cos(n (theta - phase))` at sensors at the given angles (degrees).
     fn harmonic(n: f64, phase_deg: f64, angles: &[f64]) -> Vec<f64> {
         angles
@@ -409,12 +424,7 @@ mod tests {
         ] {
             let p = pair_modes(
                 &targets,
-                &ModelModes {
-                    frequencies_hz: &freqs,
-                    sensor_shapes: &shapes,
-                    nodal_diameters: &[None, None],
-                    visibility: &[],
-                },
+                &without_cyclic_data(&freqs, &shapes),
                 &PairingOptions::default(),
             )
             .unwrap();
@@ -492,12 +502,7 @@ mod tests {
         let shapes = vec![vec![], vec![]];
         let p = pair_modes(
             &targets,
-            &ModelModes {
-                frequencies_hz: &freqs,
-                sensor_shapes: &shapes,
-                nodal_diameters: &[None, None],
-                visibility: &[],
-            },
+            &without_cyclic_data(&freqs, &shapes),
             &PairingOptions {
                 max_frequency_error: 0.3,
                 ..PairingOptions::default()
@@ -510,12 +515,7 @@ mod tests {
         let targets = vec![target(1.2, None, None), target(1.0, None, None)];
         let p = pair_modes(
             &targets,
-            &ModelModes {
-                frequencies_hz: &freqs[..1],
-                sensor_shapes: &shapes[..1],
-                nodal_diameters: &[None],
-                visibility: &[],
-            },
+            &without_cyclic_data(&freqs[..1], &shapes[..1]),
             &PairingOptions::default(),
         )
         .unwrap();

@@ -3,7 +3,7 @@
 #![allow(dead_code)]
 
 use enterprise_modal::fe::Model;
-use enterprise_modal::fe::enterprise::{EnterpriseConfig, generate};
+use enterprise_modal::fe::enterprise::{EnterpriseConfig, generate, names};
 
 /// The default wheel (20 booms) on the coarsest mesh (one element per member).
 pub fn coarse_config() -> EnterpriseConfig {
@@ -41,4 +41,33 @@ pub const SMALL_WHEEL_GENERATOR: &str = "{ booms = 8, panels = 2, lower_rings = 
 /// The small wheel, generated.
 pub fn small_wheel() -> Model {
     generate(&small_wheel_config()).expect("the small wheel generates")
+}
+
+/// The top of a model file (TOML, `enterprise-modal/model/v1`) named `name`: one material
+/// `steel` (E = 210 GPa, nu = 0.3, 7850 kg/m^3) and one section `tube` (RHS 30 x 50 x
+/// 2.9 mm). The `[mesh]` table follows it.
+pub fn steel_tube_model_header(name: &str) -> String {
+    format!(
+        r#"
+format = "enterprise-modal/model/v1"
+name = "{name}"
+materials = [
+  {{ name = "steel", youngs_modulus_pa = 2.1e11, poisson_ratio = 0.3, density_kg_m3 = 7850 }},
+]
+sections = [
+  {{ name = "tube", shape = "rectangular_hollow", width_m = 0.03, height_m = 0.05, thickness_m = 0.0029 }},
+]
+"#
+    )
+}
+
+/// Gives a generated wheel's main beam finite springs: `torsion` about the beam (x) and
+/// `bending` about y, both N m/rad.
+pub fn spring_the_main_beam(model: &mut Model, torsion: f64, bending: f64) {
+    model
+        .set_parameter(names::MAIN_BEAM_TORSION, torsion)
+        .expect("the wheel has a main-beam torsion spring");
+    model
+        .set_parameter(names::MAIN_BEAM_BENDING, bending)
+        .expect("the wheel has a main-beam bending spring");
 }

@@ -31,13 +31,9 @@ pub fn tuned() -> Vec<String> {
     ]
 }
 
-/// The modes of the small wheel at parameter values `p` (for `tuned()`).
-pub fn small_modes(p: &[f64], count: usize) -> (Model, ModalState) {
-    let mut model = generate(&small_config()).unwrap();
-    for (n, v) in tuned().iter().zip(p) {
-        model.set_parameter(n, *v).unwrap();
-    }
-    let specs: Vec<SensorSpec> = SENSOR_ANGLES
+/// Sensors `s1`, `s2`, ... normal to the wheel on the booms at `angles_deg`.
+pub fn normal_sensors(angles_deg: &[f64]) -> Vec<SensorSpec> {
+    angles_deg
         .iter()
         .enumerate()
         .map(|(i, a)| SensorSpec {
@@ -47,7 +43,16 @@ pub fn small_modes(p: &[f64], count: usize) -> (Model, ModalState) {
             direction: SensorAxis::Named("normal".into()),
             polarity: 1,
         })
-        .collect();
+        .collect()
+}
+
+/// The modes of the small wheel at parameter values `p` (for `tuned()`).
+pub fn small_modes(p: &[f64], count: usize) -> (Model, ModalState) {
+    let mut model = generate(&small_config()).unwrap();
+    for (n, v) in tuned().iter().zip(p) {
+        model.set_parameter(n, *v).unwrap();
+    }
+    let specs = normal_sensors(&SENSOR_ANGLES);
     let sensors = resolve_sensors(&model, &specs).unwrap();
     let system = System::build(&model, &AssemblyOptions::default()).unwrap();
     let mut ev = ModelEvaluator::new(

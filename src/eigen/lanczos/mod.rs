@@ -60,7 +60,7 @@ mod options;
 mod rayleigh_ritz;
 mod run;
 
-pub use options::{LanczosOptions, Target};
+pub use options::{LanczosOptions, Target, check_tolerance};
 
 use faer::Mat;
 use faer::MatRef;
@@ -220,19 +220,8 @@ impl ShiftInvertSolver {
                 ),
             ));
         }
-        let mut run = Run {
-            factor: &mut self.factor,
-            work: &mut self.work,
-            mass_compact: CompactSymmetric::from_symmetric(mass),
-            stiffness,
-            mass,
-            options,
-            notes: Vec::new(),
-            stats: SolveStats::default(),
-            norm_k: norm_inf(stiffness),
-            norm_m: norm_inf(mass),
-            rng: krylov::SplitMix64::new(options.seed),
-        };
+        let mass_compact = CompactSymmetric::from_symmetric(mass);
+        let mut run = Run::new(self, (stiffness, mass), mass_compact, options);
         run.execute()
     }
 }
@@ -262,19 +251,7 @@ impl ShiftInvertSolver {
                 format!("{l} lies below the lower shift {lower_shift}"),
             ));
         }
-        let mut run = Run {
-            factor: &mut self.factor,
-            work: &mut self.work,
-            mass_compact: None,
-            stiffness,
-            mass,
-            options,
-            notes: Vec::new(),
-            stats: SolveStats::default(),
-            norm_k: norm_inf(stiffness),
-            norm_m: norm_inf(mass),
-            rng: krylov::SplitMix64::new(options.seed),
-        };
+        let mut run = Run::new(self, (stiffness, mass), None, options);
         let (lower, info) = run.factorize_moving(lower_shift, -1.0)?;
         run.sturm_above(lower, info.inertia.negative, eigenvalues, &[])
     }
@@ -316,6 +293,30 @@ const SINGULAR_SHIFT_RATIO: f64 = 1e14;
 
 /// Relative solve residual of an indefinite factorisation above which a note warns.
 const INDEFINITE_SOLVE_TOLERANCE: f64 = 1e-8;
+
+impl<'a> Run<'a> {
+    /// A run on the solver's factor and workspace for the pencil `(stiffness, mass)`.
+    fn new(
+        solver: &'a mut ShiftInvertSolver,
+        (stiffness, mass): (SparseMatrix<'a>, SparseMatrix<'a>),
+        mass_compact: Option<CompactSymmetric>,
+        options: &'a LanczosOptions,
+    ) -> Self {
+        Run {
+            factor: &mut solver.factor,
+            work: &mut solver.work,
+            mass_compact,
+            stiffness,
+            mass,
+            options,
+            notes: Vec::new(),
+            stats: SolveStats::default(),
+            norm_k: norm_inf(stiffness),
+            norm_m: norm_inf(mass),
+            rng: krylov::SplitMix64::new(options.seed),
+        }
+    }
+}
 
 impl Run<'_> {
     /// `dst = M x`.

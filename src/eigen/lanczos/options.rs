@@ -104,13 +104,7 @@ impl LanczosOptions {
 
     /// Convergence tolerance on `||Op y - theta y||_M / |theta|`, in `[1e-15, 1e-2]`.
     pub fn with_tolerance(mut self, tolerance: f64) -> Result<Self> {
-        if !(1e-15..=1e-2).contains(&tolerance) {
-            return Err(Error::parameter(
-                "tolerance",
-                format!("must be in [1e-15, 1e-2], got {tolerance}"),
-            ));
-        }
-        self.tolerance = tolerance;
+        self.tolerance = check_tolerance(tolerance)?;
         Ok(self)
     }
 
@@ -156,13 +150,12 @@ impl LanczosOptions {
     /// eigenvalue, in `[1e-12, 1e-2]`: eigenvalues within this margin count as found only if
     /// the solver converged them.
     pub fn with_sturm_tolerance(mut self, tolerance: f64) -> Result<Self> {
-        if !(1e-12..=1e-2).contains(&tolerance) {
-            return Err(Error::parameter(
-                "sturm tolerance",
-                format!("must be in [1e-12, 1e-2], got {tolerance}"),
-            ));
-        }
-        self.sturm_tolerance = tolerance;
+        self.sturm_tolerance = Error::require(
+            "sturm tolerance",
+            tolerance,
+            (1e-12..=1e-2).contains(&tolerance),
+            "in [1e-12, 1e-2]",
+        )?;
         Ok(self)
     }
 
@@ -211,6 +204,16 @@ impl LanczosOptions {
     pub fn sturm_tolerance(&self) -> f64 {
         self.sturm_tolerance
     }
+}
+
+/// `tolerance` if it is a usable Lanczos convergence tolerance, in `[1e-15, 1e-2]`.
+pub fn check_tolerance(tolerance: f64) -> Result<f64> {
+    Error::require(
+        "tolerance",
+        tolerance,
+        (1e-15..=1e-2).contains(&tolerance),
+        "in [1e-15, 1e-2]",
+    )
 }
 
 #[cfg(test)]

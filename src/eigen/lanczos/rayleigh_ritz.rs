@@ -9,7 +9,7 @@ use crate::error::{Error, Result};
 use super::super::dense::dense_eigen_matrices;
 use super::super::pencil::{backward_error, sym_matmul};
 use super::super::{ModeSet, normalise_signs};
-use super::{Run, SolveStats};
+use super::Run;
 
 impl Run<'_> {
     /// Rayleigh-Ritz of `(K, M)` on the columns of `x` (with `mx = M x`); returns the mode set with
@@ -86,14 +86,11 @@ impl Run<'_> {
             })
             .collect();
         normalise_signs(&mut vectors);
-        Ok(ModeSet {
+        Ok(ModeSet::of_pairs(
             eigenvalues,
             vectors,
             residuals,
-            sturm: None,
-            shift: None,
-            notes: Vec::new(),
-            stats: SolveStats::default(),
-        })
+            Vec::new(),
+        ))
     }
 }
