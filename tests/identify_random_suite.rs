@@ -139,10 +139,11 @@ fn summarise(records: &[RecordOutcome]) -> Summary {
 /// most one spurious mode per record. Pending (printed, to be asserted once met): 28 of 32
 /// in *every* block of 8 records, all but one of every 32 within 1 %, and both modes of every
 /// identical-shape pair reported. Measured on seeds 101-164 with the default options:
-/// 230/256 within 0.5 % (blocks of 8: 27 to 31 of 32), 241/256 within 1 %, one pair mode
-/// missed in 12 of 64 records. SSI-cov has most of the missed modes as a stable cluster that
-/// the `ssi_only` rule does not trust (on seeds 1-64 such clusters were true modes 4 times in
-/// 29); 120 block rows (`--ssi-block-rows`) instead of the default cap of 60 halve the misses.
+/// 235/256 within 0.5 % (blocks of 8: 31, 30, 27, 30, 28, 29, 30, 30 of 32), 247/256 within
+/// 1 % (blocks: 32, 31, 29, 31, 31, 30, 31, 32), a mode of the identical-shape pair missed in
+/// 5 of 64 records (seeds 117, 120, 140, 147, 152; SSI-cov has no cluster there in four of
+/// them, and one with a damping spread of 1.4 times its damping), one n = 1 mode missed
+/// (seed 121). Before the `shares_fdd_peak` rule: 230, 241 and 12 misses.
 fn check_met_criteria(s: &Summary) {
     assert!(
         s.within_half_percent * 32 >= 28 * s.modes,

@@ -10,6 +10,8 @@ use serde::Serialize;
 pub enum ModeFlag {
     /// Only SSI-cov found the mode; its shape is the SSI mode vector.
     SsiOnly,
+    /// An SSI-only mode inside the FDD peak of a neighbour with the same sensor shape.
+    SharesFddPeak,
     /// FDD picked the mode but SSI-cov has no stable cluster near it.
     NoSsiMatch,
     /// FDD and SSI frequencies differ by more than the agreement tolerance.
@@ -38,8 +40,9 @@ pub enum ModeFlag {
 
 impl ModeFlag {
     /// Every flag, in the glossary's order.
-    pub const ALL: [ModeFlag; 13] = [
+    pub const ALL: [ModeFlag; 14] = [
         ModeFlag::SsiOnly,
+        ModeFlag::SharesFddPeak,
         ModeFlag::NoSsiMatch,
         ModeFlag::SsiFrequencyDisagrees,
         ModeFlag::SsiDampingDisagrees,
@@ -58,6 +61,7 @@ impl ModeFlag {
     pub fn name(self) -> &'static str {
         match self {
             ModeFlag::SsiOnly => "ssi_only",
+            ModeFlag::SharesFddPeak => "shares_fdd_peak",
             ModeFlag::NoSsiMatch => "no_ssi_match",
             ModeFlag::SsiFrequencyDisagrees => "ssi_frequency_disagrees",
             ModeFlag::SsiDampingDisagrees => "ssi_damping_disagrees",
@@ -82,9 +86,22 @@ impl ModeFlag {
                  shape. Frequency, damping and shape come from SSI; the shape is the SSI mode \
                  vector"
             }
+            ModeFlag::SharesFddPeak => {
+                "an ssi_only mode inside the FDD peak of a neighbouring mode (named in the \
+                 warnings): its SSI shape equals that mode's FDD singular vector (MAC >= 0.95), \
+                 so the first singular value holds both in one bell and FDD cannot pick it. \
+                 Reported because its SSI cluster is stable (a pole in a quarter of the model \
+                 orders or more, frequency spread under 0.5 %, damping spread under half the \
+                 damping, MPC >= 0.95) and at least three spectral lines from every reported \
+                 mode of the same shape"
+            }
             ModeFlag::NoSsiMatch => {
                 "FDD picked this peak but SSI-cov has no stable cluster within 5 %; frequency \
-                 and damping come from (enhanced) FDD and are less certain"
+                 and damping come from (enhanced) FDD and are less certain. Reported only when \
+                 the peak passes the FDD-only rule (prominence at least 0.5 decade, s1 at \
+                 least 1.5 decades above s2, the same singular vector one line either side) or \
+                 was asked for with --modes / --freqs; other such peaks are listed in \
+                 fdd_candidates"
             }
             ModeFlag::SsiFrequencyDisagrees => {
                 "the FDD and SSI frequencies differ by more than 1 %; the reported (SSI) value \

@@ -4,7 +4,12 @@
 //! estimate: it is not limited by the Welch line spacing nor biased by the window), FDD's
 //! otherwise, and the estimator is named. Stable clusters that no FDD peak claims are
 //! reported as `ssi_only` modes when they pass [`SsiOnlyRule`] (enough orders, positive
-//! damping under a bound, a standing shape), with the SSI mode vector as their shape.
+//! damping under a bound, a standing shape), with the SSI mode vector as their shape, and
+//! so are stable clusters inside the FDD peak of a mode with the same sensor shape
+//! ([`super::options::SharedPeakRule`], flag `shares_fdd_peak`). FDD peaks without a cluster
+//! are reported (`no_ssi_match`) only when they pass [`super::options::FddOnlyRule`]; the
+//! others are listed as `fdd_candidates`. A paired cluster that disagrees in frequency and
+//! has another shape ([`Agreement::shape_mac`]) leaves the FDD numbers reported.
 //! Two reported modes within four spectral lines, or with the same sensor shape (MAC > 0.9)
 //! and within 20 % in frequency, are both flagged `close_pair`; SSI-separated modes are
 //! never merged. Harmonic components are flagged by the kurtosis of the band-passed signal
@@ -21,8 +26,11 @@ use super::flags::ModeFlag;
 use super::mac::{mac, mpc};
 use super::nodal::classify_nodal_diameter;
 use super::options::{Agreement, COMPLEX_SHAPE_MPC, SsiOnlyRule};
+use super::peaks::ModeGuide;
 use super::phase_shapes::{phase_shape, shape_band};
-use super::result::{Estimator, IdentifiedMode, ShapeComponent, ShapeSource, SsiEstimate};
+use super::result::{
+    Estimator, FddCandidate, FddEstimate, IdentifiedMode, ShapeComponent, ShapeSource, SsiEstimate,
+};
 use super::ssi_cov::{SsiMode, SsiResult};
 
 /// Kurtosis below which a component counts as harmonic (a sinusoid has 1.5, Gaussian
@@ -47,10 +55,12 @@ pub const HARMONIC_PRE_ONSET_LEVEL: f64 = 0.5;
 /// Lines within which two modes are a close pair.
 pub const CLOSE_PAIR_LINES: f64 = 4.0;
 
-/// The paired FDD modes, the SSI-only modes and the clusters left over.
+/// The paired FDD modes, the SSI-only modes, the clusters left over and the FDD peaks not
+/// reported.
 pub(crate) struct Merged {
     pub(crate) modes: Vec<IdentifiedMode>,
     pub(crate) unmatched: Vec<SsiMode>,
+    pub(crate) fdd_candidates: Vec<FddCandidate>,
 }
 
 /// Pairs, reports and flags (see the module docs).
@@ -65,11 +75,28 @@ pub(crate) fn merge(
     let pairs = pair(&fdd, clusters, &options.agreement);
     let mut claimed = vec![false; clusters.len()];
     let mut modes = Vec::with_capacity(fdd.len() + clusters.len());
+    let mut fdd_candidates = Vec::new();
+    let automatic = matches!(options.guide, ModeGuide::Automatic);
     for (fi, m) in fdd.into_iter().enumerate() {
         let cluster = pairs[fi].map(|ci| {
             claimed[ci] = true;
             &clusters[ci]
         });
+        if cluster.is_none()
+            && ssi.is_some()
+            && automatic
+            && let Some(c) = fdd_only_rejection(&m, input)
+        {
+            warnings.push(format!(
+                "FDD peak at {:.4} Hz without a stable SSI-cov mode within {:.0} % is not \
+                 reported ({}); listed in fdd_candidates",
+                c.frequency_hz,
+                100.0 * options.agreement.pairing_rel,
+                c.reason
+            ));
+            fdd_candidates.push(c);
+            continue;
+        }
         modes.push(fdd_mode_report(m, cluster, ssi.is_some(), input, warnings));
     }
     let mut unmatched = Vec::new();
@@ -96,6 +123,25 @@ pub(crate) fn merge(
             unmatched.push(c.clone());
         } else if in_band && qualifies(c, &options.ssi_only, max_order) {
             modes.push(ssi_only_report(c, input)?);
+        } else if let Some(host) = in_band
+            .then(|| {
+                shared_fdd_peak(
+                    c,
+                    &modes,
+                    &options.ssi_only,
+                    input.stage.spectra.resolution_hz(),
+                )
+            })
+            .flatten()
+        {
+            warnings.push(format!(
+                "SSI-cov separates a mode at {:.4} Hz from the FDD peak at {host:.4} Hz: same \
+                 sensor shape, one bell in the singular values; reported (shares_fdd_peak)",
+                c.frequency_hz
+            ));
+            let mut m = ssi_only_report(c, input)?;
+            m.flags.push(ModeFlag::SharesFddPeak);
+            modes.push(m);
         } else {
             warnings.push(format!(
                 "SSI-cov finds a stable mode at {:.3} Hz (damping {:.4}, {} of {} orders) that \
@@ -112,7 +158,11 @@ pub(crate) fn merge(
         flag_harmonic(m, df, warnings);
         flag_coherence(m);
     }
-    Ok(Merged { modes, unmatched })
+    Ok(Merged {
+        modes,
+        unmatched,
+        fdd_candidates,
+    })
 }
 
 /// For each FDD mode, the index of its SSI cluster (closest pairs first, one to one).
@@ -160,6 +210,97 @@ fn qualifies(c: &SsiMode, rule: &SsiOnlyRule, max_order: usize) -> bool {
     let clear = fraction >= rule.min_fraction_of_orders
         || (fraction >= rule.early_fraction_of_orders && early && certain);
     clear && c.damping_ratio > 0.0 && c.damping_ratio < rule.max_damping && c.mpc >= rule.min_mpc
+}
+
+/// The FDD-only rule ([`super::options::FddOnlyRule`]): `None` when the peak is reported
+/// as a mode, else the candidate with the reasons.
+fn fdd_only_rejection(m: &FddMode, input: &ModalStageInput<'_>) -> Option<FddCandidate> {
+    let rule = &input.options.fdd_only;
+    let sv = &input.stage.sv;
+    let peak = &m.estimate.peak;
+    let k = peak.line;
+    let line = &sv.values[k * sv.channels..(k + 1) * sv.channels];
+    let dominance = (sv.channels > 1).then(|| (line[0] / line[1].max(1e-300 * line[0])).log10());
+    let u = sv.first_vector(k);
+    let neighbour_mac = [k.checked_sub(1), (k + 1 < sv.lines()).then_some(k + 1)]
+        .into_iter()
+        .flatten()
+        .map(|j| mac(u, sv.first_vector(j)))
+        .fold(1.0, f64::min);
+    let mut reasons = Vec::new();
+    if peak.prominence_decades < rule.min_prominence_decades {
+        reasons.push(format!(
+            "prominence {:.2} < {} decades",
+            peak.prominence_decades, rule.min_prominence_decades
+        ));
+    }
+    if let Some(d) = dominance.filter(|d| *d < rule.min_dominance_decades) {
+        reasons.push(format!(
+            "s1 only {d:.2} decades above s2 (< {})",
+            rule.min_dominance_decades
+        ));
+    }
+    if neighbour_mac < rule.min_neighbour_mac {
+        reasons.push(format!(
+            "singular vector MAC {neighbour_mac:.2} with the next lines (< {})",
+            rule.min_neighbour_mac
+        ));
+    }
+    (!reasons.is_empty()).then(|| FddCandidate {
+        frequency_hz: m.estimate.frequency_hz,
+        damping_ratio: m.estimate.damping_ratio,
+        height_decades: peak.height_decades,
+        prominence_decades: peak.prominence_decades,
+        dominance_decades: dominance,
+        neighbour_mac,
+        reason: reasons.join("; "),
+    })
+}
+
+/// The frequency of the reported FDD mode whose peak holds cluster `c` too
+/// ([`SharedPeakRule`]): the same sensor shape nearby, and a stable, physical cluster.
+fn shared_fdd_peak(
+    c: &SsiMode,
+    reported: &[IdentifiedMode],
+    rule: &SsiOnlyRule,
+    df: f64,
+) -> Option<f64> {
+    let p = &rule.shared_peak;
+    let fraction = c.poles as f64 / c.orders.max(1) as f64;
+    let stable = fraction >= p.min_fraction_of_orders
+        && c.frequency_spread_hz <= p.max_frequency_spread_rel * c.frequency_hz
+        && c.damping_ratio > 0.0
+        && c.damping_ratio < rule.max_damping
+        && c.damping_spread <= p.max_damping_spread_rel * c.damping_ratio
+        && c.mpc >= p.min_mpc;
+    if !stable {
+        return None;
+    }
+    // The shape each reported mode is compared by: its FDD singular vector, else SSI's.
+    let same_shape: Vec<(f64, bool)> = reported
+        .iter()
+        .filter(|m| {
+            let shape = m.fdd.as_ref().map_or(comparison_shape(m), |f| &f.fdd_shape);
+            mac(shape, &c.shape) >= p.min_mac
+        })
+        .map(|m| (m.frequency_hz, m.fdd.is_some()))
+        .collect();
+    // Within the main lobe of a mode of the same shape: that mode's pole split by noise.
+    if same_shape
+        .iter()
+        .any(|(f, _)| (f - c.frequency_hz).abs() < p.min_distance_lines * df)
+    {
+        return None;
+    }
+    same_shape
+        .iter()
+        .filter(|(f, fdd)| *fdd && (f / c.frequency_hz - 1.0).abs() <= p.max_distance_rel)
+        .map(|(f, _)| *f)
+        .min_by(|a, b| {
+            (a - c.frequency_hz)
+                .abs()
+                .total_cmp(&(b - c.frequency_hz).abs())
+        })
 }
 
 /// An FDD mode with its SSI partner, if any: SSI's numbers reported where they exist.
@@ -221,45 +362,32 @@ fn fdd_mode_report(
             100.0 * tol.pairing_rel
         ));
     }
-    let fdd_damping_estimator = estimate
-        .damping_ratio
-        .map(|_| match estimate.damping.method {
-            super::efdd::DampingMethod::Efdd => Estimator::Efdd,
-            super::efdd::DampingMethod::HalfPower => Estimator::HalfPower,
-        });
-    let (
-        frequency_hz,
-        frequency_std_hz,
-        frequency_estimator,
-        damping_ratio,
-        damping_std,
-        damping_estimator,
-    ) = match &ssi {
-        Some(s) => (
-            s.cluster.frequency_hz,
-            Some(s.cluster.frequency_std_hz),
-            Estimator::SsiCov,
-            Some(s.cluster.damping_ratio),
-            Some(s.cluster.damping_std),
-            Some(Estimator::SsiCov),
-        ),
-        None => (
+    // An SSI cluster off by more than the tolerance whose shape is not the FDD singular
+    // vector's is another pole that happened to lie within the pairing distance.
+    let ssi_trusted = ssi.as_ref().filter(|s| {
+        s.agrees.unwrap_or(true)
+            || s.frequency_difference_rel
+                .is_none_or(|d| d.abs() <= tol.frequency_rel)
+            || mac(&s.cluster.shape, &estimate.fdd_shape) >= tol.shape_mac
+    });
+    if let (Some(s), None) = (&ssi, ssi_trusted) {
+        warnings.push(format!(
+            "mode at {:.3} Hz: the SSI cluster at {:.3} Hz has another shape (MAC {:.2} with \
+             the FDD singular vector); frequency and damping from FDD",
             estimate.frequency_hz,
-            None,
-            estimate.frequency_estimator,
-            estimate.damping_ratio,
-            None,
-            fdd_damping_estimator,
-        ),
-    };
+            s.cluster.frequency_hz,
+            mac(&s.cluster.shape, &estimate.fdd_shape)
+        ));
+    }
+    let reported = reported_numbers(&estimate, ssi_trusted);
     let shape_complex = estimate.phase.shape.clone();
     IdentifiedMode {
-        frequency_hz,
-        frequency_std_hz,
-        frequency_estimator,
-        damping_ratio,
-        damping_std,
-        damping_estimator,
+        frequency_hz: reported.frequency_hz,
+        frequency_std_hz: reported.frequency_std_hz,
+        frequency_estimator: reported.frequency_estimator,
+        damping_ratio: reported.damping_ratio,
+        damping_std: reported.damping_std,
+        damping_estimator: reported.damping_estimator,
         shape: ShapeComponent::from_complex(input.names, &shape_complex, input.reference),
         shape_complex,
         shape_source: ShapeSource::PhaseBandpass,
@@ -272,6 +400,43 @@ fn fdd_mode_report(
         ssi,
         frf,
         flags,
+    }
+}
+
+/// The numbers reported for an FDD mode and their estimators.
+struct Reported {
+    frequency_hz: f64,
+    frequency_std_hz: Option<f64>,
+    frequency_estimator: Estimator,
+    damping_ratio: Option<f64>,
+    damping_std: Option<f64>,
+    damping_estimator: Option<Estimator>,
+}
+
+/// SSI's numbers where its cluster is trusted, FDD's otherwise.
+fn reported_numbers(estimate: &FddEstimate, ssi: Option<&SsiEstimate>) -> Reported {
+    match ssi {
+        Some(s) => Reported {
+            frequency_hz: s.cluster.frequency_hz,
+            frequency_std_hz: Some(s.cluster.frequency_std_hz),
+            frequency_estimator: Estimator::SsiCov,
+            damping_ratio: Some(s.cluster.damping_ratio),
+            damping_std: Some(s.cluster.damping_std),
+            damping_estimator: Some(Estimator::SsiCov),
+        },
+        None => Reported {
+            frequency_hz: estimate.frequency_hz,
+            frequency_std_hz: None,
+            frequency_estimator: estimate.frequency_estimator,
+            damping_ratio: estimate.damping_ratio,
+            damping_std: None,
+            damping_estimator: estimate
+                .damping_ratio
+                .map(|_| match estimate.damping.method {
+                    super::efdd::DampingMethod::Efdd => Estimator::Efdd,
+                    super::efdd::DampingMethod::HalfPower => Estimator::HalfPower,
+                }),
+        },
     }
 }
 

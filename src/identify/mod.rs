@@ -42,15 +42,16 @@ pub use flags::ModeFlag;
 pub use mac::{mac, mpc};
 pub use nodal::{NodalClassification, NodalOptions, classify_nodal_diameter};
 pub use options::{
-    Agreement, Excitation, IdentifyOptions, PreprocessOptions, SsiOnlyRule, WelchSettings,
+    Agreement, Excitation, FddOnlyRule, IdentifyOptions, PreprocessOptions, SharedPeakRule,
+    SsiOnlyRule, WelchSettings,
 };
 pub use peaks::{ModeGuide, Peak, PeakRule, pick_peaks};
 pub use phase_shapes::{PhaseRelation, PhaseShape, phase_shape};
 pub use pipeline::{identify, is_free_decay};
 pub use request::{IdentifyOutcome, IdentifyRequest, InputFormat, StreamMode, run_identify};
 pub use result::{
-    AnalysedSignals, Estimator, FddEstimate, FrfAtMode, IdentifiedMode, IdentifyResult,
-    ShapeComponent, ShapeSource, SsiEstimate,
+    AnalysedSignals, Estimator, FddCandidate, FddEstimate, FrfAtMode, IdentifiedMode,
+    IdentifyResult, ShapeComponent, ShapeSource, SsiEstimate,
 };
 pub use ssi_cov::{Pole, PoleStatus, SsiMode, SsiOptions, SsiResult, ssi_cov};
 pub use ssi_uncertainty::PoleUncertainty;

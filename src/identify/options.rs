@@ -91,6 +91,11 @@ pub struct Agreement {
     pub damping_rel: f64,
     /// Largest relative frequency distance for pairing an SSI cluster with an FDD mode.
     pub pairing_rel: f64,
+    /// A paired cluster whose frequency disagrees (beyond `frequency_rel`) and whose shape
+    /// has a MAC below this with the FDD singular vector is another pole: the FDD numbers
+    /// are reported (seen once in 136 randomised records: MAC 0.86, SSI 1.27 % off the
+    /// true frequency, FDD 0.15 %; every other paired cluster had 0.94 or more).
+    pub shape_mac: f64,
 }
 
 impl Default for Agreement {
@@ -99,6 +104,7 @@ impl Default for Agreement {
             frequency_rel: 0.01,
             damping_rel: 0.5,
             pairing_rel: 0.05,
+            shape_mac: 0.9,
         }
     }
 }
@@ -129,6 +135,57 @@ pub struct SsiOnlyRule {
     /// over the model orders, not a mode of its own (SSI's own clustering tolerance is 1 %;
     /// the closest distinct modes of the randomised suite are 5 % apart).
     pub min_separation_rel: f64,
+    /// The looser rule for a cluster inside the FDD peak of a mode with the same sensor
+    /// shape.
+    pub shared_peak: SharedPeakRule,
+}
+
+/// When a stable SSI cluster that no FDD peak claims is reported because it shares the FDD
+/// peak of a neighbouring mode (`shares_fdd_peak`): with identical sensor shapes (the two
+/// n = 2 modes seen by four sensors 90 deg apart) the first singular value holds both modes
+/// in one bell, the weaker as a shoulder that no peak rule can pick, and SSI's time shifts
+/// separate them. Such a cluster is reported when its SSI shape matches the FDD singular
+/// vector of a reported mode within `max_distance_rel` (MAC at least `min_mac`) and the
+/// cluster is stable: a pole at `min_fraction_of_orders` of the orders or more, frequency
+/// spread over the orders below `max_frequency_spread_rel`, damping spread below
+/// `max_damping_spread_rel` of the damping, MPC at least `min_mpc`, damping positive under
+/// [`SsiOnlyRule::max_damping`], and at least `min_distance_lines` from every reported mode
+/// of the same shape. Measured on the randomised records of [`crate::synth::random`]: on seeds
+/// 101-164 it reports 8 clusters, 7 of them the missed pair mode (5 within 0.5 %, 2 at
+/// 1.4-1.5 %) and one no mode; on seeds 1-64, 5 clusters, 3 of them pair modes; on 201-208
+/// none. No record gets more than one spurious mode in 1-6 Hz from it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SharedPeakRule {
+    /// Least MAC between the cluster's SSI shape and the FDD singular vector.
+    pub min_mac: f64,
+    /// Largest relative frequency distance to that FDD mode.
+    pub max_distance_rel: f64,
+    /// Least distance in spectral lines to every reported mode of the same shape: within
+    /// the Hann main lobe (two lines either side) a second cluster of the same shape is that
+    /// mode's own pole split by noise.
+    pub min_distance_lines: f64,
+    /// Least fraction of the model orders with a stable pole.
+    pub min_fraction_of_orders: f64,
+    /// Largest standard deviation of the frequency over the orders, relative.
+    pub max_frequency_spread_rel: f64,
+    /// Largest standard deviation of the damping over the orders, relative to the damping.
+    pub max_damping_spread_rel: f64,
+    /// Least MPC of the SSI shape.
+    pub min_mpc: f64,
+}
+
+impl Default for SharedPeakRule {
+    fn default() -> Self {
+        Self {
+            min_mac: 0.95,
+            max_distance_rel: 0.15,
+            min_distance_lines: 3.0,
+            min_fraction_of_orders: 0.25,
+            max_frequency_spread_rel: 0.005,
+            max_damping_spread_rel: 0.5,
+            min_mpc: 0.95,
+        }
+    }
 }
 
 impl Default for SsiOnlyRule {
@@ -141,6 +198,46 @@ impl Default for SsiOnlyRule {
             max_damping: 0.1,
             min_mpc: 0.5,
             min_separation_rel: 0.01,
+            shared_peak: SharedPeakRule::default(),
+        }
+    }
+}
+
+/// When an automatically picked FDD peak that SSI-cov does not confirm (no stable cluster
+/// within [`Agreement::pairing_rel`]) is still reported as a mode (flag `no_ssi_match`);
+/// otherwise it is listed in `fdd_candidates`. A mode dominates the spectral matrix at its
+/// peak and stands out of its surroundings; noise ripples and the shoulders of a
+/// neighbour's bell do neither. The peak must have
+/// - a topographic prominence of at least `min_prominence_decades` (the automatic peak
+///   rule asks 0.3),
+/// - a first singular value at least `min_dominance_decades` above the second (with two or
+///   more responses: the spectral matrix is near rank one there),
+/// - a first singular vector that stays the same one line either side (MAC at least
+///   `min_neighbour_mac`).
+///
+/// Measured (prominence / dominance in decades): the 10 FDD-only peaks of the 20-minute
+/// shear-frame record and the 4 of the guyed-mast record, none of them a mode of the
+/// reference solutions, have 0.30-0.68 / 0.76-2.31 and 0.30-0.45 / 1.07-1.78, and none
+/// passes both bounds; the FDD-only peaks that are modes in 136 randomised records
+/// (seeds 1-64, 101-164, 201-208 of [`crate::synth::random`]: the 0.5 Hz gondola swing,
+/// and two second modes of an identical-shape pair) have 0.56-2.50 / 1.60-2.73. Peaks
+/// picked on request (`--modes`, `--freqs`) are always reported.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FddOnlyRule {
+    /// Least prominence of the peak, decades of the first singular value.
+    pub min_prominence_decades: f64,
+    /// Least `log10(s1 / s2)` at the peak.
+    pub min_dominance_decades: f64,
+    /// Least MAC of the first singular vector with its neighbours one line away.
+    pub min_neighbour_mac: f64,
+}
+
+impl Default for FddOnlyRule {
+    fn default() -> Self {
+        Self {
+            min_prominence_decades: 0.5,
+            min_dominance_decades: 1.5,
+            min_neighbour_mac: 0.9,
         }
     }
 }
@@ -174,6 +271,8 @@ pub struct IdentifyOptions {
     pub agreement: Agreement,
     /// When SSI-only clusters are reported.
     pub ssi_only: SsiOnlyRule,
+    /// When FDD peaks without an SSI cluster are reported.
+    pub fdd_only: FddOnlyRule,
 }
 
 /// The command's defaults: SSI-cov runs (it gives the reported estimates).
@@ -193,6 +292,7 @@ impl Default for IdentifyOptions {
             nodal: NodalOptions::default(),
             agreement: Agreement::default(),
             ssi_only: SsiOnlyRule::default(),
+            fdd_only: FddOnlyRule::default(),
         }
     }
 }

@@ -122,14 +122,7 @@ pub fn pick_peaks(
         1.0
     };
     let h = ((rule.floor_half_width_hz / df).ceil() as usize).max(8);
-    let mut floor = vec![f64::NAN; lines];
-    let mut window = Vec::with_capacity(2 * h + 1);
-    for k in lo..=hi {
-        window.clear();
-        window.extend_from_slice(&log[k.saturating_sub(h).max(lo)..=(k + h).min(hi)]);
-        window.sort_by(f64::total_cmp);
-        floor[k] = window[window.len() / 2];
-    }
+    let floor = running_median(&log, lo, hi, h);
     let mut candidates = Vec::new();
     if hi >= lo + 2 {
         for k in lo + 1..hi {
@@ -224,6 +217,20 @@ pub fn pick_peaks(
         floor_log10: floor,
         warnings,
     }
+}
+
+/// The running median of `log` over `+-h` lines within `lo..=hi` (NaN outside): the floor
+/// of step 2.
+fn running_median(log: &[f64], lo: usize, hi: usize, h: usize) -> Vec<f64> {
+    let mut floor = vec![f64::NAN; log.len()];
+    let mut window = Vec::with_capacity(2 * h + 1);
+    for k in lo..=hi {
+        window.clear();
+        window.extend_from_slice(&log[k.saturating_sub(h).max(lo)..=(k + h).min(hi)]);
+        window.sort_by(f64::total_cmp);
+        floor[k] = window[window.len() / 2];
+    }
+    floor
 }
 
 /// Topographic prominence of the local maximum at `k` within `lo..=hi`.

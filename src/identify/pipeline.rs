@@ -245,6 +245,7 @@ pub(crate) fn assemble(p: ResultParts) -> IdentifyResult {
         modes: p.merged.modes,
         ssi: p.ssi,
         ssi_unmatched: p.merged.unmatched,
+        fdd_candidates: p.merged.fdd_candidates,
         frf: p.stage.frf,
         warnings: p.warnings,
         excitation: p.excitation,

@@ -151,6 +151,29 @@ pub struct FddEstimate {
     pub mac_fdd_phase: f64,
 }
 
+/// An FDD peak that SSI-cov does not confirm and that fails the FDD-only rule
+/// ([`super::options::FddOnlyRule`]): listed beside the modes (`fdd_candidates` in
+/// `modes.json`), not reported as one.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FddCandidate {
+    /// FDD (or enhanced-FDD) frequency, Hz.
+    pub frequency_hz: f64,
+    /// FDD damping ratio, if any.
+    pub damping_ratio: Option<f64>,
+    /// Height of the peak of the first singular value above its running-median floor,
+    /// decades.
+    pub height_decades: f64,
+    /// Topographic prominence of the peak, decades.
+    pub prominence_decades: f64,
+    /// `log10(s1 / s2)` at the peak line (absent with one response channel): how much the
+    /// first singular value dominates, i.e. how close the spectral matrix is to rank one.
+    pub dominance_decades: Option<f64>,
+    /// Least MAC of the first singular vector at the peak with those one line either side.
+    pub neighbour_mac: f64,
+    /// Why it is not reported.
+    pub reason: String,
+}
+
 /// The SSI view of a mode and how it compares with FDD's.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SsiEstimate {
@@ -274,6 +297,8 @@ pub struct IdentifyResult {
     /// Stable SSI clusters that are not reported as modes (no FDD peak, and not clear enough
     /// for `ssi_only`).
     pub ssi_unmatched: Vec<SsiMode>,
+    /// FDD peaks without SSI support that fail the FDD-only rule (not reported as modes).
+    pub fdd_candidates: Vec<FddCandidate>,
     /// H1 / H2 / coherence with a measured force.
     pub frf: Option<FrfEstimate>,
     /// Warnings from ingest and from the analysis.

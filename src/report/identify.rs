@@ -56,6 +56,8 @@ pub struct ModesDocument {
     pub modes: Vec<ModeEntry>,
     /// Stable SSI clusters that are not reported as modes.
     pub ssi_unmatched: Vec<SsiMode>,
+    /// FDD peaks without SSI support that fail the FDD-only rule, not reported as modes.
+    pub fdd_candidates: Vec<crate::identify::FddCandidate>,
     /// What each flag present in `modes` means.
     pub flag_meanings: std::collections::BTreeMap<&'static str, &'static str>,
     /// Warnings from ingest and the analysis.
@@ -265,6 +267,7 @@ pub fn modes_document(r: &IdentifyResult) -> ModesDocument {
         },
         modes: r.modes.iter().map(|m| mode_entry(r, m)).collect(),
         ssi_unmatched: r.ssi_unmatched.clone(),
+        fdd_candidates: r.fdd_candidates.clone(),
         flag_meanings,
         warnings: r.warnings.clone(),
     }
@@ -272,6 +275,7 @@ pub fn modes_document(r: &IdentifyResult) -> ModesDocument {
 
 fn mode_entry(r: &IdentifyResult, m: &IdentifiedMode) -> ModeEntry {
     let std = match &m.ssi {
+        _ if m.frequency_std_hz.is_none() => "none",
         Some(s) if s.cluster.covariance.is_some() => "ssi_first_order_and_order_spread",
         Some(_) => "ssi_order_spread",
         None => "none",
