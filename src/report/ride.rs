@@ -250,8 +250,17 @@ pub fn ride_csv(samples: &RideSamples) -> Vec<u8> {
 /// exponent; `NaN`, `inf`, `-inf` for non-finite values; values too large for the fast path
 /// fall back to `{}`.
 pub fn push_fixed(buf: &mut Vec<u8>, x: f64, decimals: u32) {
+    // The CSV files' 6 decimals get their own copy with the scale a constant, so that the
+    // divisions by it are multiplications.
+    match decimals.min(9) {
+        6 => push_fixed_with(buf, x, 6),
+        d => push_fixed_with(buf, x, d),
+    }
+}
+
+#[inline(always)]
+fn push_fixed_with(buf: &mut Vec<u8>, x: f64, decimals: u32) {
     use std::io::Write as _;
-    let decimals = decimals.min(9);
     if !x.is_finite() {
         let _ = write!(buf, "{x}");
         return;

@@ -12,45 +12,56 @@
 //! propagated (local extrapolation). The last step of an interval is shortened to end exactly
 //! on `t1`: integrate piecewise between discontinuities and the method never steps over one.
 
-use super::ode::{IntegrationStats, Integrator, OdeSystem, Trajectory, check_interval};
+use super::ode::{
+    IntegrationRun, IntegrationStats, Integrator, OdeSystem, Trajectory, check_interval,
+};
 use crate::error::{Error, Result};
 
-const C2: f64 = 1.0 / 5.0;
-const C3: f64 = 3.0 / 10.0;
-const C4: f64 = 4.0 / 5.0;
-const C5: f64 = 8.0 / 9.0;
-const A21: f64 = 1.0 / 5.0;
-const A31: f64 = 3.0 / 40.0;
-const A32: f64 = 9.0 / 40.0;
-const A41: f64 = 44.0 / 45.0;
-const A42: f64 = -56.0 / 15.0;
-const A43: f64 = 32.0 / 9.0;
-const A51: f64 = 19372.0 / 6561.0;
-const A52: f64 = -25360.0 / 2187.0;
-const A53: f64 = 64448.0 / 6561.0;
-const A54: f64 = -212.0 / 729.0;
-const A61: f64 = 9017.0 / 3168.0;
-const A62: f64 = -355.0 / 33.0;
-const A63: f64 = 46732.0 / 5247.0;
-const A64: f64 = 49.0 / 176.0;
-const A65: f64 = -5103.0 / 18656.0;
-const A71: f64 = 35.0 / 384.0;
-const A73: f64 = 500.0 / 1113.0;
-const A74: f64 = 125.0 / 192.0;
-const A75: f64 = -2187.0 / 6784.0;
-const A76: f64 = 11.0 / 84.0;
-const E1: f64 = 71.0 / 57600.0;
-const E3: f64 = -71.0 / 16695.0;
-const E4: f64 = 71.0 / 1920.0;
-const E5: f64 = -17253.0 / 339200.0;
-const E6: f64 = 22.0 / 525.0;
-const E7: f64 = -1.0 / 40.0;
-const D1: f64 = -12715105075.0 / 11282082432.0;
-const D3: f64 = 87487479700.0 / 32700410799.0;
-const D4: f64 = -10690763975.0 / 1880347072.0;
-const D5: f64 = 701980252875.0 / 199316789632.0;
-const D6: f64 = -1453857185.0 / 822651844.0;
-const D7: f64 = 69997945.0 / 29380423.0;
+/// Nodes `c_2..c_5` of the stages (`c_6 = c_7 = 1`).
+const C: [f64; 4] = [1.0 / 5.0, 3.0 / 10.0, 4.0 / 5.0, 8.0 / 9.0];
+/// Rows of the Butcher tableau, `a_{i,1..i-1}` for stages 2 to 6.
+const A2: [f64; 1] = [1.0 / 5.0];
+const A3: [f64; 2] = [3.0 / 40.0, 9.0 / 40.0];
+const A4: [f64; 3] = [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0];
+const A5: [f64; 4] = [
+    19372.0 / 6561.0,
+    -25360.0 / 2187.0,
+    64448.0 / 6561.0,
+    -212.0 / 729.0,
+];
+const A6: [f64; 5] = [
+    9017.0 / 3168.0,
+    -355.0 / 33.0,
+    46732.0 / 5247.0,
+    49.0 / 176.0,
+    -5103.0 / 18656.0,
+];
+/// The 5th-order weights (stage 7, first same as last), `b_2 = 0` left out: `b_1, b_3..b_6`.
+const B: [f64; 5] = [
+    35.0 / 384.0,
+    500.0 / 1113.0,
+    125.0 / 192.0,
+    -2187.0 / 6784.0,
+    11.0 / 84.0,
+];
+/// Error weights `e_1, e_3..e_7` (5th minus 4th order).
+const E: [f64; 6] = [
+    71.0 / 57600.0,
+    -71.0 / 16695.0,
+    71.0 / 1920.0,
+    -17253.0 / 339200.0,
+    22.0 / 525.0,
+    -1.0 / 40.0,
+];
+/// Dense-output weights `d_1, d_3..d_7`.
+const D: [f64; 6] = [
+    -12715105075.0 / 11282082432.0,
+    87487479700.0 / 32700410799.0,
+    -10690763975.0 / 1880347072.0,
+    701980252875.0 / 199316789632.0,
+    -1453857185.0 / 822651844.0,
+    69997945.0 / 29380423.0,
+];
 
 /// Safety factor, step-ratio limits and PI exponent of Hairer's controller.
 const SAFE: f64 = 0.9;
@@ -171,33 +182,13 @@ impl Integrator for Dopri5 {
         "dormand-prince-5(4)".into()
     }
 
-    fn integrate(
-        &self,
-        sys: &dyn OdeSystem,
-        t0: f64,
-        t1: f64,
-        y0: &[f64],
-        traj: &mut Trajectory,
-        stats: &mut IntegrationStats,
-    ) -> Result<Vec<f64>> {
-        let n = check_interval(sys, t0, t1, y0, traj)?;
-        let mut y = y0.to_vec();
-        let mut k1 = vec![0.0; n];
-        sys.rhs(t0, &y, &mut k1);
-        stats.rhs_evaluations += 1;
-        let mut h = self.initial_step(sys, t0, &y, &k1, t1 - t0, stats);
-        let (mut k2, mut k3, mut k4, mut k5, mut k6, mut k7) = (
-            vec![0.0; n],
-            vec![0.0; n],
-            vec![0.0; n],
-            vec![0.0; n],
-            vec![0.0; n],
-            vec![0.0; n],
-        );
-        let mut ys = vec![0.0; n];
-        let mut y1 = vec![0.0; n];
-        let (mut r2, mut r3, mut r4, mut r5) =
-            (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    fn integrate(&self, run: IntegrationRun<'_>) -> Result<Vec<f64>> {
+        let n = check_interval(&run)?;
+        let (sys, t0, t1) = (run.system, run.t0, run.t1);
+        let mut w = Workspace::new(run.y0, n);
+        sys.rhs(t0, &w.y, &mut w.k[0]);
+        run.stats.rhs_evaluations += 1;
+        let mut h = self.initial_step(sys, t0, &w.y, &w.k[0], t1 - t0, run.stats);
         let mut t = t0;
         let mut fac_old: f64 = 1e-4;
         let mut rejected_last = false;
@@ -222,42 +213,10 @@ impl Integrator for Dopri5 {
                     "Dormand-Prince: step size underflow at t = {t} s (h = {h:e} s)"
                 )));
             }
-            for i in 0..n {
-                ys[i] = y[i] + h * A21 * k1[i];
-            }
-            sys.rhs(t + C2 * h, &ys, &mut k2);
-            for i in 0..n {
-                ys[i] = y[i] + h * (A31 * k1[i] + A32 * k2[i]);
-            }
-            sys.rhs(t + C3 * h, &ys, &mut k3);
-            for i in 0..n {
-                ys[i] = y[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]);
-            }
-            sys.rhs(t + C4 * h, &ys, &mut k4);
-            for i in 0..n {
-                ys[i] = y[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]);
-            }
-            sys.rhs(t + C5 * h, &ys, &mut k5);
-            for i in 0..n {
-                ys[i] = y[i]
-                    + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
-            }
             let t_new = if last { t1 } else { t + h };
-            sys.rhs(t_new, &ys, &mut k6);
-            for i in 0..n {
-                y1[i] = y[i]
-                    + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
-            }
-            sys.rhs(t_new, &y1, &mut k7);
-            stats.rhs_evaluations += 6;
-            let mut err = 0.0;
-            for i in 0..n {
-                let e = h
-                    * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
-                let sk = self.scale(y[i], y1[i]);
-                err += (e / sk).powi(2);
-            }
-            let err = (err / n as f64).sqrt();
+            w.stages(sys, t, h, t_new);
+            run.stats.rhs_evaluations += 6;
+            let err = self.error_norm(&w, h);
             if !err.is_finite() {
                 return Err(Error::analysis(format!(
                     "Dormand-Prince: the solution is not finite at t = {t} s"
@@ -265,32 +224,18 @@ impl Integrator for Dopri5 {
             }
             let fac11 = err.powf(expo1);
             if err <= 1.0 {
-                traj.check_room(t)?;
+                run.trajectory.check_room(t)?;
                 // Accepted: dense output, then the PI controller (Lund stabilisation).
-                for i in 0..n {
-                    let ydiff = y1[i] - y[i];
-                    let bspl = h * k1[i] - ydiff;
-                    r2[i] = ydiff;
-                    r3[i] = bspl;
-                    r4[i] = ydiff - h * k7[i] - bspl;
-                    r5[i] = h
-                        * (D1 * k1[i]
-                            + D3 * k3[i]
-                            + D4 * k4[i]
-                            + D5 * k5[i]
-                            + D6 * k6[i]
-                            + D7 * k7[i]);
-                }
-                traj.push_step(t, h, [&y, &r2, &r3, &r4, &r5]);
-                stats.accepted_steps += 1;
+                w.push_dense_output(run.trajectory, t, h);
+                run.stats.accepted_steps += 1;
                 let fac = (fac11 / fac_old.powf(BETA) / SAFE).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
                 let mut h_new = h / fac;
                 fac_old = err.max(1e-4);
-                std::mem::swap(&mut y, &mut y1);
-                std::mem::swap(&mut k1, &mut k7); // FSAL
+                std::mem::swap(&mut w.y, &mut w.y1);
+                w.k.swap(0, 6); // FSAL
                 t = t_new;
                 if last {
-                    return Ok(y);
+                    return Ok(w.y);
                 }
                 h_new = h_new.min(self.max_step_s);
                 if rejected_last {
@@ -299,11 +244,119 @@ impl Integrator for Dopri5 {
                 rejected_last = false;
                 h = h_new;
             } else {
-                stats.rejected_steps += 1;
+                run.stats.rejected_steps += 1;
                 rejected_last = true;
                 h /= (fac11 / SAFE).min(1.0 / FAC_MIN);
             }
         }
+    }
+}
+
+impl Dopri5 {
+    /// The RMS norm of the local error estimate of the step of size `h` in `w`, scaled by the
+    /// tolerances.
+    fn error_norm(&self, w: &Workspace, h: f64) -> f64 {
+        let k = &w.k;
+        let n = w.y.len();
+        let mut err = 0.0;
+        for i in 0..n {
+            let e = h
+                * (E[0] * k[0][i]
+                    + E[1] * k[2][i]
+                    + E[2] * k[3][i]
+                    + E[3] * k[4][i]
+                    + E[4] * k[5][i]
+                    + E[5] * k[6][i]);
+            let sk = self.scale(w.y[i], w.y1[i]);
+            err += (e / sk).powi(2);
+        }
+        (err / n as f64).sqrt()
+    }
+}
+
+/// The vectors of one step: the state `y`, the stages `k_1..k_7`, the stage argument `ys`, the
+/// new state `y1` and the dense-output coefficients `r_2..r_5`.
+struct Workspace {
+    y: Vec<f64>,
+    k: [Vec<f64>; 7],
+    ys: Vec<f64>,
+    y1: Vec<f64>,
+    r: [Vec<f64>; 4],
+}
+
+impl Workspace {
+    fn new(y0: &[f64], n: usize) -> Self {
+        let zeros = || vec![0.0; n];
+        Self {
+            y: y0.to_vec(),
+            k: std::array::from_fn(|_| zeros()),
+            ys: zeros(),
+            y1: zeros(),
+            r: std::array::from_fn(|_| zeros()),
+        }
+    }
+
+    /// Stages 2 to 7 of the step from `(t, y)` of size `h` ending at `t_new` (`k_1` is given),
+    /// and the 5th-order solution `y1`.
+    fn stages(&mut self, sys: &dyn OdeSystem, t: f64, h: f64, t_new: f64) {
+        let (y, ys, k) = (&self.y, &mut self.ys, &mut self.k);
+        let n = y.len();
+        for i in 0..n {
+            ys[i] = y[i] + h * A2[0] * k[0][i];
+        }
+        sys.rhs(t + C[0] * h, ys, &mut k[1]);
+        for i in 0..n {
+            ys[i] = y[i] + h * (A3[0] * k[0][i] + A3[1] * k[1][i]);
+        }
+        sys.rhs(t + C[1] * h, ys, &mut k[2]);
+        for i in 0..n {
+            ys[i] = y[i] + h * (A4[0] * k[0][i] + A4[1] * k[1][i] + A4[2] * k[2][i]);
+        }
+        sys.rhs(t + C[2] * h, ys, &mut k[3]);
+        for i in 0..n {
+            ys[i] =
+                y[i] + h * (A5[0] * k[0][i] + A5[1] * k[1][i] + A5[2] * k[2][i] + A5[3] * k[3][i]);
+        }
+        sys.rhs(t + C[3] * h, ys, &mut k[4]);
+        for i in 0..n {
+            ys[i] = y[i]
+                + h * (A6[0] * k[0][i]
+                    + A6[1] * k[1][i]
+                    + A6[2] * k[2][i]
+                    + A6[3] * k[3][i]
+                    + A6[4] * k[4][i]);
+        }
+        sys.rhs(t_new, ys, &mut k[5]);
+        for i in 0..n {
+            self.y1[i] = y[i]
+                + h * (B[0] * k[0][i]
+                    + B[1] * k[2][i]
+                    + B[2] * k[3][i]
+                    + B[3] * k[4][i]
+                    + B[4] * k[5][i]);
+        }
+        sys.rhs(t_new, &self.y1, &mut k[6]);
+    }
+
+    /// Appends the accepted step `[t, t + h]` with its continuous extension to `trajectory`.
+    fn push_dense_output(&mut self, trajectory: &mut Trajectory, t: f64, h: f64) {
+        let (y, y1, k) = (&self.y, &self.y1, &self.k);
+        let [r2, r3, r4, r5] = &mut self.r;
+        for i in 0..y.len() {
+            let ydiff = y1[i] - y[i];
+            let bspl = h * k[0][i] - ydiff;
+            r2[i] = ydiff;
+            r3[i] = bspl;
+            r4[i] = ydiff - h * k[6][i] - bspl;
+            r5[i] = h
+                * (D[0] * k[0][i]
+                    + D[1] * k[2][i]
+                    + D[2] * k[3][i]
+                    + D[3] * k[4][i]
+                    + D[4] * k[5][i]
+                    + D[5] * k[6][i]);
+        }
+        trajectory.push_step(t, h, [y, r2, r3, r4, r5]);
     }
 }
 
@@ -330,14 +383,14 @@ mod tests {
         let mut traj = Trajectory::new(2);
         let mut stats = IntegrationStats::default();
         let y = solver
-            .integrate(
-                &Oscillator(w),
-                0.0,
-                10.0,
-                &[1.0, 0.0],
-                &mut traj,
-                &mut stats,
-            )
+            .integrate(IntegrationRun {
+                system: &Oscillator(w),
+                t0: 0.0,
+                t1: 10.0,
+                y0: &[1.0, 0.0],
+                trajectory: &mut traj,
+                stats: &mut stats,
+            })
             .unwrap();
         let exact = |t: f64| ((w * t).cos(), -w * (w * t).sin());
         assert!(
@@ -369,14 +422,14 @@ mod tests {
             let mut stats = IntegrationStats::default();
             let y = Dopri5::new(tol, tol)
                 .unwrap()
-                .integrate(
-                    &Oscillator(w),
-                    0.0,
-                    20.0,
-                    &[1.0, 0.0],
-                    &mut traj,
-                    &mut stats,
-                )
+                .integrate(IntegrationRun {
+                    system: &Oscillator(w),
+                    t0: 0.0,
+                    t1: 20.0,
+                    y0: &[1.0, 0.0],
+                    trajectory: &mut traj,
+                    stats: &mut stats,
+                })
                 .unwrap();
             (y[0] - (w * 20.0).cos()).abs()
         };

@@ -77,6 +77,43 @@ struct ScanPoint {
     source: Source,
 }
 
+/// The scan of one window: the points (sorted by time, then segment), the outputs of the
+/// extra points, and which points are inner points of a smooth piece.
+struct Scan {
+    points: Vec<ScanPoint>,
+    extra_outputs: Vec<Vec<GondolaOutput>>,
+    /// `smooth[j]`: points j-1, j, j+1 lie in one segment.
+    smooth: Vec<bool>,
+}
+
+/// What the extremes of a window are computed from.
+#[derive(Clone, Copy)]
+struct WindowInput<'a> {
+    model: &'a dyn RideModel,
+    sequence: &'a RideSequence,
+    solution: &'a RideSolution,
+    samples: &'a RideSamples,
+    /// Window start, clipped to the ride, s.
+    a: f64,
+    /// Window end, clipped to the ride, s.
+    b: f64,
+}
+
+/// Bounds of how far one quantity can rise between its scan points, and its sampled range.
+#[derive(Clone, Copy)]
+struct Margins {
+    /// A quarter of the largest second difference over three points of one segment.
+    margin2: f64,
+    /// The largest third difference.
+    d3_max: f64,
+    lowest: f64,
+    highest: f64,
+}
+
+/// A discrete local maximum that may hold the extreme: its optimistic peak estimate, its
+/// sampled value, its scan point and gondola.
+type Candidate = (f64, f64, usize, usize);
+
 /// Extremes over `[start_s, end_s]` (clipped to the ride).
 pub fn window_extremes(
     model: &dyn RideModel,
@@ -86,7 +123,73 @@ pub fn window_extremes(
     start_s: f64,
     end_s: f64,
 ) -> WindowExtremes {
-    let (a, b) = (start_s.max(0.0), end_s.min(sequence.duration_s()));
+    let input = WindowInput {
+        model,
+        sequence,
+        solution,
+        samples,
+        a: start_s.max(0.0),
+        b: end_s.min(sequence.duration_s()),
+    };
+    let scan = scan_points(&input);
+    let (a, b) = (input.a, input.b);
+    let unset = Extreme {
+        value: f64::NAN,
+        t_s: a,
+        gondola: 0,
+    };
+    let mut ranges = [Range {
+        min: unset,
+        max: unset,
+    }; QUANTITIES];
+    let ng = model.gondola_count();
+    let np = scan.points.len();
+    let mut vals = vec![0.0; ng * np];
+    for (q, range) in ranges.iter_mut().enumerate() {
+        quantity_values(&input, &scan, q, &mut vals);
+        let margins = margins(&vals, &scan.smooth, ng);
+        if !margins.highest.is_finite() {
+            continue;
+        }
+        for sign in [1.0, -1.0] {
+            let candidates = candidates(&scan, &vals, ng, &margins, sign);
+            let Some((v_best, t_best, k)) = best_candidate(&input, &scan, &candidates, q, sign)
+            else {
+                continue;
+            };
+            let e = Extreme {
+                value: sign * v_best,
+                t_s: t_best,
+                gondola: k,
+            };
+            if sign > 0.0 {
+                range.max = e;
+            } else {
+                range.min = e;
+            }
+        }
+    }
+    WindowExtremes {
+        start_s: a,
+        end_s: b,
+        theta_deg: ranges[0],
+        gx: ranges[1],
+        gy: ranges[2],
+        gz: ranges[3],
+    }
+}
+
+/// The output samples inside the window plus the window ends and both limits at every segment
+/// boundary inside it, with the outputs of those extra points.
+fn scan_points(input: &WindowInput<'_>) -> Scan {
+    let WindowInput {
+        model,
+        sequence,
+        solution,
+        samples,
+        a,
+        b,
+    } = *input;
     let ng = model.gondola_count();
     let mut state = vec![0.0; model.state_len()];
     let mut points: Vec<ScanPoint> = samples
@@ -123,20 +226,166 @@ pub fn window_extremes(
         });
     }
     points.sort_by(|p, q| p.t.total_cmp(&q.t).then(p.seg.cmp(&q.seg)));
+    let np = points.len();
+    let same_seg = |j0: usize, j1: usize| points[j0].seg == points[j1].seg;
+    let smooth: Vec<bool> = (0..np)
+        .map(|j| j > 0 && j + 1 < np && same_seg(j - 1, j) && same_seg(j, j + 1))
+        .collect();
+    Scan {
+        points,
+        extra_outputs,
+        smooth,
+    }
+}
 
-    let mut ranges = [Range {
-        min: Extreme {
-            value: f64::NAN,
-            t_s: a,
-            gondola: 0,
-        },
-        max: Extreme {
-            value: f64::NAN,
-            t_s: a,
-            gondola: 0,
-        },
-    }; QUANTITIES];
-    let mut refine = |seg: usize, k: usize, q: usize, sign: f64, lo: f64, hi: f64| {
+/// `vals[k np + j]`: quantity `q` for gondola k at scan point j, contiguous per gondola.
+fn quantity_values(input: &WindowInput<'_>, scan: &Scan, q: usize, vals: &mut [f64]) {
+    let np = scan.points.len();
+    for k in 0..input.model.gondola_count() {
+        let g = &input.samples.gondolas[k];
+        let series: &[f64] = if q == 0 {
+            &g.theta_rad
+        } else {
+            &g.g_force[q - 1]
+        };
+        let to_unit = if q == 0 {
+            180.0 / std::f64::consts::PI
+        } else {
+            1.0
+        };
+        for (j, p) in scan.points.iter().enumerate() {
+            vals[k * np + j] = match p.source {
+                Source::Sample(i) => series[i] * to_unit,
+                Source::Extra(e) => quantity(&scan.extra_outputs[e][k], q),
+            };
+        }
+    }
+}
+
+/// How far the function can rise above (or fall below) its samples, smooth pieces only: about
+/// f'' h^2 / 8 next to a sample, bounded here by a quarter of the largest second difference
+/// over three samples of one segment (any gondola). Used next to discontinuities, where no
+/// parabola is fitted. Also the largest third difference, and the sampled range.
+fn margins(vals: &[f64], smooth: &[bool], ng: usize) -> Margins {
+    let np = smooth.len();
+    let (mut margin2, mut d3_max): (f64, f64) = (0.0, 0.0);
+    let (mut lowest, mut highest) = (f64::INFINITY, f64::NEG_INFINITY);
+    for k in 0..ng {
+        let v = &vals[k * np..(k + 1) * np];
+        for j in 0..np {
+            if v[j].is_finite() {
+                lowest = lowest.min(v[j]);
+                highest = highest.max(v[j]);
+            }
+            if smooth[j] {
+                let d2 = v[j + 1] - 2.0 * v[j] + v[j - 1];
+                if d2.is_finite() {
+                    margin2 = margin2.max(0.25 * d2.abs());
+                }
+                if j + 2 < np && smooth[j + 1] {
+                    let d3 = v[j + 2] - 3.0 * v[j + 1] + 3.0 * v[j] - v[j - 1];
+                    if d3.is_finite() {
+                        d3_max = d3_max.max(d3.abs());
+                    }
+                }
+            }
+        }
+    }
+    Margins {
+        margin2,
+        d3_max,
+        lowest,
+        highest,
+    }
+}
+
+/// Discrete local maxima of `sign * vals` whose optimistic peak estimate reaches the best
+/// sample. The estimate is the vertex of the parabola through the sample and its neighbours
+/// plus twice its error bound |f'''| / 6 max |(t - t0)(t - t1)(t - t2)| = 0.064 |f'''| h^3
+/// ~ 0.064 |third difference| (from the third differences around j); next to a
+/// discontinuity, the sample plus margin2.
+fn candidates(
+    scan: &Scan,
+    vals: &[f64],
+    ng: usize,
+    margins: &Margins,
+    sign: f64,
+) -> Vec<Candidate> {
+    let (points, smooth) = (&scan.points, &scan.smooth);
+    let np = points.len();
+    let Margins {
+        margin2,
+        d3_max,
+        lowest,
+        highest,
+    } = *margins;
+    let best_sample = if sign > 0.0 { highest } else { -lowest };
+    // The parabola's vertex lies at most |second difference| / 8 <= margin2 / 2 above a
+    // local maximum, so no sample lower than this can produce a winning estimate.
+    let threshold = best_sample - 1e-12 * (1.0 + best_sample.abs());
+    let reach = margin2.max(0.5 * margin2 + 0.13 * d3_max);
+    let mut candidates = Vec::new();
+    for k in 0..ng {
+        let raw = &vals[k * np..(k + 1) * np];
+        let v = |j: usize| sign * raw[j];
+        for j in 0..np {
+            let x = v(j);
+            if !x.is_finite() || x + reach < threshold {
+                continue;
+            }
+            let left_ok = j == 0 || v(j - 1) <= x;
+            let right_ok = j + 1 == np || v(j + 1) <= x;
+            if !(left_ok && right_ok) {
+                continue;
+            }
+            let third = |j0: usize| {
+                (j0 + 3 < np && smooth[j0 + 1] && smooth[j0 + 2])
+                    .then(|| (v(j0 + 3) - 3.0 * v(j0 + 2) + 3.0 * v(j0 + 1) - v(j0)).abs())
+            };
+            let estimate = match (
+                smooth[j],
+                third(j.saturating_sub(2)),
+                third(j.saturating_sub(1)),
+            ) {
+                (true, Some(a), Some(b)) if j >= 2 => {
+                    parabola_peak(
+                        (points[j - 1].t, v(j - 1)),
+                        (points[j].t, x),
+                        (points[j + 1].t, v(j + 1)),
+                    ) + 0.13 * a.max(b)
+                }
+                _ => x + margin2,
+            };
+            if estimate >= threshold {
+                candidates.push((estimate, x, j, k));
+            }
+        }
+    }
+    candidates
+}
+
+/// The best of `candidates` for quantity `q` and `sign`, refined on the dense output:
+/// `(value, time, gondola)`. The most promising candidate is refined first; only those that
+/// could still beat it need sorting (usually a handful).
+fn best_candidate(
+    input: &WindowInput<'_>,
+    scan: &Scan,
+    candidates: &[Candidate],
+    q: usize,
+    sign: f64,
+) -> Option<(f64, f64, usize)> {
+    let WindowInput {
+        model,
+        sequence,
+        solution,
+        a,
+        b,
+        ..
+    } = *input;
+    let points = &scan.points;
+    let np = points.len();
+    let mut state = vec![0.0; model.state_len()];
+    let mut refine = |seg: usize, k: usize, lo: f64, hi: f64| {
         let mut f = |t: f64| {
             let drive = sequence.drive_in_segment(seg, t);
             solution.trajectory.state_at(t, &mut state);
@@ -144,175 +393,43 @@ pub fn window_extremes(
         };
         brent_max(&mut f, lo, hi, 1e-9 * (hi - lo).max(1e-9))
     };
-    let np = points.len();
-    let same_seg = |j0: usize, j1: usize| points[j0].seg == points[j1].seg;
-    // smooth[j]: samples j-1, j, j+1 lie in one segment.
-    let smooth: Vec<bool> = (0..np)
-        .map(|j| j > 0 && j + 1 < np && same_seg(j - 1, j) && same_seg(j, j + 1))
+    let mut refine_candidate = |&(estimate, x, j, k): &Candidate| {
+        let p = &points[j];
+        let (seg_a, seg_b) = sequence.segment(p.seg);
+        let lo = if j > 0 { points[j - 1].t } else { p.t }.max(seg_a).max(a);
+        let hi = if j + 1 < np { points[j + 1].t } else { p.t }
+            .min(seg_b)
+            .min(b);
+        let (mut t_best, mut v_best) = (p.t, x);
+        if hi > lo && estimate > x {
+            let (t_r, v_r) = refine(p.seg, k, lo, hi);
+            if v_r > v_best {
+                (t_best, v_best) = (t_r, v_r);
+            }
+        }
+        (v_best, t_best, k)
+    };
+    let top = (0..candidates.len()).max_by(|&i, &j| candidates[i].0.total_cmp(&candidates[j].0))?;
+    let mut best = refine_candidate(&candidates[top]);
+    let eps = |v: f64| 1e-12 * (1.0 + v.abs());
+    let mut rest: Vec<Candidate> = candidates
+        .iter()
+        .enumerate()
+        .filter(|&(i, c)| i != top && c.0 > best.0 + eps(best.0))
+        .map(|(_, c)| *c)
         .collect();
-    let mut vals = vec![0.0; ng * np];
-    for (q, range) in ranges.iter_mut().enumerate() {
-        // vals[k np + j]: the quantity for gondola k at scan point j, contiguous per gondola.
-        for k in 0..ng {
-            let g = &samples.gondolas[k];
-            let series: &[f64] = if q == 0 {
-                &g.theta_rad
-            } else {
-                &g.g_force[q - 1]
-            };
-            let to_unit = if q == 0 {
-                180.0 / std::f64::consts::PI
-            } else {
-                1.0
-            };
-            for (j, p) in points.iter().enumerate() {
-                vals[k * np + j] = match p.source {
-                    Source::Sample(i) => series[i] * to_unit,
-                    Source::Extra(e) => quantity(&extra_outputs[e][k], q),
-                };
-            }
+    rest.sort_by(|a, b| b.0.total_cmp(&a.0));
+    for c in &rest {
+        // No remaining candidate can beat the best by more than round-off.
+        if c.0 <= best.0 + eps(best.0) {
+            break;
         }
-        // How far the function can rise above (or fall below) its samples, smooth pieces
-        // only: about f'' h^2 / 8 next to a sample, bounded here by a quarter of the largest
-        // second difference over three samples of one segment (any gondola). Used next to
-        // discontinuities, where no parabola is fitted. Also the largest third difference.
-        let (mut margin2, mut d3_max): (f64, f64) = (0.0, 0.0);
-        let (mut lowest, mut highest) = (f64::INFINITY, f64::NEG_INFINITY);
-        for k in 0..ng {
-            let v = &vals[k * np..(k + 1) * np];
-            for j in 0..np {
-                if v[j].is_finite() {
-                    lowest = lowest.min(v[j]);
-                    highest = highest.max(v[j]);
-                }
-                if smooth[j] {
-                    let d2 = v[j + 1] - 2.0 * v[j] + v[j - 1];
-                    if d2.is_finite() {
-                        margin2 = margin2.max(0.25 * d2.abs());
-                    }
-                    if j + 2 < np && smooth[j + 1] {
-                        let d3 = v[j + 2] - 3.0 * v[j + 1] + 3.0 * v[j] - v[j - 1];
-                        if d3.is_finite() {
-                            d3_max = d3_max.max(d3.abs());
-                        }
-                    }
-                }
-            }
-        }
-        if !highest.is_finite() {
-            continue;
-        }
-        for sign in [1.0, -1.0] {
-            let best_sample = if sign > 0.0 { highest } else { -lowest };
-            // The parabola's vertex lies at most |second difference| / 8 <= margin2 / 2 above a
-            // local maximum, so no sample lower than this can produce a winning estimate.
-            let threshold = best_sample - 1e-12 * (1.0 + best_sample.abs());
-            let reach = margin2.max(0.5 * margin2 + 0.13 * d3_max);
-            // Candidates: discrete local maxima whose optimistic peak estimate reaches the best
-            // sample. The estimate is the vertex of the parabola through the sample and its
-            // neighbours plus twice its error bound |f'''| / 6 max |(t - t0)(t - t1)(t - t2)|
-            // = 0.064 |f'''| h^3 ~ 0.064 |third difference| (from the third differences
-            // around j); next to a discontinuity, the sample plus margin2.
-            let mut candidates: Vec<(f64, f64, usize, usize)> = Vec::new(); // (estimate, sample, j, k)
-            for k in 0..ng {
-                let raw = &vals[k * np..(k + 1) * np];
-                let v = |j: usize| sign * raw[j];
-                for j in 0..np {
-                    let x = v(j);
-                    if !x.is_finite() || x + reach < threshold {
-                        continue;
-                    }
-                    let left_ok = j == 0 || v(j - 1) <= x;
-                    let right_ok = j + 1 == np || v(j + 1) <= x;
-                    if !(left_ok && right_ok) {
-                        continue;
-                    }
-                    let third = |j0: usize| {
-                        (j0 + 3 < np && smooth[j0 + 1] && smooth[j0 + 2])
-                            .then(|| (v(j0 + 3) - 3.0 * v(j0 + 2) + 3.0 * v(j0 + 1) - v(j0)).abs())
-                    };
-                    let estimate = match (
-                        smooth[j],
-                        third(j.saturating_sub(2)),
-                        third(j.saturating_sub(1)),
-                    ) {
-                        (true, Some(a), Some(b)) if j >= 2 => {
-                            parabola_peak(
-                                (points[j - 1].t, v(j - 1)),
-                                (points[j].t, x),
-                                (points[j + 1].t, v(j + 1)),
-                            ) + 0.13 * a.max(b)
-                        }
-                        _ => x + margin2,
-                    };
-                    if estimate >= threshold {
-                        candidates.push((estimate, x, j, k));
-                    }
-                }
-            }
-            // Refine the most promising candidate first; only those that could still beat it
-            // need sorting (usually a handful).
-            let mut refine_candidate = |&(estimate, x, j, k): &(f64, f64, usize, usize)| {
-                let p = &points[j];
-                let (seg_a, seg_b) = sequence.segment(p.seg);
-                let lo = if j > 0 { points[j - 1].t } else { p.t }.max(seg_a).max(a);
-                let hi = if j + 1 < np { points[j + 1].t } else { p.t }
-                    .min(seg_b)
-                    .min(b);
-                let (mut t_best, mut v_best) = (p.t, x);
-                if hi > lo && estimate > x {
-                    let (t_r, v_r) = refine(p.seg, k, q, sign, lo, hi);
-                    if v_r > v_best {
-                        (t_best, v_best) = (t_r, v_r);
-                    }
-                }
-                (v_best, t_best, k)
-            };
-            let Some(top) =
-                (0..candidates.len()).max_by(|&i, &j| candidates[i].0.total_cmp(&candidates[j].0))
-            else {
-                continue;
-            };
-            let mut best = refine_candidate(&candidates[top]);
-            let eps = |v: f64| 1e-12 * (1.0 + v.abs());
-            let mut rest: Vec<(f64, f64, usize, usize)> = candidates
-                .iter()
-                .enumerate()
-                .filter(|&(i, c)| i != top && c.0 > best.0 + eps(best.0))
-                .map(|(_, c)| *c)
-                .collect();
-            rest.sort_by(|a, b| b.0.total_cmp(&a.0));
-            for c in &rest {
-                // No remaining candidate can beat the best by more than round-off.
-                if c.0 <= best.0 + eps(best.0) {
-                    break;
-                }
-                let r = refine_candidate(c);
-                if r.0 > best.0 {
-                    best = r;
-                }
-            }
-            let (v_best, t_best, k) = best;
-            let e = Extreme {
-                value: sign * v_best,
-                t_s: t_best,
-                gondola: k,
-            };
-            if sign > 0.0 {
-                range.max = e;
-            } else {
-                range.min = e;
-            }
+        let r = refine_candidate(c);
+        if r.0 > best.0 {
+            best = r;
         }
     }
-    WindowExtremes {
-        start_s: a,
-        end_s: b,
-        theta_deg: ranges[0],
-        gx: ranges[1],
-        gy: ranges[2],
-        gz: ranges[3],
-    }
+    Some(best)
 }
 
 /// The largest value of the parabola through three points (the middle one a discrete local

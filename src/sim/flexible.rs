@@ -52,10 +52,11 @@ pub struct FlexibleRide {
     description: String,
 }
 
-/// Everything one evaluation solves.
-struct Solved {
+/// Everything one evaluation solves; `D` is what is kept of each gondola's dynamics (all of
+/// [`HingeDynamics`] for the outputs, its [`SwingLaw`] for the right-hand side).
+struct Solved<D> {
     wheel: WheelState,
-    dynamics: Vec<HingeDynamics>,
+    dynamics: Vec<D>,
     /// Tip accelerations (W axes) of every interface point.
     tip_acceleration: Vec<Vector3<f64>>,
     /// `q''`.
@@ -131,12 +132,11 @@ impl FlexibleRide {
 
     /// Positions and relative velocities (W axes) of every interface point.
     fn tip_states(&self, q: &[f64], q_dot: &[f64]) -> (Vec<Vector3<f64>>, Vec<Vector3<f64>>) {
-        let np = self.points_w.len();
-        let positions = (0..np)
-            .map(|p| self.points_w[p] + self.frame.tip_w(p, q))
-            .collect();
-        let velocities = (0..np).map(|p| self.frame.tip_w(p, q_dot)).collect();
-        (positions, velocities)
+        let mut positions = self.frame.tips_w(q);
+        for (p, w) in positions.iter_mut().zip(&self.points_w) {
+            *p = w + *p;
+        }
+        (positions, self.frame.tips_w(q_dot))
     }
 
     /// The tips of gondola `k`.
@@ -191,8 +191,14 @@ impl FlexibleRide {
         rhs
     }
 
-    /// Solves the frame's and the gondolas' accelerations together.
-    fn solve(&self, drive: &Drive, state: &[f64]) -> Solved {
+    /// Solves the frame's and the gondolas' accelerations together, keeping `keep(d)` of each
+    /// gondola's dynamics `d`.
+    fn solve<D>(
+        &self,
+        drive: &Drive,
+        state: &[f64],
+        keep: impl Fn(&HingeDynamics) -> D,
+    ) -> Solved<D> {
         let wheel = self.wheel_state(drive);
         let (q, q_dot) = self.modal(state);
         let m = q.len();
@@ -211,7 +217,7 @@ impl FlexibleRide {
                 self.damping_n_m_s_per_rad,
             );
             loads.add(self.frame.interface().hangs_from(k), &d);
-            dynamics.push(d);
+            dynamics.push(keep(&d));
         }
         let q_ddot = if m > 0 {
             loads.project(&self.frame, &mut rhs);
@@ -220,7 +226,11 @@ impl FlexibleRide {
         } else {
             Vec::new()
         };
-        let tip_acceleration = (0..np).map(|p| self.frame.tip_w(p, &q_ddot)).collect();
+        let tip_acceleration = if m > 0 {
+            self.frame.tips_w(&q_ddot)
+        } else {
+            vec![Vector3::zeros(); np]
+        };
         Solved {
             wheel,
             dynamics,
@@ -229,7 +239,7 @@ impl FlexibleRide {
         }
     }
 
-    fn gondola_tip_accelerations(&self, solved: &Solved, k: usize) -> [Vector3<f64>; 2] {
+    fn gondola_tip_accelerations<D>(&self, solved: &Solved<D>, k: usize) -> [Vector3<f64>; 2] {
         let [a, b] = self.frame.interface().hangs_from(k);
         [solved.tip_acceleration[a], solved.tip_acceleration[b]]
     }
@@ -321,7 +331,12 @@ impl FlexibleRide {
         gondolas + self.frame.jacobi_energy(&self.field(&wheel), q, q_dot)
     }
 
-    fn hinge_loads_of(&self, solved: &Solved, state: &[f64], out: &mut [HingeLoads]) {
+    fn hinge_loads_of(
+        &self,
+        solved: &Solved<HingeDynamics>,
+        state: &[f64],
+        out: &mut [HingeLoads],
+    ) {
         for (k, o) in out.iter_mut().enumerate().take(self.gondolas()) {
             let _ = state;
             let d = &solved.dynamics[k];
@@ -337,7 +352,7 @@ impl FlexibleRide {
 }
 
 impl FlexibleRide {
-    fn outputs_of(&self, solved: &Solved, state: &[f64], out: &mut [GondolaOutput]) {
+    fn outputs_of(&self, solved: &Solved<HingeDynamics>, state: &[f64], out: &mut [GondolaOutput]) {
         for (k, o) in out.iter_mut().enumerate().take(self.gondolas()) {
             let d = &solved.dynamics[k];
             let [ua, ub] = self.gondola_tip_accelerations(solved, k);
@@ -352,7 +367,7 @@ impl FlexibleRide {
         }
     }
 
-    fn frame_of(&self, solved: &Solved, state: &[f64]) -> FrameSample {
+    fn frame_of(&self, solved: &Solved<HingeDynamics>, state: &[f64]) -> FrameSample {
         let mut hinges = vec![HingeLoads::default(); self.gondolas()];
         self.hinge_loads_of(solved, state, &mut hinges);
         let loads = self.frame.interface().loads(&solved.wheel, &hinges);
@@ -362,6 +377,29 @@ impl FlexibleRide {
             displacement_m,
             quasi_static_m,
         }
+    }
+}
+
+/// What the right-hand side needs of a gondola's dynamics: its swing acceleration as an affine
+/// function of its tips' accelerations (the fields of [`HingeDynamics`] of that name).
+struct SwingLaw {
+    theta_ddot_0: f64,
+    g_a: Vector3<f64>,
+    g_d: Vector3<f64>,
+}
+
+impl SwingLaw {
+    fn of(d: &HingeDynamics) -> Self {
+        Self {
+            theta_ddot_0: d.theta_ddot_0,
+            g_a: d.g_a,
+            g_d: d.g_d,
+        }
+    }
+
+    /// As [`HingeDynamics::theta_ddot`] (the same operations).
+    fn theta_ddot(&self, u_a: &Vector3<f64>, u_b: &Vector3<f64>) -> f64 {
+        self.theta_ddot_0 + self.g_a.dot(u_a) + self.g_d.dot(&(u_b - u_a))
     }
 }
 
@@ -420,37 +458,38 @@ impl TipLoads {
     }
 
     /// `m_f I - Psi^T H Psi`, row-major `m x m` (H symmetric: the upper triangle is formed).
+    /// The loops run over zipped slices (no bounds checks in the inner loops, the hottest of
+    /// the flexible ride); each entry is summed in the same order as the plain loops would.
     fn modal_mass(&self, frame: &ModalFrame) -> Vec<f64> {
         let psi = frame.tip_shapes();
         let np = self.diagonal.len();
         let m = psi.len() / (3 * np);
+        let mut mass = vec![0.0; m * m];
+        if m == 0 {
+            return mass;
+        }
         let row = |p: usize, c: usize| &psi[(3 * p + c) * m..(3 * p + c + 1) * m];
         // X = H Psi, row by row (block row p: the diagonal block and the two neighbours).
         let mut x = vec![0.0; 3 * np * m];
-        for p in 0..np {
+        for (r, out) in x.chunks_exact_mut(m).enumerate() {
+            let (p, c) = (r / 3, r % 3);
             let (prev, after) = ((p + np - 1) % np, (p + 1) % np);
-            for c in 0..3 {
-                let out = &mut x[(3 * p + c) * m..(3 * p + c + 1) * m];
-                for d in 0..3 {
-                    let (w0, w1, w2) = (
-                        self.diagonal[p][(c, d)],
-                        self.next[p][(c, d)],
-                        self.next[prev][(d, c)],
-                    );
-                    let (r0, r1, r2) = (row(p, d), row(after, d), row(prev, d));
-                    for (i, o) in out.iter_mut().enumerate() {
-                        *o += w0 * r0[i] + w1 * r1[i] + w2 * r2[i];
-                    }
+            for d in 0..3 {
+                let (w0, w1, w2) = (
+                    self.diagonal[p][(c, d)],
+                    self.next[p][(c, d)],
+                    self.next[prev][(d, c)],
+                );
+                let rows = row(p, d).iter().zip(row(after, d)).zip(row(prev, d));
+                for (o, ((r0, r1), r2)) in out.iter_mut().zip(rows) {
+                    *o += w0 * r0 + w1 * r1 + w2 * r2;
                 }
             }
         }
         // Psi^T X, upper triangle (row-wise rank-one updates over the 3 n_p tip rows).
-        let mut mass = vec![0.0; m * m];
-        for r in 0..3 * np {
-            let (s, h) = (&psi[r * m..(r + 1) * m], &x[r * m..(r + 1) * m]);
-            for i in 0..m {
-                let si = s[i];
-                for (o, hj) in mass[i * m + i..(i + 1) * m].iter_mut().zip(&h[i..]) {
+        for (s, h) in psi.chunks_exact(m).zip(x.chunks_exact(m)) {
+            for (i, (&si, mass_row)) in s.iter().zip(mass.chunks_exact_mut(m)).enumerate() {
+                for (o, hj) in mass_row[i..].iter_mut().zip(&h[i..]) {
                     *o -= si * hj;
                 }
             }
@@ -535,7 +574,7 @@ impl RideModel for FlexibleRide {
     }
 
     fn derivative(&self, drive: &Drive, state: &[f64], out: &mut [f64]) {
-        let solved = self.solve(drive, state);
+        let solved = self.solve(drive, state, SwingLaw::of);
         for k in 0..self.gondolas() {
             let [ua, ub] = self.gondola_tip_accelerations(&solved, k);
             out[2 * k] = state[2 * k + 1];
@@ -548,17 +587,17 @@ impl RideModel for FlexibleRide {
     }
 
     fn outputs(&self, drive: &Drive, state: &[f64], out: &mut [GondolaOutput]) {
-        let solved = self.solve(drive, state);
+        let solved = self.solve(drive, state, |d| *d);
         self.outputs_of(&solved, state, out);
     }
 
     fn hinge_loads(&self, drive: &Drive, state: &[f64], out: &mut [HingeLoads]) {
-        let solved = self.solve(drive, state);
+        let solved = self.solve(drive, state, |d| *d);
         self.hinge_loads_of(&solved, state, out);
     }
 
     fn frame_output(&self, drive: &Drive, state: &[f64]) -> Option<FrameSample> {
-        let solved = self.solve(drive, state);
+        let solved = self.solve(drive, state, |d| *d);
         Some(self.frame_of(&solved, state))
     }
 
@@ -568,7 +607,7 @@ impl RideModel for FlexibleRide {
         state: &[f64],
         out: &mut [GondolaOutput],
     ) -> Option<FrameSample> {
-        let solved = self.solve(drive, state);
+        let solved = self.solve(drive, state, |d| *d);
         self.outputs_of(&solved, state, out);
         Some(self.frame_of(&solved, state))
     }

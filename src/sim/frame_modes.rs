@@ -45,7 +45,7 @@ use super::supported_frame::SupportedFrame;
 use crate::eigen::dense_eigen_matrices;
 use crate::error::{Error, Result};
 use crate::reduce::ReducedModel;
-use crate::reduce::inertia::FIELD_ENTRIES;
+use crate::reduce::inertia::{FIELD_ENTRIES, FrameInertia};
 
 /// Largest cutoff accepted, Hz (modes above it are in the static correction anyway; an explicit
 /// integrator would need steps below a millisecond to resolve them).
@@ -58,6 +58,28 @@ pub struct ModalOptions {
     pub cutoff_hz: f64,
     /// Modal damping ratio of every kept mode.
     pub damping_ratio: f64,
+}
+
+impl ModalOptions {
+    /// The cutoff and the damping ratio against their ranges.
+    fn check(&self) -> Result<()> {
+        if !(self.cutoff_hz.is_finite() && (0.0..=MAX_CUTOFF_HZ).contains(&self.cutoff_hz)) {
+            return Err(Error::parameter(
+                "--frame-cutoff-hz",
+                format!("must be in [0, {MAX_CUTOFF_HZ}] Hz, got {}", self.cutoff_hz),
+            ));
+        }
+        if !(self.damping_ratio.is_finite() && (0.0..1.0).contains(&self.damping_ratio)) {
+            return Err(Error::parameter(
+                "--frame-damping-ratio",
+                format!(
+                    "must be a fraction of critical damping in [0, 1), got {}",
+                    self.damping_ratio
+                ),
+            ));
+        }
+        Ok(())
+    }
 }
 
 /// The modal frame (see the module docs). Shapes are in model axes except where noted.
@@ -101,24 +123,7 @@ impl ModalFrame {
         context: &str,
     ) -> Result<Self> {
         let bad = |m: String| Error::parameter(context, m);
-        if !(options.cutoff_hz.is_finite() && (0.0..=MAX_CUTOFF_HZ).contains(&options.cutoff_hz)) {
-            return Err(Error::parameter(
-                "--frame-cutoff-hz",
-                format!(
-                    "must be in [0, {MAX_CUTOFF_HZ}] Hz, got {}",
-                    options.cutoff_hz
-                ),
-            ));
-        }
-        if !(options.damping_ratio.is_finite() && (0.0..1.0).contains(&options.damping_ratio)) {
-            return Err(Error::parameter(
-                "--frame-damping-ratio",
-                format!(
-                    "must be a fraction of critical damping in [0, 1), got {}",
-                    options.damping_ratio
-                ),
-            ));
-        }
+        options.check()?;
         let inertia = reduced.inertia.as_ref().ok_or_else(|| {
             bad("has no `inertia` entry: re-run `enterprise-modal reduce`".into())
         })?;
@@ -144,19 +149,7 @@ impl ModalFrame {
         let np = interface.points().len();
         let to_w = interface.wheel_to_model().transpose();
         let tips_model = &frame.tip_map * &psi;
-        let in_w = |shapes: &Mat<f64>| -> Vec<f64> {
-            let mut out = Vec::with_capacity(3 * np * keep);
-            for p in 0..np {
-                for c in 0..3 {
-                    out.extend((0..keep).map(|k| {
-                        (0..3)
-                            .map(|d| to_w[(c, d)] * shapes[(3 * p + d, k)])
-                            .sum::<f64>()
-                    }));
-                }
-            }
-            out
-        };
+        let in_w = |shapes: &Mat<f64>| shapes_in_w(shapes, &to_w, np);
         let tip_shapes_w = in_w(&tips_model);
         let tip_rotation_shapes_w = frame.tip_rotation_map.as_ref().map(|r| in_w(&(r * &psi)));
 
@@ -176,28 +169,7 @@ impl ModalFrame {
         let residual = &static_influence - &tips_model * &modal_static;
 
         // Invariants projected: Psi^T G^T J_cd G Psi.
-        let g = &s.map;
-        let gp = g * &psi;
-        let project = |c: usize, d: usize| -> Mat<f64> { gp.transpose() * inertia.j(c, d) * &gp };
-        let mut jp = [[(); 3]; 3].map(|r| r.map(|_| Mat::<f64>::zeros(keep, keep)));
-        for (c, row) in jp.iter_mut().enumerate() {
-            for (d, m) in row.iter_mut().enumerate() {
-                *m = project(c, d);
-            }
-        }
-        let gyroscopic: [Vec<f64>; 3] = std::array::from_fn(|k| {
-            // Gamma_k = sum_cd eps_ckd J_cd: (c, d) = (k+2, k+1) minus (k+1, k+2).
-            let (a, b) = ((k + 1) % 3, (k + 2) % 3);
-            row_major(&(&jp[b][a] - &jp[a][b]))
-        });
-        let softening: [Vec<f64>; 6] = std::array::from_fn(|e| {
-            let (i, j) = FIELD_ENTRIES[e];
-            if i == j {
-                row_major(&jp[i][i])
-            } else {
-                row_major(&(&jp[i][j] + &jp[j][i]))
-            }
-        });
+        let (gyroscopic, softening) = projected_invariants(&(&s.map * &psi), inertia);
         Ok(Self {
             interface,
             omega_rad_s,
@@ -285,6 +257,16 @@ impl ModalFrame {
         Vector3::new(dot(&s[..m], q), dot(&s[m..2 * m], q), dot(&s[2 * m..], q))
     }
 
+    /// Every tip's translation for the modal coordinates `q`, W axes (the same values as
+    /// [`Self::tip_w`] point by point).
+    pub fn tips_w(&self, q: &[f64]) -> Vec<Vector3<f64>> {
+        let mut flat = vec![0.0; 3 * self.interface.points().len()];
+        matvec(&self.tip_shapes_w, q, &mut flat);
+        flat.chunks_exact(3)
+            .map(|c| Vector3::new(c[0], c[1], c[2]))
+            .collect()
+    }
+
     /// The tips' translation shapes, W axes, row-major `3 n_points x m`.
     pub fn tip_shapes(&self) -> &[f64] {
         &self.tip_shapes_w
@@ -297,9 +279,14 @@ impl ModalFrame {
 
     /// Modal loads of the field parameters `field` (12 values, model axes), added to `out`.
     pub fn add_field_loads(&self, field: &[f64], out: &mut [f64]) {
-        let n = field.len();
-        for (k, o) in out.iter_mut().enumerate() {
-            *o += dot(&self.field_loads[k * n..(k + 1) * n], field);
+        let mut loads = vec![0.0; out.len()];
+        matvec(
+            &self.field_loads[..out.len() * field.len()],
+            field,
+            &mut loads,
+        );
+        for (o, l) in out.iter_mut().zip(&loads) {
+            *o += l;
         }
     }
 
@@ -315,11 +302,12 @@ impl ModalFrame {
         q_dot: &[f64],
         rhs: &mut [f64],
     ) {
-        let m = q.len();
+        let mut product = vec![0.0; rhs.len()];
         let mut apply = |matrix: &[f64], weight: f64, x: &[f64]| {
             if weight != 0.0 {
-                for (i, r) in rhs.iter_mut().enumerate() {
-                    *r -= weight * dot(&matrix[i * m..(i + 1) * m], x);
+                matvec(matrix, x, &mut product);
+                for (r, p) in rhs.iter_mut().zip(&product) {
+                    *r -= weight * p;
                 }
             }
         };
@@ -401,6 +389,97 @@ impl ModalFrame {
     }
 }
 
+/// Row-major `3 n_points x m` W-axes shapes of the model-axes tip shapes `shapes` (`to_w` the
+/// model-to-wheel rotation).
+fn shapes_in_w(shapes: &Mat<f64>, to_w: &Matrix3<f64>, np: usize) -> Vec<f64> {
+    let keep = shapes.ncols();
+    let mut out = Vec::with_capacity(3 * np * keep);
+    for p in 0..np {
+        for c in 0..3 {
+            out.extend((0..keep).map(|k| {
+                (0..3)
+                    .map(|d| to_w[(c, d)] * shapes[(3 * p + d, k)])
+                    .sum::<f64>()
+            }));
+        }
+    }
+    out
+}
+
+/// The inertia invariants projected on the modes, `gp = G Psi`: the gyroscopic matrices
+/// `Gamma_k` and the centrifugal-softening matrices of the six field entries, row-major.
+fn projected_invariants(gp: &Mat<f64>, inertia: &FrameInertia) -> ([Vec<f64>; 3], [Vec<f64>; 6]) {
+    let keep = gp.ncols();
+    let project = |c: usize, d: usize| -> Mat<f64> { gp.transpose() * inertia.j(c, d) * gp };
+    let mut jp = [[(); 3]; 3].map(|r| r.map(|_| Mat::<f64>::zeros(keep, keep)));
+    for (c, row) in jp.iter_mut().enumerate() {
+        for (d, m) in row.iter_mut().enumerate() {
+            *m = project(c, d);
+        }
+    }
+    let gyroscopic: [Vec<f64>; 3] = std::array::from_fn(|k| {
+        // Gamma_k = sum_cd eps_ckd J_cd: (c, d) = (k+2, k+1) minus (k+1, k+2).
+        let (a, b) = ((k + 1) % 3, (k + 2) % 3);
+        row_major(&(&jp[b][a] - &jp[a][b]))
+    });
+    let softening: [Vec<f64>; 6] = std::array::from_fn(|e| {
+        let (i, j) = FIELD_ENTRIES[e];
+        if i == j {
+            row_major(&jp[i][i])
+        } else {
+            row_major(&(&jp[i][j] + &jp[j][i]))
+        }
+    });
+    (gyroscopic, softening)
+}
+
 pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// `out[i] = dot(row i, x)` for the row-major matrix `a` of `out.len()` rows of `x.len()`
+/// columns. Four rows at a time: each row is still summed in order, so the values are those of
+/// [`dot`], but four independent sums are in flight instead of one chain of additions.
+pub(crate) fn matvec(a: &[f64], x: &[f64], out: &mut [f64]) {
+    let m = x.len();
+    debug_assert_eq!(a.len(), out.len() * m);
+    let full = out.len() / 4 * 4;
+    for i in (0..full).step_by(4) {
+        let row = |k: usize| &a[(i + k) * m..(i + k + 1) * m];
+        let (r0, r1, r2, r3) = (row(0), row(1), row(2), row(3));
+        // -0.0: the neutral element `Sum` starts from, so that even the sign of a zero matches.
+        let mut s = [-0.0f64; 4];
+        for (j, &xj) in x.iter().enumerate() {
+            s[0] += r0[j] * xj;
+            s[1] += r1[j] * xj;
+            s[2] += r2[j] * xj;
+            s[3] += r3[j] * xj;
+        }
+        out[i..i + 4].copy_from_slice(&s);
+    }
+    for (i, o) in out.iter_mut().enumerate().skip(full) {
+        *o = dot(&a[i * m..(i + 1) * m], x);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn matvec_gives_the_values_of_dot_row_by_row() {
+        // Rows of every remainder modulo 4 and an empty row length: bit-identical to `dot`.
+        for (rows, m) in [(1, 3), (4, 10), (7, 10), (60, 10), (9, 12), (5, 0)] {
+            let a: Vec<f64> = (0..rows * m)
+                .map(|i| ((i * 7919) % 1013) as f64 / 97.0 - 5.0)
+                .collect();
+            let x: Vec<f64> = (0..m).map(|j| 1.0 / (j as f64 + 0.3)).collect();
+            let mut out = vec![f64::NAN; rows];
+            matvec(&a, &x, &mut out);
+            for (i, o) in out.iter().enumerate() {
+                let expected = dot(&a[i * m..(i + 1) * m], &x);
+                assert_eq!(o.to_bits(), expected.to_bits(), "{rows} x {m}, row {i}");
+            }
+        }
+    }
 }

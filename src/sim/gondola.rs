@@ -18,8 +18,8 @@ use std::path::Path;
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
-use super::params::{RideParameters, key_line, line_of_offset};
-use crate::error::{Error, Location, Result};
+use super::params::{RideParameters, parse_checked_toml};
+use crate::error::{Error, Result};
 
 /// `models/ride/gondola.toml`, compiled in.
 pub const DEFAULT_GONDOLA_TOML: &str = include_str!("../../models/ride/gondola.toml");
@@ -70,17 +70,7 @@ impl GondolaBody {
 
     /// Parses and validates a gondola from TOML text; `source` names the file in errors.
     pub fn from_toml_str(text: &str, source: &Path) -> Result<Self> {
-        let body: GondolaBody = toml::from_str(text).map_err(|e| {
-            let mut loc = Location::file(source);
-            loc.line = e.span().map(|s| line_of_offset(text, s.start));
-            Error::input(loc, format!("invalid gondola: {}", e.message()))
-        })?;
-        body.check().map_err(|(key, message)| {
-            let mut loc = Location::file(source);
-            loc.line = key_line(text, key);
-            Error::input(loc, message)
-        })?;
-        Ok(body)
+        parse_checked_toml(text, source, "gondola", Self::check)
     }
 
     /// Reads and validates a gondola file.

@@ -235,6 +235,11 @@ pub struct HingeDynamics {
 impl HingeDynamics {
     /// The dynamics of `suspension` at swing state (`theta`, `theta_dot`), tips `tips`, wheel
     /// `wheel`, with hinge damping `damping_n_m_s_per_rad`.
+    ///
+    /// Inlined so that a caller that keeps only some of the fields does not compute the rest;
+    /// divisions by the tips' distance and by the hinge inertia are multiplications by their
+    /// reciprocals (this is the inner loop of the flexible ride).
+    #[inline(always)]
     pub fn new(
         suspension: &Suspension,
         wheel: &WheelState,
@@ -246,10 +251,11 @@ impl HingeDynamics {
         let m = suspension.mass_kg;
         let dp = tips.position_b - tips.position_a;
         let l = dp.norm();
-        let b = dp / l;
+        let inv_l = 1.0 / l;
+        let b = dp * inv_l;
         let dv = tips.velocity_b - tips.velocity_a;
-        let b_dot = (dv - b * b.dot(&dv)) / l;
-        let b_ddot_q = (-2.0 * b.dot(&dv) * b_dot - b * b_dot.dot(&dv)) / l;
+        let b_dot = (dv - b * b.dot(&dv)) * inv_l;
+        let b_ddot_q = (-2.0 * b.dot(&dv) * b_dot - b * b_dot.dot(&dv)) * inv_l;
         let a0 = suspension.frame.column(1).into_owned();
         let swing = SwingRotation::new(&a0, &b, &b_dot);
         let w_q = swing.angular_velocity;
@@ -258,7 +264,7 @@ impl HingeDynamics {
         // tilt = ([b]x - b (P k)^T / (1 + a.b)) / l, P k = k - b (b.k).
         let k = a0.cross(&b);
         let pk = k - b * b.dot(&k);
-        let tilt = (b.cross_matrix() - b * pk.transpose() / (1.0 + a0.dot(&b))) / l;
+        let tilt = (b.cross_matrix() - b * (pk / (1.0 + a0.dot(&b))).transpose()) * inv_l;
 
         let (st, ct) = theta.sin_cos();
         let rotation = Axis::Y.rotate_columns(&(swing.rotation * suspension.frame), -st, ct);
@@ -283,10 +289,11 @@ impl HingeDynamics {
             r.cross(&((a_c0 - wheel.gravity) * m)) + j * alpha_0 + omega.cross(&(j * omega));
         let j_a_s = j_a * s;
         let kappa = s.dot(&j_a_s);
-        let theta_ddot_0 = (-damping_n_m_s_per_rad * theta_dot - s.dot(&moment_0)) / kappa;
+        let inv_kappa = 1.0 / kappa;
+        let theta_ddot_0 = (-damping_n_m_s_per_rad * theta_dot - s.dot(&moment_0)) * inv_kappa;
         let s_x_r = s.cross(&r);
-        let g_a = -s_x_r * (m / kappa);
-        let g_d = -(tilt.transpose() * j_a_s) / kappa;
+        let g_a = -s_x_r * (m * inv_kappa);
+        let g_d = -(tilt.transpose() * j_a_s) * inv_kappa;
 
         // Loads at theta'' = theta''_0 and their derivatives (u_a = u_A'', u_d = u_B'' - u_A'').
         let f_tot_0 = (a_c0 - wheel.gravity) * m + s_x_r * (m * theta_ddot_0);
@@ -300,9 +307,9 @@ impl HingeDynamics {
         }
         let d_ftot_da = s_x_r * g_a.transpose() * m + Matrix3::identity() * m;
         let d_ftot_dd = s_x_r * g_d.transpose() * m - rx * tilt * m;
-        let fb_0 = -b.cross(&m_a_0) / l;
-        let d_fb_da = -(b_j_a_s * g_a.transpose() + b_rx * m) / l;
-        let d_fb_dd = -(b_j_a_s * g_d.transpose() + b.cross_matrix() * (j_a * tilt)) / l;
+        let fb_0 = b.cross(&m_a_0) * -inv_l;
+        let d_fb_da = (b_j_a_s * g_a.transpose() + b_rx * m) * -inv_l;
+        let d_fb_dd = (b_j_a_s * g_d.transpose() + b.cross_matrix() * (j_a * tilt)) * -inv_l;
         // On the frame: f_A = F_B - F_tot, f_B = -F_B; d/du_A'' = d/du_a - d/du_d.
         let d_fa_da = d_fb_da - d_ftot_da;
         let d_fa_dd = d_fb_dd - d_ftot_dd;

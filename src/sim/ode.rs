@@ -49,15 +49,24 @@ pub trait Integrator {
     /// Integrates `system` from `(t0, y0)` to `t1 > t0`, appending every step to
     /// `trajectory`, and returns the state at `t1`. The right-hand side must be smooth on
     /// `[t0, t1]`: callers restart at discontinuities.
-    fn integrate(
-        &self,
-        system: &dyn OdeSystem,
-        t0: f64,
-        t1: f64,
-        y0: &[f64],
-        trajectory: &mut Trajectory,
-        stats: &mut IntegrationStats,
-    ) -> Result<Vec<f64>>;
+    fn integrate(&self, run: IntegrationRun<'_>) -> Result<Vec<f64>>;
+}
+
+/// One call of [`Integrator::integrate`]: the system, its interval `[t0, t1]` and start state,
+/// and where the steps and their counts go.
+pub struct IntegrationRun<'a> {
+    /// The system.
+    pub system: &'a dyn OdeSystem,
+    /// Start time, s.
+    pub t0: f64,
+    /// End time, s (after `t0`).
+    pub t1: f64,
+    /// State at `t0`.
+    pub y0: &'a [f64],
+    /// Every step is appended here.
+    pub trajectory: &'a mut Trajectory,
+    /// Step and evaluation counts, added to.
+    pub stats: &'a mut IntegrationStats,
 }
 
 /// Continuous output: a sequence of steps, each with its interpolation coefficients.
@@ -206,14 +215,9 @@ impl Trajectory {
 
 /// Checks the arguments every [`Integrator::integrate`] receives: state, trajectory and system
 /// of one dimension (returned) and a non-empty interval `t0 < t1`.
-pub fn check_interval(
-    sys: &dyn OdeSystem,
-    t0: f64,
-    t1: f64,
-    y0: &[f64],
-    traj: &Trajectory,
-) -> Result<usize> {
-    let n = sys.dim();
+pub fn check_interval(run: &IntegrationRun<'_>) -> Result<usize> {
+    let (t0, t1, y0, traj) = (run.t0, run.t1, run.y0, &run.trajectory);
+    let n = run.system.dim();
     if y0.len() != n || traj.dim() != n {
         return Err(Error::analysis(format!(
             "state has {} values, trajectory {}, the system {n}",

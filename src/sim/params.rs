@@ -87,20 +87,32 @@ pub const MAX_RIDE_SIZE_M: f64 = 100.0;
 /// Largest hinge-to-centre-of-mass distance and passenger distance, m.
 pub const MAX_GONDOLA_LENGTH_M: f64 = 10.0;
 
+/// Parses the TOML `text` of the file `source` into a `T` and checks it with `check`: a syntax
+/// or type error names the line and says it is invalid `what`; a value `check` refuses names
+/// the line of its key.
+pub(crate) fn parse_checked_toml<T: serde::de::DeserializeOwned>(
+    text: &str,
+    source: &Path,
+    what: &str,
+    check: impl Fn(&T) -> std::result::Result<(), (&'static str, String)>,
+) -> Result<T> {
+    let value: T = toml::from_str(text).map_err(|e| {
+        let mut loc = Location::file(source);
+        loc.line = e.span().map(|s| line_of_offset(text, s.start));
+        Error::input(loc, format!("invalid {what}: {}", e.message()))
+    })?;
+    check(&value).map_err(|(key, message)| {
+        let mut loc = Location::file(source);
+        loc.line = key_line(text, key);
+        Error::input(loc, message)
+    })?;
+    Ok(value)
+}
+
 impl RideParameters {
     /// Parses and validates parameters from TOML text; `source` names the file in errors.
     pub fn from_toml_str(text: &str, source: &Path) -> Result<Self> {
-        let params: RideParameters = toml::from_str(text).map_err(|e| {
-            let mut loc = Location::file(source);
-            loc.line = e.span().map(|s| line_of_offset(text, s.start));
-            Error::input(loc, format!("invalid ride parameters: {}", e.message()))
-        })?;
-        params.check().map_err(|(key, message)| {
-            let mut loc = Location::file(source);
-            loc.line = key_line(text, key);
-            Error::input(loc, message)
-        })?;
-        Ok(params)
+        parse_checked_toml(text, source, "ride parameters", Self::check)
     }
 
     /// Reads and validates a parameter file.

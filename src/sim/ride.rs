@@ -10,7 +10,7 @@
 use super::equilibrium::{EquilibriumModel, EquilibriumState};
 use super::frame_deflection::FrameSeries;
 use super::model::{GondolaOutput, RideModel};
-use super::ode::{IntegrationStats, Integrator, OdeSystem, Trajectory};
+use super::ode::{IntegrationRun, IntegrationStats, Integrator, OdeSystem, Trajectory};
 use super::params::RideParameters;
 use super::sequence::{Drive, RideSequence};
 use crate::error::{Error, Result};
@@ -86,7 +86,14 @@ pub fn simulate(
             sequence,
             segment: seg,
         };
-        y = integrator.integrate(&system, a, b, &y, &mut trajectory, &mut stats)?;
+        y = integrator.integrate(IntegrationRun {
+            system: &system,
+            t0: a,
+            t1: b,
+            y0: &y,
+            trajectory: &mut trajectory,
+            stats: &mut stats,
+        })?;
         // Reserve for the rest of the ride at the step rate so far (+10 %).
         let remaining = (sequence.duration_s() - b) / b * trajectory.steps() as f64 * 1.1;
         let spare = trajectory

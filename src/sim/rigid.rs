@@ -170,7 +170,9 @@ impl RigidGondolas {
 
     /// The fast body-axes evaluation of gondola `k`: with the joint axis `s = -y` (body),
     /// `Omega = w - thd y`, `alpha_0 = alpha + w x (-thd y)`, the moment about tip A gives
-    /// `theta''`.
+    /// `theta''`. Inlined: the right-hand side keeps only `theta''`, and the compiler then
+    /// drops the rest.
+    #[inline(always)]
     fn body_state(&self, wheel: &WheelState, k: usize, theta: f64, theta_dot: f64) -> BodyState {
         let f = &self.fixed[k];
         let (s, c) = f.heading;

@@ -6,7 +6,7 @@
 //! step ends, which is fourth-order like the method (Hairer, Norsett & Wanner, *Solving
 //! Ordinary Differential Equations I*, sec. II.1 and II.6).
 
-use super::ode::{IntegrationStats, Integrator, OdeSystem, Trajectory, check_interval};
+use super::ode::{IntegrationRun, Integrator, check_interval};
 use crate::error::{Error, Result};
 
 /// Fixed-step RK4.
@@ -38,16 +38,9 @@ impl Integrator for Rk4 {
         "runge-kutta-4 (fixed step)".into()
     }
 
-    fn integrate(
-        &self,
-        sys: &dyn OdeSystem,
-        t0: f64,
-        t1: f64,
-        y0: &[f64],
-        traj: &mut Trajectory,
-        stats: &mut IntegrationStats,
-    ) -> Result<Vec<f64>> {
-        let n = check_interval(sys, t0, t1, y0, traj)?;
+    fn integrate(&self, run: IntegrationRun<'_>) -> Result<Vec<f64>> {
+        let n = check_interval(&run)?;
+        let (sys, t0, t1, traj, stats) = (run.system, run.t0, run.t1, run.trajectory, run.stats);
         let steps = ((t1 - t0) / self.step_s * (1.0 - 1e-12)).ceil().max(1.0);
         if steps > 1e8 {
             return Err(Error::parameter(
@@ -61,7 +54,7 @@ impl Integrator for Rk4 {
         }
         let steps = steps as usize;
         let h = (t1 - t0) / steps as f64;
-        let mut y = y0.to_vec();
+        let mut y = run.y0.to_vec();
         let (mut k1, mut k2, mut k3, mut k4) =
             (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
         let mut ys = vec![0.0; n];
@@ -107,6 +100,7 @@ impl Integrator for Rk4 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sim::ode::{IntegrationStats, OdeSystem, Trajectory};
 
     struct Decay;
     impl OdeSystem for Decay {
@@ -125,7 +119,14 @@ mod tests {
             let mut stats = IntegrationStats::default();
             let y = Rk4::new(h)
                 .unwrap()
-                .integrate(&Decay, 0.0, 1.0, &[1.0], &mut traj, &mut stats)
+                .integrate(IntegrationRun {
+                    system: &Decay,
+                    t0: 0.0,
+                    t1: 1.0,
+                    y0: &[1.0],
+                    trajectory: &mut traj,
+                    stats: &mut stats,
+                })
                 .unwrap();
             assert_eq!(traj.span().map(|s| s.1), Some(1.0));
             (y[0] - (-1.0f64).exp()).abs()
@@ -138,7 +139,14 @@ mod tests {
         let mut stats = IntegrationStats::default();
         Rk4::new(0.3)
             .unwrap()
-            .integrate(&Decay, 0.0, 1.0, &[1.0], &mut traj, &mut stats)
+            .integrate(IntegrationRun {
+                system: &Decay,
+                t0: 0.0,
+                t1: 1.0,
+                y0: &[1.0],
+                trajectory: &mut traj,
+                stats: &mut stats,
+            })
             .unwrap();
         assert_eq!(traj.steps(), 4);
         assert!(Rk4::new(-1.0).is_err());

@@ -144,6 +144,151 @@ pub struct AxisMotion {
     angle: Vec<f64>,
 }
 
+/// The acceleration at the start and the jerk of the piece `[a, b]`.
+type PieceAcceleration = Box<dyn Fn(f64, f64) -> (f64, f64)>;
+
+/// An axis' initial angle and rate, against their ranges.
+fn check_initial_state(spec: &AxisSpec, axis: &str) -> std::result::Result<(), (String, String)> {
+    if !spec.initial_angle_rad.is_finite() || !spec.initial_rate_rad_s.is_finite() {
+        return Err((
+            format!("{axis}.initial_angle_rad"),
+            format!("[{axis}] initial angle and rate must be finite"),
+        ));
+    }
+    if spec.initial_rate_rad_s.abs() > MAX_RATE_RAD_S {
+        return Err((
+            format!("{axis}.initial_rate_rad_s"),
+            format!(
+                "[{axis}] initial_rate_rad_s = {} is outside the physical range                      +-{MAX_RATE_RAD_S} rad/s",
+                spec.initial_rate_rad_s
+            ),
+        ));
+    }
+    if spec.initial_angle_rad.abs() > MAX_SPIN_ANGLE_RAD {
+        return Err((
+            format!("{axis}.initial_angle_rad"),
+            format!(
+                "[{axis}] initial_angle_rad = {} is outside +-{MAX_SPIN_ANGLE_RAD} rad",
+                spec.initial_angle_rad
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The pieces of constant-acceleration `steps`, checked; their ends are added to `knots`.
+fn step_pieces(
+    steps: &[AccelerationStep],
+    duration_s: f64,
+    axis: &str,
+    knots: &mut Vec<f64>,
+) -> std::result::Result<PieceAcceleration, (String, String)> {
+    for (i, s) in steps.iter().enumerate() {
+        let what = format!("{axis}.steps[{i}]");
+        if !(s.start_s.is_finite() && s.end_s.is_finite() && s.acceleration_rad_s2.is_finite()) {
+            return Err((what.clone(), format!("{what}: values must be finite")));
+        }
+        if s.start_s < 0.0 || s.end_s > duration_s {
+            return Err((
+                what.clone(),
+                format!(
+                    "{what}: step [{}, {}] s lies outside the ride [0, {duration_s}] s",
+                    s.start_s, s.end_s
+                ),
+            ));
+        }
+        if s.end_s <= s.start_s {
+            return Err((
+                what.clone(),
+                format!(
+                    "{what}: end_s ({}) must be greater than start_s ({})",
+                    s.end_s, s.start_s
+                ),
+            ));
+        }
+        for (j, o) in steps[..i].iter().enumerate() {
+            if s.start_s < o.end_s && o.start_s < s.end_s {
+                return Err((
+                    what.clone(),
+                    format!("{what} overlaps {axis}.steps[{j}]: steps must not overlap"),
+                ));
+            }
+        }
+        knots.push(s.start_s);
+        knots.push(s.end_s);
+    }
+    let steps = steps.to_vec();
+    Ok(Box::new(move |a, b| {
+        let mid = 0.5 * (a + b);
+        let acc = steps
+            .iter()
+            .filter(|s| s.start_s <= mid && mid <= s.end_s)
+            .map(|s| s.acceleration_rad_s2)
+            .sum();
+        (acc, 0.0)
+    }))
+}
+
+/// The pieces of a linearly interpolated acceleration `table`, checked; its times are added to
+/// `knots`.
+fn table_pieces(
+    table: &AccelerationTable,
+    duration_s: f64,
+    axis: &str,
+    knots: &mut Vec<f64>,
+) -> std::result::Result<PieceAcceleration, (String, String)> {
+    let what = format!("{axis}.table");
+    if table.time_s.len() != table.acceleration_rad_s2.len() {
+        return Err((
+            what.clone(),
+            format!(
+                "{what}: time_s has {} values, acceleration_rad_s2 has {}",
+                table.time_s.len(),
+                table.acceleration_rad_s2.len()
+            ),
+        ));
+    }
+    if table.time_s.len() < 2 {
+        return Err((what.clone(), format!("{what}: needs at least two points")));
+    }
+    for (i, (&t, &a)) in table
+        .time_s
+        .iter()
+        .zip(&table.acceleration_rad_s2)
+        .enumerate()
+    {
+        if !t.is_finite() || !a.is_finite() {
+            return Err((what.clone(), format!("{what}: point {i} is not finite")));
+        }
+        if t < 0.0 || t > duration_s {
+            return Err((
+                what.clone(),
+                format!("{what}: time {t} s lies outside the ride [0, {duration_s}] s"),
+            ));
+        }
+        if i > 0 && t <= table.time_s[i - 1] {
+            return Err((
+                what.clone(),
+                format!("{what}: time_s must increase strictly (point {i}: {t} s)"),
+            ));
+        }
+        knots.push(t);
+    }
+    let table = table.clone();
+    Ok(Box::new(move |a, b| {
+        let mid = 0.5 * (a + b);
+        let ts = &table.time_s;
+        let n = ts.len();
+        if mid < ts[0] || mid > ts[n - 1] {
+            return (0.0, 0.0);
+        }
+        let j = ts.partition_point(|&t| t <= mid).clamp(1, n - 1) - 1;
+        let slope =
+            (table.acceleration_rad_s2[j + 1] - table.acceleration_rad_s2[j]) / (ts[j + 1] - ts[j]);
+        (table.acceleration_rad_s2[j] + slope * (a - ts[j]), slope)
+    }))
+}
+
 impl AxisMotion {
     /// Builds the piecewise polynomial of `spec` on `[0, duration_s]`; `axis` names the axis
     /// in error messages. Errors are `(parameter path, message)`.
@@ -152,33 +297,10 @@ impl AxisMotion {
         duration_s: f64,
         axis: &str,
     ) -> std::result::Result<Self, (String, String)> {
-        if !spec.initial_angle_rad.is_finite() || !spec.initial_rate_rad_s.is_finite() {
-            return Err((
-                format!("{axis}.initial_angle_rad"),
-                format!("[{axis}] initial angle and rate must be finite"),
-            ));
-        }
-        if spec.initial_rate_rad_s.abs() > MAX_RATE_RAD_S {
-            return Err((
-                format!("{axis}.initial_rate_rad_s"),
-                format!(
-                    "[{axis}] initial_rate_rad_s = {} is outside the physical range                      +-{MAX_RATE_RAD_S} rad/s",
-                    spec.initial_rate_rad_s
-                ),
-            ));
-        }
-        if spec.initial_angle_rad.abs() > MAX_SPIN_ANGLE_RAD {
-            return Err((
-                format!("{axis}.initial_angle_rad"),
-                format!(
-                    "[{axis}] initial_angle_rad = {} is outside +-{MAX_SPIN_ANGLE_RAD} rad",
-                    spec.initial_angle_rad
-                ),
-            ));
-        }
+        check_initial_state(spec, axis)?;
         // Pieces as (start, end, acceleration at start, jerk).
         let mut knots = vec![0.0, duration_s];
-        let piece_accel: Box<dyn Fn(f64, f64) -> (f64, f64)> = match (&spec.steps, &spec.table) {
+        let piece_accel = match (&spec.steps, &spec.table) {
             (Some(_), Some(_)) => {
                 return Err((
                     axis.to_string(),
@@ -191,111 +313,17 @@ impl AxisMotion {
                     format!("[{axis}] needs `steps` or `table` (an empty `steps = []` for none)"),
                 ));
             }
-            (Some(steps), None) => {
-                for (i, s) in steps.iter().enumerate() {
-                    let what = format!("{axis}.steps[{i}]");
-                    if !(s.start_s.is_finite()
-                        && s.end_s.is_finite()
-                        && s.acceleration_rad_s2.is_finite())
-                    {
-                        return Err((what.clone(), format!("{what}: values must be finite")));
-                    }
-                    if s.start_s < 0.0 || s.end_s > duration_s {
-                        return Err((
-                            what.clone(),
-                            format!(
-                                "{what}: step [{}, {}] s lies outside the ride [0, {duration_s}] s",
-                                s.start_s, s.end_s
-                            ),
-                        ));
-                    }
-                    if s.end_s <= s.start_s {
-                        return Err((
-                            what.clone(),
-                            format!(
-                                "{what}: end_s ({}) must be greater than start_s ({})",
-                                s.end_s, s.start_s
-                            ),
-                        ));
-                    }
-                    for (j, o) in steps[..i].iter().enumerate() {
-                        if s.start_s < o.end_s && o.start_s < s.end_s {
-                            return Err((
-                                what.clone(),
-                                format!(
-                                    "{what} overlaps {axis}.steps[{j}]: steps must not overlap"
-                                ),
-                            ));
-                        }
-                    }
-                    knots.push(s.start_s);
-                    knots.push(s.end_s);
-                }
-                let steps = steps.clone();
-                Box::new(move |a, b| {
-                    let mid = 0.5 * (a + b);
-                    let acc = steps
-                        .iter()
-                        .filter(|s| s.start_s <= mid && mid <= s.end_s)
-                        .map(|s| s.acceleration_rad_s2)
-                        .sum();
-                    (acc, 0.0)
-                })
-            }
-            (None, Some(table)) => {
-                let what = format!("{axis}.table");
-                if table.time_s.len() != table.acceleration_rad_s2.len() {
-                    return Err((
-                        what.clone(),
-                        format!(
-                            "{what}: time_s has {} values, acceleration_rad_s2 has {}",
-                            table.time_s.len(),
-                            table.acceleration_rad_s2.len()
-                        ),
-                    ));
-                }
-                if table.time_s.len() < 2 {
-                    return Err((what.clone(), format!("{what}: needs at least two points")));
-                }
-                for (i, (&t, &a)) in table
-                    .time_s
-                    .iter()
-                    .zip(&table.acceleration_rad_s2)
-                    .enumerate()
-                {
-                    if !t.is_finite() || !a.is_finite() {
-                        return Err((what.clone(), format!("{what}: point {i} is not finite")));
-                    }
-                    if t < 0.0 || t > duration_s {
-                        return Err((
-                            what.clone(),
-                            format!("{what}: time {t} s lies outside the ride [0, {duration_s}] s"),
-                        ));
-                    }
-                    if i > 0 && t <= table.time_s[i - 1] {
-                        return Err((
-                            what.clone(),
-                            format!("{what}: time_s must increase strictly (point {i}: {t} s)"),
-                        ));
-                    }
-                    knots.push(t);
-                }
-                let table = table.clone();
-                Box::new(move |a, b| {
-                    let mid = 0.5 * (a + b);
-                    let ts = &table.time_s;
-                    let n = ts.len();
-                    if mid < ts[0] || mid > ts[n - 1] {
-                        return (0.0, 0.0);
-                    }
-                    let j = ts.partition_point(|&t| t <= mid).clamp(1, n - 1) - 1;
-                    let slope = (table.acceleration_rad_s2[j + 1] - table.acceleration_rad_s2[j])
-                        / (ts[j + 1] - ts[j]);
-                    (table.acceleration_rad_s2[j] + slope * (a - ts[j]), slope)
-                })
-            }
+            (Some(steps), None) => step_pieces(steps, duration_s, axis, &mut knots)?,
+            (None, Some(table)) => table_pieces(table, duration_s, axis, &mut knots)?,
         };
-        let knots = merge_knots(knots);
+        let motion = Self::from_pieces(merge_knots(knots), &piece_accel, spec);
+        motion.check_ranges(axis)?;
+        Ok(motion)
+    }
+
+    /// The polynomial on the pieces between `knots` with the accelerations `piece_accel`,
+    /// starting from the initial angle and rate of `spec`.
+    fn from_pieces(knots: Vec<f64>, piece_accel: &PieceAcceleration, spec: &AxisSpec) -> Self {
         let pieces = knots.len() - 1;
         let mut motion = AxisMotion {
             accel: Vec::with_capacity(pieces),
@@ -316,8 +344,7 @@ impl AxisMotion {
             q = qe;
             r = re;
         }
-        motion.check_ranges(axis)?;
-        Ok(motion)
+        motion
     }
 
     /// The stated physical ranges: accelerations within [`MAX_ACCELERATION_RAD_S2`], rates
@@ -326,14 +353,7 @@ impl AxisMotion {
         let bad = |what: String| Err((format!("{axis}.steps"), format!("[{axis}] {what}")));
         for i in 0..self.accel.len() {
             let (a, b) = (self.knots[i], self.knots[i + 1]);
-            // Acceleration is linear and the rate quadratic on a piece: ends and vertex.
-            let mut times = vec![a, b];
-            if self.jerk[i] != 0.0 {
-                let vertex = a - self.accel[i] / self.jerk[i];
-                if vertex > a && vertex < b {
-                    times.push(vertex);
-                }
-            }
+            let mut times = self.rate_extreme_candidates(i);
             // The angle is cubic: also where the rate vanishes, sampled finely enough.
             times.extend((1..16).map(|j| a + (b - a) * j as f64 / 16.0));
             for t in times {
@@ -363,19 +383,25 @@ impl AxisMotion {
         Ok(())
     }
 
+    /// Where the rate of piece `i` can be extreme: the acceleration is linear and the rate
+    /// quadratic on a piece, so its ends and the vertex if inside.
+    fn rate_extreme_candidates(&self, i: usize) -> Vec<f64> {
+        let (a, b) = (self.knots[i], self.knots[i + 1]);
+        let mut times = vec![a, b];
+        if self.jerk[i] != 0.0 {
+            let vertex = a - self.accel[i] / self.jerk[i];
+            if vertex > a && vertex < b {
+                times.push(vertex);
+            }
+        }
+        times
+    }
+
     /// The largest |rate| over the ride and when: `(t, rate)`.
     pub fn max_rate(&self) -> (f64, f64) {
         let mut best = (0.0, 0.0f64);
         for i in 0..self.accel.len() {
-            let (a, b) = (self.knots[i], self.knots[i + 1]);
-            let mut times = vec![a, b];
-            if self.jerk[i] != 0.0 {
-                let vertex = a - self.accel[i] / self.jerk[i];
-                if vertex > a && vertex < b {
-                    times.push(vertex);
-                }
-            }
-            for t in times {
+            for t in self.rate_extreme_candidates(i) {
                 let rate = self.eval_piece(i, t).1;
                 if rate.abs() > best.1.abs() {
                     best = (t, rate);
