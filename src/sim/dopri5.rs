@@ -259,7 +259,7 @@ impl Dopri5 {
         let k = &w.k;
         let n = w.y.len();
         let mut err = 0.0;
-        for i in 0..n {
+        for (i, (&y0, &y1)) in w.y.iter().zip(&w.y1).enumerate() {
             let e = h
                 * (E[0] * k[0][i]
                     + E[1] * k[2][i]
@@ -267,7 +267,7 @@ impl Dopri5 {
                     + E[3] * k[4][i]
                     + E[4] * k[5][i]
                     + E[5] * k[6][i]);
-            let sk = self.scale(w.y[i], w.y1[i]);
+            let sk = self.scale(y0, y1);
             err += (e / sk).powi(2);
         }
         (err / n as f64).sqrt()
