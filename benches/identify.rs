@@ -9,8 +9,9 @@ mod enterprise_like;
 use std::time::Instant;
 
 use enterprise_like::SynthTest;
-use enterprise_modal::identify::{IdentifyOptions, identify};
+use enterprise_modal::identify::{IdentifyOptions, SsiOptions, identify, ssi_cov};
 use enterprise_modal::report::identify::write_identify_report;
+use enterprise_modal::signal::{block_hankel, decimate_many};
 
 /// CPU time of this thread in s (Linux `schedstat`), to see through a loaded machine.
 fn cpu_s() -> f64 {
@@ -20,9 +21,41 @@ fn cpu_s() -> f64 {
         .map_or(f64::NAN, |ns| ns * 1e-9)
 }
 
+/// SSI-cov alone as `identify` runs it on this record: decimated by 4 to 32 Hz, 60 block rows
+/// (a 240 x 240 Hankel matrix), orders 2..60, first-order uncertainty from 8 blocks.
+fn bench_ssi(recording: &enterprise_modal::ingest::Recording) {
+    let chans: Vec<&[f64]> = recording
+        .channels
+        .iter()
+        .map(|c| c.samples.as_slice())
+        .collect();
+    let decimated = decimate_many(&chans, 4, recording.sample_rate_hz).unwrap();
+    let refs: Vec<&[f64]> = decimated.iter().map(|c| c.as_slice()).collect();
+    let fs = recording.sample_rate_hz / 4.0;
+    let mut times = Vec::new();
+    let mut cpu = Vec::new();
+    for _ in 0..20 {
+        let (c0, t0) = (cpu_s(), Instant::now());
+        let est = block_hankel(&refs, 60, 8).unwrap();
+        let res = ssi_cov(&est, fs, 60, (0.125, 12.8), &[], &SsiOptions::default()).unwrap();
+        times.push(t0.elapsed().as_secs_f64());
+        cpu.push(cpu_s() - c0);
+        assert!(res.modes.len() >= 4);
+    }
+    times.sort_by(f64::total_cmp);
+    cpu.sort_by(f64::total_cmp);
+    println!(
+        "SSI-cov (240 x 240 Hankel, orders 2..60, uncertainty): {:.1} ms wall, {:.1} ms CPU \
+         (median of 20)",
+        times[10] * 1e3,
+        cpu[10] * 1e3
+    );
+}
+
 fn main() {
     let test = SynthTest::default();
     let recording = test.recording();
+    bench_ssi(&recording);
     let layout = test.layout();
     // Output on tmpfs where there is one: every report file is fsync'ed by write_atomic,
     // and on this machine's disk each fsync costs milliseconds that are not our code.

@@ -160,13 +160,8 @@ fn correlation_fit(
     let mut corrected = Vec::with_capacity(half);
     match lag_window {
         Some(window) => {
-            let w = window.coefficients(segment_len);
-            let w0: f64 = w.iter().map(|v| v * v).sum();
-            for (tau, &rv) in r.iter().enumerate().take(half) {
-                let lw: f64 = (0..segment_len - tau)
-                    .map(|t| w[t] * w[t + tau])
-                    .sum::<f64>()
-                    / w0;
+            let lag_window = window.lag_window(segment_len);
+            for (&rv, &lw) in r.iter().zip(&lag_window).take(half) {
                 if lw < options.min_lag_window {
                     break;
                 }

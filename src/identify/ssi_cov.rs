@@ -169,15 +169,75 @@ pub struct SsiResult {
     pub uncertainty_blocks: usize,
 }
 
-/// The factorisation shared by every model order.
+/// The factorisation shared by every model order: `H = U S V^T` with all left singular
+/// vectors `U` and values `S` (the first-order uncertainty needs the whole complement of
+/// `U_n`) but only the leading right singular vectors `V` (nothing needs the others:
+/// `V_perp S_perp = H^T U_perp`).
 pub(crate) struct Subspace {
+    /// All left singular vectors, by decreasing singular value.
     pub(crate) u: Mat<f64>,
+    /// The leading right singular vectors (at least the highest model order's).
     pub(crate) v: Mat<f64>,
+    /// All singular values, decreasing.
     pub(crate) s: Vec<f64>,
     pub(crate) channels: usize,
+    /// The Hankel matrix itself.
+    pub(crate) hankel: Mat<f64>,
 }
 
 impl Subspace {
+    /// The factorisation of `hankel` from the eigen-decomposition of its Gram matrix
+    /// `H H^T = U S^2 U^T` (symmetric: about a third of the work of the full SVD of the
+    /// square Hankel matrix), with the first `keep` right vectors `v_j = H^T u_j / s_j`.
+    /// Squaring costs relative accuracy only in singular values below about `1e-8 s_1`,
+    /// deep in the noise; `tests::gram_subspace_reproduces_the_full_svd` checks the poles and
+    /// their uncertainty against the full SVD.
+    pub(crate) fn from_gram(hankel: Mat<f64>, channels: usize, keep: usize) -> Result<Self> {
+        let size = hankel.nrows();
+        let gram = &hankel * hankel.transpose();
+        let evd = gram.self_adjoint_eigen(faer::Side::Lower).map_err(|e| {
+            Error::analysis(format!(
+                "SSI: eigen-decomposition of the Hankel Gram matrix failed: {e:?}"
+            ))
+        })?;
+        let values = evd.S().column_vector();
+        let vectors = evd.U();
+        // Ascending eigenvalues: reverse to decreasing singular values.
+        let s: Vec<f64> = (0..size)
+            .map(|k| values[size - 1 - k].max(0.0).sqrt())
+            .collect();
+        let u = Mat::<f64>::from_fn(size, size, |r, c| vectors[(r, size - 1 - c)]);
+        let keep = keep.min(size);
+        let hv = hankel.transpose() * u.subcols(0, keep);
+        let v = Mat::<f64>::from_fn(
+            size,
+            keep,
+            |r, c| {
+                if s[c] > 0.0 { hv[(r, c)] / s[c] } else { 0.0 }
+            },
+        );
+        Ok(Self {
+            u,
+            v,
+            s,
+            channels,
+            hankel,
+        })
+    }
+
+    /// The factorisation from the full SVD (the reference the Gram route is tested against).
+    #[cfg(test)]
+    pub(crate) fn from_full_svd(hankel: Mat<f64>, channels: usize) -> Self {
+        let svd = hankel.thin_svd().unwrap();
+        Self {
+            u: svd.U().to_owned(),
+            v: svd.V().to_owned(),
+            s: svd.S().column_vector().iter().copied().collect(),
+            channels,
+            hankel,
+        }
+    }
+
     pub(crate) fn size(&self) -> usize {
         self.u.nrows()
     }
@@ -224,16 +284,43 @@ pub fn ssi_cov(
     let size = l * i;
     let max_order = max_order.min(size - l).max(2);
     let hm = Mat::<f64>::from_fn(size, size, |r, c| h.get(r, c));
-    let svd = hm
-        .thin_svd()
-        .map_err(|e| Error::analysis(format!("SSI: SVD of the Hankel matrix failed: {e:?}")))?;
-    let subspace = Subspace {
-        u: svd.U().to_owned(),
-        v: svd.V().to_owned(),
-        s: svd.S().column_vector().iter().copied().collect(),
-        channels: l,
-    };
-    let models = order_models(&subspace, max_order);
+    let subspace = Subspace::from_gram(hm, l, max_order)?;
+    Ok(ssi_from_subspace(
+        estimate,
+        &subspace,
+        SsiRun {
+            sample_rate_hz,
+            max_order,
+            band_hz,
+            channel_scales,
+        },
+        options,
+    ))
+}
+
+/// What [`ssi_from_subspace`] runs with besides the factorisation.
+struct SsiRun<'a> {
+    sample_rate_hz: f64,
+    max_order: usize,
+    band_hz: (f64, f64),
+    channel_scales: &'a [f64],
+}
+
+/// Steps 2-6 of the module docs on a factorised Hankel matrix.
+fn ssi_from_subspace(
+    estimate: &HankelEstimate,
+    subspace: &Subspace,
+    run: SsiRun<'_>,
+    options: &SsiOptions,
+) -> SsiResult {
+    let SsiRun {
+        sample_rate_hz,
+        max_order,
+        band_hz,
+        channel_scales,
+    } = run;
+    let i = estimate.hankel.block_rows;
+    let models = order_models(subspace, max_order);
     let mut orders = Vec::new();
     let mut poles: Vec<Pole> = Vec::new();
     let mut previous: Vec<Pole> = Vec::new();
@@ -261,7 +348,7 @@ pub fn ssi_cov(
                         .find(|(n, _)| *n == rep.order)
                         .and_then(|(n, model)| {
                             pole_uncertainty(
-                                &subspace,
+                                subspace,
                                 *n,
                                 model,
                                 rep.eigen_index,
@@ -283,14 +370,14 @@ pub fn ssi_cov(
     for p in &mut poles {
         p.shape = rescale(&p.shape, channel_scales);
     }
-    Ok(SsiResult {
+    SsiResult {
         block_rows: i,
         orders,
         poles,
         modes,
         sample_rate_hz,
         uncertainty_blocks,
-    })
+    }
 }
 
 /// Multiplies each component by its channel's scale and renormalises.
@@ -496,16 +583,22 @@ fn cluster(poles: &[Pole], orders: usize, options: &SsiOptions) -> Vec<Vec<usize
     clusters
 }
 
-/// Index (into `poles`) of the member nearest `frequency_hz`.
+/// Index (into `poles`) of the member nearest `frequency_hz`. The median of an even number
+/// of poles lies halfway between two of them: such ties (within `1e-9` relative, far below
+/// any estimate's precision but above rounding) go to the higher model order, so that the
+/// choice does not flip with the last bits of the factorisation.
 fn representative(poles: &[Pole], members: &[usize], frequency_hz: f64) -> usize {
+    let distance = |p: usize| (poles[p].frequency_hz - frequency_hz).abs();
+    let best = members
+        .iter()
+        .map(|&p| distance(p))
+        .fold(f64::INFINITY, f64::min);
+    let tie = 1e-9 * frequency_hz.abs();
     members
         .iter()
         .copied()
-        .min_by(|&a, &b| {
-            (poles[a].frequency_hz - frequency_hz)
-                .abs()
-                .total_cmp(&(poles[b].frequency_hz - frequency_hz).abs())
-        })
+        .filter(|&p| distance(p) <= best + tie)
+        .max_by_key(|&p| poles[p].order)
         .unwrap_or(members[0])
 }
 
@@ -609,6 +702,59 @@ mod tests {
             assert!(m.frequency_std_hz > 0.0 && m.covariance.is_some());
         }
         assert!(res.poles.iter().any(|p| p.status == PoleStatus::Stable));
+    }
+
+    /// The Gram-matrix factorisation against the full SVD of the same Hankel matrix: the
+    /// same clusters, frequencies, damping ratios and first-order standard deviations.
+    #[test]
+    fn gram_subspace_reproduces_the_full_svd() {
+        let fs = 32.0;
+        let modes: [(f64, f64, [f64; 3]); 3] = [
+            (1.6, 0.02, [1.0, 0.5, -0.3]),
+            (2.2, 0.015, [0.2, 1.0, 0.6]),
+            (4.0, 0.01, [0.4, -1.0, 0.8]),
+        ];
+        let chans = decay(fs, 60.0, &modes, 0.05, 21);
+        let refs: Vec<&[f64]> = chans.iter().map(|c| c.as_slice()).collect();
+        let est = block_hankel(&refs, 40, 8).unwrap();
+        let size = est.hankel.size();
+        let hm = || Mat::<f64>::from_fn(size, size, |r, c| est.hankel.get(r, c));
+        let run = || SsiRun {
+            sample_rate_hz: fs,
+            max_order: 40,
+            band_hz: (0.5, 12.0),
+            channel_scales: &[],
+        };
+        let options = SsiOptions::default();
+        let gram = ssi_from_subspace(
+            &est,
+            &Subspace::from_gram(hm(), 3, 40).unwrap(),
+            run(),
+            &options,
+        );
+        let full = ssi_from_subspace(&est, &Subspace::from_full_svd(hm(), 3), run(), &options);
+        assert_eq!(gram.modes.len(), full.modes.len());
+        assert!(gram.modes.len() >= 3, "{:?}", gram.modes);
+        let rel = |a: f64, b: f64| (a - b).abs() / b.abs().max(1e-300);
+        let mut worst = [0.0_f64; 4];
+        for (g, f) in gram.modes.iter().zip(&full.modes) {
+            assert_eq!(g.poles, f.poles);
+            let (gc, fc) = (
+                g.covariance.as_ref().unwrap(),
+                f.covariance.as_ref().unwrap(),
+            );
+            for (w, d) in worst.iter_mut().zip([
+                rel(g.frequency_hz, f.frequency_hz),
+                rel(g.damping_ratio, f.damping_ratio),
+                rel(gc.frequency_std_hz, fc.frequency_std_hz),
+                rel(gc.damping_std, fc.damping_std),
+            ]) {
+                *w = w.max(d);
+            }
+        }
+        println!("worst relative differences (f, zeta, std f, std zeta): {worst:?}");
+        assert!(worst[0] < 1e-9 && worst[1] < 1e-7, "{worst:?}");
+        assert!(worst[2] < 1e-6 && worst[3] < 1e-6, "{worst:?}");
     }
 
     /// Two modes 1.5 % apart with the same shape: one cluster per mode, never merged.

@@ -8,7 +8,8 @@
 //! Hankel covariance and the evaluation through products with its square root). pyOMA2 1.2
 //! implements the latter; this implementation is written from the equations below.
 //!
-//! Notation: `H = U S V^T` (square, all singular triplets), order `n`, `O = U_n S_n^{1/2}`,
+//! Notation: `H = U S V^T` (square; all left singular vectors and values, the right ones up
+//! to the highest order: the others enter only as `V_perp S_perp = H^T U_perp`), order `n`, `O = U_n S_n^{1/2}`,
 //! `O_up`/`O_dn` its first/last `l (i - 1)` rows, `P = (O_up^T O_up)^{-1}`,
 //! `A = P O_up^T O_dn`, `E = O_dn - O_up A`, `A phi = mu phi`, `c` the left eigenvector row
 //! with `c phi = 1`.
@@ -21,7 +22,8 @@
 //!    For `k > n`: `u_k^T du_j = [s_j u_k^T dH v_j + s_k u_j^T dH v_k] / (s_j^2 - s_k^2)`,
 //!    and `dO_j = s_j^{1/2} du_j`.
 //! 3. Together `d mu = sum_ab G_ab dH_ab` with
-//!    `G = U_perp (Z S_n) V_n^T + U_n (S_perp Z)^T V_perp^T`,
+//!    `G = U_perp (Z S_n) V_n^T + U_n (S_perp Z)^T V_perp^T = (W S_n) V_n^T + U_n (H^T W)^T`,
+//!    `W = U_perp Z`,
 //!    `Z_kj = s_j^{1/2} (u_k^T X_j) / (s_j^2 - s_k^2)`.
 //! 4. The Hankel matrix is block Toeplitz in the lag products, `dH[rr, cc] = dR_(i + rr - cc)`,
 //!    so `d mu = sum_k <g_k, dR_k>` with `g_k` the sum of `G`'s blocks on block diagonal `k`.
@@ -169,16 +171,19 @@ fn eigenvalue_gradient(
     }
     let s = &subspace.s;
     let u_perp = subspace.u.subcols(n, size - n);
-    let v_perp = subspace.v.subcols(n, size - n);
     let u_n = subspace.u.subcols(0, n);
     let v_n = subspace.v.subcols(0, n);
-    let y_re = u_perp.transpose() * &x_re;
-    let y_im = u_perp.transpose() * &x_im;
-    // Z S_n and S_perp Z.
-    let mut zs_re = Mat::<f64>::zeros(size - n, n);
-    let mut zs_im = Mat::<f64>::zeros(size - n, n);
-    let mut sz_re = Mat::<f64>::zeros(size - n, n);
-    let mut sz_im = Mat::<f64>::zeros(size - n, n);
+    // Real and imaginary parts side by side: one product each instead of two.
+    let x = Mat::<f64>::from_fn(size, 2 * n, |r, c| {
+        if c < n {
+            x_re[(r, c)]
+        } else {
+            x_im[(r, c - n)]
+        }
+    });
+    let y = u_perp.transpose() * &x;
+    // Z (real | imaginary).
+    let mut z = Mat::<f64>::zeros(size - n, 2 * n);
     for kk in 0..size - n {
         let sk = s[n + kk];
         for j in 0..n {
@@ -188,19 +193,17 @@ fn eigenvalue_gradient(
                 continue;
             }
             let f = sj.max(0.0).sqrt() / den;
-            let (zr, zi) = (y_re[(kk, j)] * f, y_im[(kk, j)] * f);
-            zs_re[(kk, j)] = zr * sj;
-            zs_im[(kk, j)] = zi * sj;
-            sz_re[(kk, j)] = zr * sk;
-            sz_im[(kk, j)] = zi * sk;
+            z[(kk, j)] = y[(kk, j)] * f;
+            z[(kk, j + n)] = y[(kk, j + n)] * f;
         }
     }
-    let l1_re = u_perp * &zs_re;
-    let l1_im = u_perp * &zs_im;
-    let r2_re = v_perp * &sz_re;
-    let r2_im = v_perp * &sz_im;
-    let g_re = &l1_re * v_n.transpose() + u_n * r2_re.transpose();
-    let g_im = &l1_im * v_n.transpose() + u_n * r2_im.transpose();
+    // W = U_perp Z; then U_perp (Z S_n) = W S_n and V_perp (S_perp Z) = H^T W, since
+    // H^T u_k = s_k v_k: the right singular vectors beyond n are never needed.
+    let w = u_perp * &z;
+    let r2 = subspace.hankel.transpose() * &w;
+    let l1 = Mat::<f64>::from_fn(size, 2 * n, |r, c| w[(r, c)] * s[c % n]);
+    let g_re = l1.subcols(0, n) * v_n.transpose() + u_n * r2.subcols(0, n).transpose();
+    let g_im = l1.subcols(n, n) * v_n.transpose() + u_n * r2.subcols(n, n).transpose();
     Some((mu, g_re, g_im))
 }
 
@@ -241,13 +244,7 @@ mod tests {
             let h = &est.hankel;
             let size = h.size();
             let hm = Mat::<f64>::from_fn(size, size, |a, b| h.get(a, b));
-            let svd = hm.thin_svd().unwrap();
-            let subspace = Subspace {
-                u: svd.U().to_owned(),
-                v: svd.V().to_owned(),
-                s: svd.S().column_vector().iter().copied().collect(),
-                channels: 2,
-            };
+            let subspace = Subspace::from_gram(hm, 2, 2).unwrap();
             let models = order_models(&subspace, 2);
             let (_, model) = &models[0];
             let eig = model.a.eigen().unwrap();

@@ -325,20 +325,82 @@ impl Chart {
         }
         self.draw_markers(&mut chart, (x0, x1), (y0, y1))?;
         if labelled {
-            let (w, _) = chart.plotting_area().dim_in_pixel();
-            let position = if self.legend_outside {
-                SeriesLabelPosition::Coordinate(w as i32 + 10, 0)
-            } else {
-                SeriesLabelPosition::UpperRight
-            };
-            chart
-                .configure_series_labels()
-                .label_font(("sans-serif", TICK_FONT_PX))
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .position(position)
-                .draw()
+            self.draw_legend(area, chart.plotting_area())?;
+        }
+        Ok(())
+    }
+
+    /// The legend: one row per labelled series, its line (or marker) in the series' colour
+    /// and width, then the label. Drawn on `area` itself rather than through plotters'
+    /// series labels: without a font engine plotters measures every text as zero wide, so its
+    /// legend box collapses and clips the swatches away. Label widths are estimated from the
+    /// character count (about 0.5 em per character at the drawn size).
+    fn draw_legend<P: CoordTranslate>(
+        &self,
+        area: &DrawingArea<SVGBackend<'_>, Shift>,
+        plot: &DrawingArea<SVGBackend<'_>, P>,
+    ) -> Result<()> {
+        let entries: Vec<(usize, &Series)> = self
+            .series
+            .iter()
+            .enumerate()
+            .filter(|(_, s)| !s.label.is_empty())
+            .collect();
+        let (ax, ay) = area.get_base_pixel();
+        let (px, py) = plot.get_base_pixel();
+        let (w, _) = plot.dim_in_pixel();
+        let font_px = f64::from(TICK_FONT_PX) / 1.24;
+        let row = (1.6 * font_px).ceil() as i32;
+        let swatch = 24;
+        let longest = entries
+            .iter()
+            .map(|(_, s)| s.label.chars().count())
+            .max()
+            .unwrap_or(0);
+        let text_w = (0.55 * font_px * longest as f64).ceil() as i32;
+        let box_w = swatch + 12 + text_w;
+        let (left, top) = (px - ax, py - ay);
+        let x0 = if self.legend_outside {
+            left + w as i32 + 10
+        } else {
+            left + w as i32 - box_w - 10
+        };
+        let y0 = top + 6;
+        let frame = [
+            (x0 - 4, y0 - 4),
+            (x0 + box_w, y0 + row * entries.len() as i32 + 2),
+        ];
+        if !self.legend_outside {
+            area.draw(&Rectangle::new(frame, WHITE.mix(0.85).filled()))
                 .map_err(draw_error)?;
+            area.draw(&Rectangle::new(frame, BLACK.stroke_width(1)))
+                .map_err(draw_error)?;
+        }
+        let text_style = ("sans-serif", TICK_FONT_PX).into_font().color(&BLACK).pos(
+            plotters::style::text_anchor::Pos::new(
+                plotters::style::text_anchor::HPos::Left,
+                plotters::style::text_anchor::VPos::Center,
+            ),
+        );
+        for (k, (i, s)) in entries.iter().enumerate() {
+            let color = palette(s.color.unwrap_or(*i));
+            let y = y0 + row * k as i32 + row / 2;
+            let size = s.size.max(1);
+            if matches!(s.style, SeriesStyle::Line | SeriesStyle::LineAndPoints) {
+                let style = ShapeStyle::from(&color).stroke_width(size);
+                area.draw(&PathElement::new(vec![(x0, y), (x0 + swatch, y)], style))
+                    .map_err(draw_error)?;
+            }
+            if matches!(s.style, SeriesStyle::Points | SeriesStyle::LineAndPoints) {
+                area.draw(&Circle::new((x0 + swatch / 2, y), 4, color.filled()))
+                    .map_err(draw_error)?;
+            }
+            area.draw(&Text::new(
+                s.label.clone(),
+                (x0 + swatch + 6, y),
+                text_style.clone(),
+            ))
+            .map_err(draw_error)?;
         }
         Ok(())
     }
@@ -361,13 +423,9 @@ impl Chart {
         let size = s.size.max(1);
         let line_style = ShapeStyle::from(&color).stroke_width(size);
         if matches!(s.style, SeriesStyle::Line | SeriesStyle::LineAndPoints) {
-            let anno = chart
+            chart
                 .draw_series(LineSeries::new(pts.iter().copied(), line_style))
                 .map_err(draw_error)?;
-            if !s.label.is_empty() {
-                anno.label(&s.label)
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], line_style));
-            }
         }
         if matches!(s.style, SeriesStyle::Points | SeriesStyle::LineAndPoints) {
             self.draw_error_bars(chart, s, color, (x0, x1))?;
@@ -376,16 +434,12 @@ impl Chart {
             } else {
                 size + 1
             };
-            let anno = chart
+            chart
                 .draw_series(
                     pts.iter()
                         .map(|&p| Circle::new(p, marker_size, color.filled())),
                 )
                 .map_err(draw_error)?;
-            if s.style == SeriesStyle::Points && !s.label.is_empty() {
-                anno.label(&s.label)
-                    .legend(move |(x, y)| Circle::new((x + 10, y), 4, color.filled()));
-            }
         }
         Ok(())
     }
@@ -680,6 +734,43 @@ mod tests {
         let svg = chart.to_svg(600, 300).unwrap();
         assert!(svg.contains("SSI"));
         assert!(svg.matches("<polyline").count() + svg.matches("<path").count() >= 1);
+    }
+
+    /// Every legend entry shows its series' colour: a swatch of non-zero length right of the
+    /// plot area (plotters' own legend collapsed to zero width without a font engine).
+    #[test]
+    fn legend_entries_have_colour_swatches() {
+        let chart = Chart::new("s", "f (Hz)", "x")
+            .with_series(Series::line("first", vec![(0.0, 1.0), (1.0, 2.0)]))
+            .with_series(Series::line("second", vec![(0.0, 2.0), (1.0, 1.0)]))
+            .with_series(Series::points("marks", vec![(0.5, 1.5)]))
+            .with_legend_outside();
+        let svg = chart.to_svg(600, 300).unwrap();
+        for (i, name) in ["first", "second"].iter().enumerate() {
+            let RGBColor(r, g, b) = palette(i);
+            let colour = format!("#{r:02X}{g:02X}{b:02X}");
+            // The swatch: a two-point polyline in the series' colour, 24 px long.
+            let swatch = svg.lines().any(|l| {
+                l.contains("<polyline") && l.contains(&colour) && {
+                    let pts: Vec<i32> = l
+                        .split("points=\"")
+                        .nth(1)
+                        .unwrap_or("")
+                        .split([',', ' ', '"'])
+                        .filter_map(|t| t.parse().ok())
+                        .collect();
+                    pts.len() == 4 && pts[1] == pts[3] && pts[2] - pts[0] == 24
+                }
+            });
+            assert!(swatch, "no swatch for {name} ({colour})");
+            assert!(svg.contains(name));
+        }
+        let RGBColor(r, g, b) = palette(2);
+        assert!(
+            svg.matches(&format!("fill=\"#{r:02X}{g:02X}{b:02X}\""))
+                .count()
+                >= 2
+        );
     }
 
     #[test]

@@ -250,22 +250,28 @@ impl HankelAccumulator {
                 tail[ch][g - tail_start]
             }
         };
+        // Block (rr, cc) holds the lag-k products y(t + k) y(t)^T, k = i + rr - cc, over the
+        // window t = cc .. cc + window - 1: the whole-record sum minus the products with
+        // t < cc and with t >= cc + window. Along a block diagonal (k fixed) both corrections
+        // change by one product per step of cc, so each is updated instead of re-summed.
         let mut values = vec![0.0; size * size];
-        for rr in 0..i {
-            for cc in 0..i {
-                let k = i + rr - cc;
-                for a in 0..l {
-                    for b in 0..l {
-                        let mut v = total[(k * l + a) * l + b];
-                        // Products with t < cc (the window starts at cc).
-                        for t in 0..cc {
-                            v -= row(t + k, a) * row(t, b);
-                        }
-                        // Products with t >= cc + window (and t + k < n).
-                        for t in (cc + window)..(n - k) {
-                            v -= row(t + k, a) * row(t, b);
-                        }
+        for k in 1..2 * i {
+            // rr = cc + k - i, both in 0..i.
+            let c_first = i.saturating_sub(k);
+            let c_end = (2 * i - k).min(i);
+            for a in 0..l {
+                for b in 0..l {
+                    let p = |t: usize| row(t + k, a) * row(t, b);
+                    let mut before: f64 = (0..c_first).map(p).sum();
+                    let mut after: f64 = (c_first + window..n - k).map(p).sum();
+                    for cc in c_first..c_end {
+                        let rr = cc + k - i;
+                        let v = total[(k * l + a) * l + b] - before - after;
                         values[(rr * l + a) * size + cc * l + b] = v / window as f64;
+                        before += p(cc);
+                        if cc + window < n - k {
+                            after -= p(cc + window);
+                        }
                     }
                 }
             }

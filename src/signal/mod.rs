@@ -13,6 +13,7 @@ pub mod decimate;
 pub mod detrend;
 pub mod differentiate;
 pub mod frf;
+pub mod hammer;
 pub mod hankel;
 pub mod lag_correlation;
 pub mod welch;

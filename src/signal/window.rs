@@ -56,6 +56,38 @@ impl Window {
         }
     }
 
+    /// The window's normalised autocorrelation ("lag window") of length `n`:
+    /// `lw[tau] = sum_t w[t] w[t + tau] / sum_t w[t]^2` for `tau = 0 .. n - 1`. A Welch
+    /// spectrum's inverse FFT is the correlation function times this. Computed as
+    /// `|FFT(w zero-padded to 2 n)|^2` taken back, `O(n log n)` instead of the `O(n^2)` sums.
+    pub fn lag_window(self, n: usize) -> Vec<f64> {
+        if n == 0 {
+            return Vec::new();
+        }
+        let w = self.coefficients(n);
+        let w0: f64 = w.iter().map(|v| v * v).sum();
+        let mut planner = realfft::RealFftPlanner::<f64>::new();
+        let forward = planner.plan_fft_forward(2 * n);
+        let inverse = planner.plan_fft_inverse(2 * n);
+        let mut padded = w;
+        padded.resize(2 * n, 0.0);
+        let mut spectrum = forward.make_output_vec();
+        let mut lags = inverse.make_output_vec();
+        // Lengths match the plans by construction, so neither call can fail.
+        if forward.process(&mut padded, &mut spectrum).is_err() || w0 <= 0.0 {
+            return vec![0.0; n];
+        }
+        for z in spectrum.iter_mut() {
+            *z = realfft::num_complex::Complex64::new(z.norm_sqr(), 0.0);
+        }
+        if inverse.process(&mut spectrum, &mut lags).is_err() {
+            return vec![0.0; n];
+        }
+        // realfft's inverse is unnormalised: divide by the length 2 n.
+        lags.truncate(n);
+        lags.iter().map(|v| v / (2 * n) as f64 / w0).collect()
+    }
+
     /// The name used on the command line and in reports.
     pub fn name(self) -> &'static str {
         match self {
@@ -104,6 +136,32 @@ mod tests {
         let h = Window::Hamming.coefficients(10);
         assert!((h[0] - 0.08).abs() < 1e-12);
         assert_eq!(Window::Rectangular.coefficients(3), vec![1.0; 3]);
+    }
+
+    /// The FFT lag window against the direct sums, for every window.
+    #[test]
+    fn lag_window_equals_the_direct_autocorrelation() {
+        for window in [
+            Window::Hann,
+            Window::Hamming,
+            Window::Rectangular,
+            Window::FlatTop,
+        ] {
+            let n = 100;
+            let w = window.coefficients(n);
+            let w0: f64 = w.iter().map(|v| v * v).sum();
+            let lw = window.lag_window(n);
+            assert_eq!(lw.len(), n);
+            for (tau, got) in lw.iter().enumerate() {
+                let want = (0..n - tau).map(|t| w[t] * w[t + tau]).sum::<f64>() / w0;
+                assert!((got - want).abs() < 1e-12, "{window:?} {tau}: {got} {want}");
+            }
+            assert!((lw[0] - 1.0).abs() < 1e-12);
+        }
+        // Rectangular: the triangle 1 - tau / n.
+        let r = Window::Rectangular.lag_window(8);
+        assert!((r[2] - 0.75).abs() < 1e-12, "{r:?}");
+        assert!(Window::Hann.lag_window(0).is_empty());
     }
 
     #[test]
