@@ -583,22 +583,16 @@ fn cluster(poles: &[Pole], orders: usize, options: &SsiOptions) -> Vec<Vec<usize
     clusters
 }
 
-/// Index (into `poles`) of the member nearest `frequency_hz`. The median of an even number
-/// of poles lies halfway between two of them: such ties (within `1e-9` relative, far below
-/// any estimate's precision but above rounding) go to the higher model order, so that the
-/// choice does not flip with the last bits of the factorisation.
+/// Index (into `poles`) of the member nearest `frequency_hz`.
 fn representative(poles: &[Pole], members: &[usize], frequency_hz: f64) -> usize {
-    let distance = |p: usize| (poles[p].frequency_hz - frequency_hz).abs();
-    let best = members
-        .iter()
-        .map(|&p| distance(p))
-        .fold(f64::INFINITY, f64::min);
-    let tie = 1e-9 * frequency_hz.abs();
     members
         .iter()
         .copied()
-        .filter(|&p| distance(p) <= best + tie)
-        .max_by_key(|&p| poles[p].order)
+        .min_by(|&a, &b| {
+            (poles[a].frequency_hz - frequency_hz)
+                .abs()
+                .total_cmp(&(poles[b].frequency_hz - frequency_hz).abs())
+        })
         .unwrap_or(members[0])
 }
 
