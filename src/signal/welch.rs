@@ -224,7 +224,11 @@ struct PairSums<'a> {
 
 /// Adds `sum_b X_i,b conj(X_j,b)` over the upper-triangle pairs of `batch` to `sums`.
 #[inline(always)]
-fn cross_products_body(sums: &mut PairSums<'_>, batch: &SegmentBatch<'_>) {
+fn cross_products_body(sums: PairSums<'_>, batch: SegmentBatch<'_>) {
+    let PairSums {
+        re: acc_re,
+        im: acc_im,
+    } = sums;
     let SegmentBatch {
         re: batch_re,
         im: batch_im,
@@ -232,7 +236,7 @@ fn cross_products_body(sums: &mut PairSums<'_>, batch: &SegmentBatch<'_>) {
         lines,
         stride,
         used,
-    } = *batch;
+    } = batch;
     let row = |ch: usize, b: usize| (ch * stride + b) * lines;
     let mut start = 0;
     while start < lines {
@@ -240,8 +244,8 @@ fn cross_products_body(sums: &mut PairSums<'_>, batch: &SegmentBatch<'_>) {
         let mut p = 0;
         for i in 0..channels {
             for j in i..channels {
-                let a_re = &mut sums.re[p][start..start + len];
-                let a_im = &mut sums.im[p][start..start + len];
+                let a_re = &mut acc_re[p][start..start + len];
+                let a_im = &mut acc_im[p][start..start + len];
                 for b in 0..used {
                     let ri = &batch_re[row(i, b) + start..][..len];
                     let ii = &batch_im[row(i, b) + start..][..len];
@@ -266,13 +270,13 @@ fn cross_products_body(sums: &mut PairSums<'_>, batch: &SegmentBatch<'_>) {
 /// The CPU must support AVX2 (checked by the caller at run time).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn cross_products_avx2(sums: &mut PairSums<'_>, batch: &SegmentBatch<'_>) {
+unsafe fn cross_products_avx2(sums: PairSums<'_>, batch: SegmentBatch<'_>) {
     cross_products_body(sums, batch);
 }
 
 /// Dispatches to the widest kernel the CPU runs. Every kernel performs the same operations
 /// in the same order (no fused multiply-add), so results do not depend on the CPU.
-fn cross_products(sums: &mut PairSums<'_>, batch: &SegmentBatch<'_>) {
+fn cross_products(sums: PairSums<'_>, batch: SegmentBatch<'_>) {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: AVX2 support was just checked.
@@ -411,11 +415,11 @@ impl WelchAccumulator {
             return;
         }
         cross_products(
-            &mut PairSums {
+            PairSums {
                 re: &mut self.acc_re,
                 im: &mut self.acc_im,
             },
-            &SegmentBatch {
+            SegmentBatch {
                 re: &self.batch_re,
                 im: &self.batch_im,
                 channels: self.channels,
