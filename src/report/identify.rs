@@ -10,6 +10,7 @@
 use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
+use realfft::num_complex::Complex64;
 use serde::Serialize;
 
 use crate::error::Result;
@@ -930,8 +931,43 @@ fn draw_wheel(
         .margin(10)
         .build_cartesian_2d(-2.0f64..2.0f64, -1.9f64..1.7f64)
         .map_err(draw_error)?;
+    draw_wheel_frame(&mut chart)?;
+    if let Some(fit) = nodal.and_then(|n| {
+        n.nodal_diameter
+            .and_then(|d| n.fits.iter().find(|f| f.n == d))
+    }) {
+        draw_nodal_pattern(&mut chart, fit.n as f64, fit.coefficients)?;
+    }
+    draw_sensor_bars(&mut chart, m, r, layout)?;
+    let note = match nodal.and_then(|n| n.note.as_ref()) {
+        Some(note) => format!("MPC {:.2}; {note}", m.mpc),
+        None => format!("MPC {:.2}", m.mpc),
+    };
+    for (li, line) in wrap_words(&note, 60).into_iter().enumerate() {
+        chart
+            .draw_series(std::iter::once(Text::new(
+                line,
+                (-1.95, -1.55 - 0.14 * li as f64),
+                ("sans-serif", LABEL_FONT_PX - 4),
+            )))
+            .map_err(draw_error)?;
+    }
+    Ok(())
+}
+
+/// The chart the wheel is drawn on (unit radius, data coordinates).
+type WheelChart<'a, 'b> = ChartContext<
+    'a,
+    SVGBackend<'b>,
+    plotters::coord::cartesian::Cartesian2d<
+        plotters::coord::types::RangedCoordf64,
+        plotters::coord::types::RangedCoordf64,
+    >,
+>;
+
+/// The rim and the 20 booms of the Enterprise wheel.
+fn draw_wheel_frame(chart: &mut WheelChart<'_, '_>) -> Result<()> {
     let grey = RGBColor(200, 200, 200);
-    // The rim and the 20 booms of the Enterprise wheel.
     let rim: Vec<(f64, f64)> = (0..=180)
         .map(|i| {
             let a = i as f64 * std::f64::consts::TAU / 180.0;
@@ -950,38 +986,48 @@ fn draw_wheel(
             )))
             .map_err(draw_error)?;
     }
-    // Fitted pattern: r = 1 + 0.35 Re(a cos n t + b sin n t) / max.
-    if let Some(fit) = nodal.and_then(|n| {
-        n.nodal_diameter
-            .and_then(|d| n.fits.iter().find(|f| f.n == d))
-    }) {
-        let (a, b) = fit.coefficients;
-        let n = fit.n as f64;
-        let vals: Vec<f64> = (0..=360)
-            .map(|i| {
-                let t = (i as f64).to_radians();
-                (a * (n * t).cos() + b * (n * t).sin()).re
-            })
-            .collect();
-        let max = vals.iter().fold(0.0f64, |x, v| x.max(v.abs())).max(1e-12);
-        let curve: Vec<(f64, f64)> = vals
-            .iter()
-            .enumerate()
-            .map(|(i, v)| {
-                let t = (i as f64).to_radians();
-                let rr = 1.0 + 0.35 * v / max;
-                (rr * t.cos(), rr * t.sin())
-            })
-            .collect();
-        chart
-            .draw_series(std::iter::once(PathElement::new(
-                curve,
-                palette(4).stroke_width(2),
-            )))
-            .map_err(draw_error)?;
-    }
-    // Sensors: a bar outward (moving with the reference) or inward (against it), scaled to
-    // the largest channel.
+    Ok(())
+}
+
+/// The fitted nodal pattern `r = 1 + 0.35 Re(a cos n t + b sin n t) / max`.
+fn draw_nodal_pattern(
+    chart: &mut WheelChart<'_, '_>,
+    n: f64,
+    (a, b): (Complex64, Complex64),
+) -> Result<()> {
+    let vals: Vec<f64> = (0..=360)
+        .map(|i| {
+            let t = (i as f64).to_radians();
+            (a * (n * t).cos() + b * (n * t).sin()).re
+        })
+        .collect();
+    let max = vals.iter().fold(0.0f64, |x, v| x.max(v.abs())).max(1e-12);
+    let curve: Vec<(f64, f64)> = vals
+        .iter()
+        .enumerate()
+        .map(|(i, v)| {
+            let t = (i as f64).to_radians();
+            let rr = 1.0 + 0.35 * v / max;
+            (rr * t.cos(), rr * t.sin())
+        })
+        .collect();
+    chart
+        .draw_series(std::iter::once(PathElement::new(
+            curve,
+            palette(4).stroke_width(2),
+        )))
+        .map_err(draw_error)?;
+    Ok(())
+}
+
+/// Sensors: a bar outward (moving with the reference) or inward (against it), scaled to the
+/// largest channel, with the channel's amplitude and phase.
+fn draw_sensor_bars(
+    chart: &mut WheelChart<'_, '_>,
+    m: &IdentifiedMode,
+    r: &IdentifyResult,
+    layout: &SensorLayout,
+) -> Result<()> {
     let max_amp = m
         .shape
         .iter()
@@ -1023,22 +1069,15 @@ fn draw_wheel(
             )))
             .map_err(draw_error)?;
     }
-    let legend = match nodal {
-        Some(n) => {
-            let mut t = format!("MPC {:.2}", m.mpc);
-            if let Some(note) = &n.note {
-                t.push_str("; ");
-                t.push_str(note);
-            }
-            t
-        }
-        None => format!("MPC {:.2}", m.mpc),
-    };
-    // Long notes are cut into lines of about 60 characters.
+    Ok(())
+}
+
+/// `text` cut into lines of about `width` characters at spaces.
+fn wrap_words(text: &str, width: usize) -> Vec<String> {
     let mut lines = Vec::new();
     let mut current = String::new();
-    for word in legend.split(' ') {
-        if current.len() + word.len() > 60 {
+    for word in text.split(' ') {
+        if current.len() + word.len() > width {
             lines.push(std::mem::take(&mut current));
         }
         if !current.is_empty() {
@@ -1047,16 +1086,7 @@ fn draw_wheel(
         current.push_str(word);
     }
     lines.push(current);
-    for (li, line) in lines.iter().enumerate() {
-        chart
-            .draw_series(std::iter::once(Text::new(
-                line.clone(),
-                (-1.95, -1.55 - 0.14 * li as f64),
-                ("sans-serif", LABEL_FONT_PX - 4),
-            )))
-            .map_err(draw_error)?;
-    }
-    Ok(())
+    lines
 }
 
 fn frf_svg(r: &IdentifyResult) -> Result<String> {

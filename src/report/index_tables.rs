@@ -245,7 +245,9 @@ fn method_name(m: Option<&Value>) -> String {
         return text(m);
     };
     let mut parts = vec![text(fields.get("method"))];
-    for (key, value) in fields.iter().filter(|(k, _)| k.as_str() != "method") {
+    // Sizes that are zero (no band modes) say nothing.
+    let said = |(k, v): &(&String, &Value)| k.as_str() != "method" && v.as_f64() != Some(0.0);
+    for (key, value) in fields.iter().filter(said) {
         parts.push(format!("{} {}", text(Some(value)), key.replace('_', " ")));
     }
     parts.join(", ")
@@ -456,6 +458,9 @@ mod tests {
     fn reduction_methods_are_named_with_their_sizes() {
         let m: Value =
             serde_json::from_str(r#"{"method":"ritz","vectors":15,"band_modes":0}"#).unwrap();
-        assert_eq!(method_name(Some(&m)), "ritz, 0 band modes, 15 vectors");
+        assert_eq!(method_name(Some(&m)), "ritz, 15 vectors");
+        let m: Value =
+            serde_json::from_str(r#"{"method":"ritz","vectors":48,"band_modes":21}"#).unwrap();
+        assert_eq!(method_name(Some(&m)), "ritz, 21 band modes, 48 vectors");
     }
 }

@@ -26,7 +26,7 @@ use crate::eigen::ModeSet;
 use crate::error::{Error, Result};
 use crate::fe::assembly::System;
 use crate::fe::model::Model;
-use crate::identify::IdentifyResult;
+use crate::identify::{IdentifiedMode, IdentifyResult};
 use crate::ingest::sensors::{SensorDirection, SensorLayout};
 
 use super::output::write_atomic;
@@ -279,8 +279,23 @@ pub const CENTRE_NODE: u64 = 1000;
 
 /// `modes.uff` of an identification (see the module docs).
 pub fn identify_modes_uff(r: &IdentifyResult, layout: Option<&SensorLayout>) -> Result<String> {
-    let names = &r.signals.names;
-    let placed: Vec<PlacedSensor> = names
+    let placed = place_sensors(&r.signals.names, layout);
+    let mut out = String::new();
+    write_sensor_geometry(&mut out, &placed)?;
+    let file = r.source.file_name().map_or_else(
+        || r.source.display().to_string(),
+        |f| f.to_string_lossy().into_owned(),
+    );
+    for (k, m) in r.modes.iter().enumerate() {
+        dataset_55(&mut out, &identified_mode(k, m, r, &file, &placed))?;
+    }
+    Ok(out)
+}
+
+/// Every channel as a node: at its boom angle on the wheel's radius when the layout names it,
+/// else on a line 1 m apart.
+fn place_sensors(names: &[String], layout: Option<&SensorLayout>) -> Vec<PlacedSensor> {
+    names
         .iter()
         .enumerate()
         .map(|(k, name)| {
@@ -305,8 +320,12 @@ pub fn identify_modes_uff(r: &IdentifyResult, layout: Option<&SensorLayout>) -> 
                 },
             }
         })
-        .collect();
-    let mut out = String::new();
+        .collect()
+}
+
+/// Dataset 15 (the sensors, and the wheel's centre when any sensor is on the wheel) and the
+/// trace lines of dataset 82 (rim and booms, or the sensors in channel order).
+fn write_sensor_geometry(out: &mut String, placed: &[PlacedSensor]) -> Result<()> {
     let mut nodes: Vec<UffNode> = placed
         .iter()
         .map(|p| UffNode {
@@ -324,14 +343,14 @@ pub fn identify_modes_uff(r: &IdentifyResult, layout: Option<&SensorLayout>) -> 
             xyz_m: [0.0, 0.0, 0.0],
         });
     }
-    dataset_15(&mut out, &nodes)?;
+    dataset_15(out, &nodes)?;
     if on_wheel.len() >= 2 {
         let mut by_angle = on_wheel.clone();
         let angle = |p: &PlacedSensor| p.boom_angle_deg.unwrap_or(0.0).rem_euclid(360.0);
         by_angle.sort_by(|a, b| angle(a).total_cmp(&angle(b)));
         let mut rim: Vec<u64> = by_angle.iter().map(|p| p.label).collect();
         rim.push(rim[0]);
-        dataset_82(&mut out, 1, "rim through the sensors", &rim)?;
+        dataset_82(out, 1, "rim through the sensors", &rim)?;
     }
     if !on_wheel.is_empty() {
         let mut spokes = Vec::new();
@@ -341,68 +360,72 @@ pub fn identify_modes_uff(r: &IdentifyResult, layout: Option<&SensorLayout>) -> 
             }
             spokes.extend([CENTRE_NODE, p.label]);
         }
-        dataset_82(&mut out, 2, "booms of the sensors", &spokes)?;
+        dataset_82(out, 2, "booms of the sensors", &spokes)?;
     } else if placed.len() >= 2 {
         let line: Vec<u64> = placed.iter().map(|p| p.label).collect();
-        dataset_82(&mut out, 1, "sensors in channel order", &line)?;
+        dataset_82(out, 1, "sensors in channel order", &line)?;
     }
-    let file = r.source.file_name().map_or_else(
-        || r.source.display().to_string(),
-        |f| f.to_string_lossy().into_owned(),
-    );
-    for (k, m) in r.modes.iter().enumerate() {
-        let omega = std::f64::consts::TAU * m.frequency_hz;
-        let zeta = m.damping_ratio.unwrap_or(0.0).clamp(0.0, 0.999);
-        let flags: Vec<&str> = m.flags.iter().map(|f| f.name()).collect();
-        let mode = UffMode {
-            id_lines: [
-                format!("enterprise-modal identify {file}"),
-                format!(
-                    "mode {}: {:.5} Hz, damping {:.5}, {}",
-                    k + 1,
-                    m.frequency_hz,
-                    zeta,
-                    m.frequency_estimator.name()
-                ),
-                format!(
-                    "shape: {} relative to {}",
-                    m.shape_source.name(),
-                    r.reference
-                ),
-                format!(
-                    "nodal diameter {}",
-                    m.nodal
-                        .as_ref()
-                        .and_then(|n| n.nodal_diameter)
-                        .map_or("unknown".to_string(), |n| n.to_string())
-                ),
-                if flags.is_empty() {
-                    "NONE".to_string()
-                } else {
-                    flags.join(" ")
-                },
-            ],
-            number: k + 1,
-            kind: ModeKind::Complex {
-                eigenvalue: Complex64::new(-zeta * omega, omega * (1.0 - zeta * zeta).sqrt()),
+    Ok(())
+}
+
+/// Dataset 55 of identified mode `k`: a complex mode, each sensor's value along its
+/// measuring direction with its polarity applied.
+fn identified_mode(
+    k: usize,
+    m: &IdentifiedMode,
+    r: &IdentifyResult,
+    file: &str,
+    placed: &[PlacedSensor],
+) -> UffMode {
+    let omega = std::f64::consts::TAU * m.frequency_hz;
+    let zeta = m.damping_ratio.unwrap_or(0.0).clamp(0.0, 0.999);
+    let flags: Vec<&str> = m.flags.iter().map(|f| f.name()).collect();
+    UffMode {
+        id_lines: [
+            format!("enterprise-modal identify {file}"),
+            format!(
+                "mode {}: {:.5} Hz, damping {:.5}, {}",
+                k + 1,
+                m.frequency_hz,
+                zeta,
+                m.frequency_estimator.name()
+            ),
+            format!(
+                "shape: {} relative to {}",
+                m.shape_source.name(),
+                r.reference
+            ),
+            format!(
+                "nodal diameter {}",
+                m.nodal
+                    .as_ref()
+                    .and_then(|n| n.nodal_diameter)
+                    .map_or("unknown".to_string(), |n| n.to_string())
+            ),
+            if flags.is_empty() {
+                "NONE".to_string()
+            } else {
+                flags.join(" ")
             },
-            values_per_node: 3,
-            nodes: placed
-                .iter()
-                .zip(&m.shape_complex)
-                .map(|(p, z)| {
-                    (
-                        p.label,
-                        NodalValues::Complex(
-                            p.direction.iter().map(|d| z * (d * p.polarity)).collect(),
-                        ),
-                    )
-                })
-                .collect(),
-        };
-        dataset_55(&mut out, &mode)?;
+        ],
+        number: k + 1,
+        kind: ModeKind::Complex {
+            eigenvalue: Complex64::new(-zeta * omega, omega * (1.0 - zeta * zeta).sqrt()),
+        },
+        values_per_node: 3,
+        nodes: placed
+            .iter()
+            .zip(&m.shape_complex)
+            .map(|(p, z)| {
+                (
+                    p.label,
+                    NodalValues::Complex(
+                        p.direction.iter().map(|d| z * (d * p.polarity)).collect(),
+                    ),
+                )
+            })
+            .collect(),
     }
-    Ok(out)
 }
 
 /// The element edges of `model` chained into polylines, as trace-line entries of at most

@@ -29,6 +29,8 @@
 
 use crate::error::{Error, Result};
 
+use super::lag_correlation::dot;
+
 /// A block Hankel matrix of lag products (see the module docs).
 #[derive(Debug, Clone, PartialEq)]
 pub struct BlockHankel {
@@ -322,20 +324,6 @@ pub fn block_hankel(
     let mut acc = HankelAccumulator::new(channels.len(), block_rows, block_len, means)?;
     acc.push(channels)?;
     acc.finish()
-}
-
-/// Dot product with four independent partial sums (vectorises; no long dependency chain).
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let mut s = [0.0; 4];
-    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
-    let (ra, rb) = (ca.remainder(), cb.remainder());
-    for (x, y) in ca.zip(cb) {
-        for q in 0..4 {
-            s[q] += x[q] * y[q];
-        }
-    }
-    let tail: f64 = ra.iter().zip(rb).map(|(x, y)| x * y).sum();
-    (s[0] + s[1]) + (s[2] + s[3]) + tail
 }
 
 #[cfg(test)]

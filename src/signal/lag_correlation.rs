@@ -186,7 +186,8 @@ impl LagCorrelationAccumulator {
 }
 
 /// Dot product with four independent partial sums (vectorises; no long dependency chain).
-fn dot(a: &[f64], b: &[f64]) -> f64 {
+/// Shared with [`super::hankel`].
+pub(super) fn dot(a: &[f64], b: &[f64]) -> f64 {
     let mut s = [0.0; 4];
     let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
     let (ra, rb) = (ca.remainder(), cb.remainder());
