@@ -84,6 +84,18 @@ pub struct InputReport {
     pub conversions: Vec<String>,
 }
 
+impl InputReport {
+    /// Records how far the channels' RMS (already in `channel_rms`) differ, and returns the
+    /// per-channel scales the spectra are divided by when they differ too much (see
+    /// [`crate::identify::pipeline`]).
+    pub fn set_scale_disparity(&mut self) -> Option<Vec<f64>> {
+        let (disparity, scales) = super::pipeline::disparity_scales(&self.channel_rms);
+        self.scale_disparity = disparity;
+        self.normalised = scales.is_some();
+        scales
+    }
+}
+
 /// Errors for a sample rate outside [`SAMPLE_RATE_RANGE_HZ`].
 pub fn check_sample_rate(fs: f64, source: &std::path::Path) -> Result<()> {
     let (lo, hi) = SAMPLE_RATE_RANGE_HZ;

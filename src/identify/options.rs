@@ -67,6 +67,18 @@ pub enum Excitation {
     Ambient,
 }
 
+impl Excitation {
+    /// The kind of test: as given, or for [`Excitation::Auto`] an impulse when the record is a
+    /// free decay (`free_decay`), else ambient.
+    pub fn resolve(self, free_decay: bool) -> Self {
+        match self {
+            Self::Auto if free_decay => Self::Impulse,
+            Self::Auto => Self::Ambient,
+            e => e,
+        }
+    }
+}
+
 impl std::str::FromStr for Excitation {
     type Err = String;
 

@@ -320,6 +320,53 @@ fn spectra_with_rule(
     Ok((full, rule))
 }
 
+/// The analysed channels and the force of step 1, with the input checks made on the raw
+/// records (outliers, offsets and drift need them before detrending).
+struct Preprocessed {
+    samples: Vec<Vec<f64>>,
+    force_samples: Option<Vec<f64>>,
+    sample_rate_hz: f64,
+    input: InputReport,
+}
+
+/// Step 1: the raw checks, then each analysed channel and the force detrended, high-passed
+/// and decimated as `pre` says.
+fn preprocess_channels(
+    raw: &[&[f64]],
+    names: &[String],
+    plan: &ChannelPlan,
+    fs0: f64,
+    pre: &PreprocessOptions,
+) -> Result<Preprocessed> {
+    let mut input = InputReport::default();
+    for &i in &plan.outputs {
+        let (name, x) = (&names[i], raw[i]);
+        input.outliers.extend(find_outlier(name, x, fs0));
+        input.offsets.extend(find_offset_drift(name, x, fs0));
+    }
+    let (highpass, factor) = preprocess_design(pre, fs0)?;
+    let prepare = |x: &[f64]| -> Result<Vec<f64>> {
+        let mut y = x.to_vec();
+        pre.detrend.apply(&mut y);
+        if let Some(h) = &highpass {
+            y = h.filtfilt(&y);
+        }
+        decimate(&y, factor, fs0).map_err(|e| Error::parameter("--decimate", e.to_string()))
+    };
+    let samples: Vec<Vec<f64>> = plan
+        .outputs
+        .iter()
+        .map(|&i| prepare(raw[i]))
+        .collect::<Result<_>>()?;
+    let force_samples = plan.force_index.map(|i| prepare(raw[i])).transpose()?;
+    Ok(Preprocessed {
+        samples,
+        force_samples,
+        sample_rate_hz: fs0 / factor as f64,
+        input,
+    })
+}
+
 /// Runs the whole identification on a recording held in memory (see
 /// [`super::streaming::identify_stream`] for records too large for that).
 pub fn identify(
@@ -348,35 +395,17 @@ pub fn identify(
     let plan = plan_channels(&all_names, &all_units, layout, options, &mut warnings)?;
 
     // 1. Preprocessing (after the raw checks, which need the offsets).
-    let mut input = InputReport::default();
-    for &i in &plan.outputs {
-        let (name, x) = (&all_names[i], raw[i]);
-        input.outliers.extend(find_outlier(name, x, fs0));
-        input.offsets.extend(find_offset_drift(name, x, fs0));
-    }
     let pre = &options.preprocess;
-    let (highpass, factor) = preprocess_design(pre, fs0)?;
-    let prepare = |x: &[f64]| -> Result<Vec<f64>> {
-        let mut y = x.to_vec();
-        pre.detrend.apply(&mut y);
-        if let Some(h) = &highpass {
-            y = h.filtfilt(&y);
-        }
-        decimate(&y, factor, fs0).map_err(|e| Error::parameter("--decimate", e.to_string()))
-    };
-    let samples: Vec<Vec<f64>> = plan
-        .outputs
-        .iter()
-        .map(|&i| prepare(raw[i]))
-        .collect::<Result<_>>()?;
-    let force_samples = plan.force_index.map(|i| prepare(raw[i])).transpose()?;
-    let fs = fs0 / factor as f64;
+    let Preprocessed {
+        samples,
+        force_samples,
+        sample_rate_hz: fs,
+        mut input,
+    } = preprocess_channels(&raw, &all_names, &plan, fs0, pre)?;
     let n = samples[0].len();
     let chans: Vec<&[f64]> = samples.iter().map(|c| c.as_slice()).collect();
     input.channel_rms = channel_rms(&chans);
-    let (disparity, scales) = disparity_scales(&input.channel_rms);
-    input.scale_disparity = disparity;
-    input.normalised = scales.is_some();
+    let scales = input.set_scale_disparity();
 
     // 2.-3. Welch, FDD, peaks.
     let mut all = chans.clone();
@@ -404,11 +433,7 @@ pub fn identify(
         &input,
         pre.detrend == crate::signal::Detrend::Linear || pre.highpass_hz.is_some(),
     ));
-    let excitation = match options.excitation {
-        Excitation::Auto if is_free_decay(&chans) => Excitation::Impulse,
-        Excitation::Auto => Excitation::Ambient,
-        e => e,
-    };
+    let excitation = options.excitation.resolve(is_free_decay(&chans));
 
     // 4.-6. Per mode and SSI-cov side by side, then one estimate per mode.
     let modal_input = ModalStageInput {

@@ -48,8 +48,7 @@ use super::energy_profile::EnergyProfile;
 use super::fdd_stage::ModalStageInput;
 use super::options::{Excitation, IdentifyOptions};
 use super::pipeline::{
-    ChannelPlan, ResultParts, assemble, disparity_scales, modal_and_ssi, plan_channels,
-    preprocess_design,
+    ChannelPlan, ResultParts, assemble, modal_and_ssi, plan_channels, preprocess_design,
 };
 use super::result::{AnalysedSignals, IdentifyResult};
 use super::spectral::{lowest_of_interest, segment_rule_text, spectral_stage, welch_options_for};
@@ -486,9 +485,7 @@ pub fn identify_stream<R: Read, F: FnMut() -> Result<CsvStream<R>>>(
         offsets: p1.offsets.clone(),
         ..InputReport::default()
     };
-    let (disparity, scales) = disparity_scales(&input.channel_rms);
-    input.scale_disparity = disparity;
-    input.normalised = scales.is_some();
+    let scales = input.set_scale_disparity();
     let segment_rule =
         segment_rule_text(options, &p1.full.options, fs, lowest_of_interest(options));
     let stage = spectral_stage(
@@ -500,11 +497,7 @@ pub fn identify_stream<R: Read, F: FnMut() -> Result<CsvStream<R>>>(
         &mut warnings,
     )?;
     input.duplicate_channels = super::checks::spectral_duplicates(&p1.plan.names, &stage.spectra);
-    let excitation = match options.excitation {
-        Excitation::Auto if p1.free_decay => Excitation::Impulse,
-        Excitation::Auto => Excitation::Ambient,
-        e => e,
-    };
+    let excitation = options.excitation.resolve(p1.free_decay);
     let default_ssi = SsiOptions::default();
     let ssi_options = options.ssi.as_ref().unwrap_or(&default_ssi);
     let plan = ssi_plan(
@@ -515,35 +508,21 @@ pub fn identify_stream<R: Read, F: FnMut() -> Result<CsvStream<R>>>(
         ssi_options,
     );
     let buffer = buffer_plan(p1.n, p1.select.len(), plan.factor, p1.strongest, fs);
-    if !buffer.whole {
-        warnings.push(format!(
-            "streaming: mode shapes{} and the time plots use {:.1} s of the record \
-             ({:.1}-{:.1} s, around the strongest event at {:.1} s, at {} Hz): the \
-             shape buffer is capped at {BUFFER_SAMPLES} channel-samples",
-            if excitation == Excitation::Impulse {
-                ", damping"
-            } else {
-                ""
-            },
-            buffer.len as f64 / buffer.fs,
-            buffer.start as f64 / buffer.fs,
-            (buffer.start + buffer.len) as f64 / buffer.fs,
-            p1.strongest as f64 / fs,
-            buffer.fs,
-        ));
-    }
+    warnings.extend(partial_buffer_warning(
+        &buffer,
+        excitation,
+        p1.strongest as f64 / fs,
+    ));
     let (mut kept, estimate, hankel_bytes) =
         pass_two(&mut open, &p1, options, &plan, &buffer, scales.as_deref())?;
-    // Shapes and damping from the buffer (detrended like the in-memory record).
-    for b in &mut kept {
-        options.preprocess.detrend.apply(b);
-    }
-    let force_samples = has_force.then(|| kept.remove(0));
-    for (name, x) in p1.plan.names.iter().zip(&kept) {
-        input
-            .outliers
-            .extend(super::checks::find_outlier(name, x, buffer.fs));
-    }
+    let force_samples = detrend_buffer(
+        &mut kept,
+        has_force,
+        &p1.plan.names,
+        &buffer,
+        options,
+        &mut input,
+    );
     warnings.extend(super::checks::warnings(
         &input,
         options.preprocess.detrend == crate::signal::Detrend::Linear
@@ -584,12 +563,7 @@ pub fn identify_stream<R: Read, F: FnMut() -> Result<CsvStream<R>>>(
     };
     let (merged, ssi) = modal_and_ssi(&modal_input, ssi_run, &mut warnings)?;
     let report = streaming_report(&p1, options, &plan, &buffer, chans[0].len(), hankel_bytes);
-    let units = p1
-        .plan
-        .outputs
-        .iter()
-        .map(|&i| p1.all_units[i].clone())
-        .collect();
+    let units = p1.plan.outputs.iter().map(|&i| p1.all_units[i].clone());
     Ok(assemble(ResultParts {
         source: p1.source.clone(),
         recording_sample_rate_hz: p1.fs0,
@@ -598,7 +572,7 @@ pub fn identify_stream<R: Read, F: FnMut() -> Result<CsvStream<R>>>(
         signals: AnalysedSignals {
             sample_rate_hz: buffer.fs,
             start_time_s: p1.start_time_s + buffer.start as f64 / buffer.fs,
-            units,
+            units: units.collect(),
             names: p1.plan.names.clone(),
             samples: kept,
             force: force_samples,
@@ -614,6 +588,55 @@ pub fn identify_stream<R: Read, F: FnMut() -> Result<CsvStream<R>>>(
         options: options.clone(),
         streaming: Some(report),
     }))
+}
+
+/// The buffer's channels detrended like the in-memory record (the shapes and damping come
+/// from them), the force taken out of them, and their outliers noted in `input`; returns
+/// the force.
+fn detrend_buffer(
+    kept: &mut Vec<Vec<f64>>,
+    has_force: bool,
+    names: &[String],
+    buffer: &BufferPlan,
+    options: &IdentifyOptions,
+    input: &mut InputReport,
+) -> Option<Vec<f64>> {
+    for b in kept.iter_mut() {
+        options.preprocess.detrend.apply(b);
+    }
+    let force = has_force.then(|| kept.remove(0));
+    for (name, x) in names.iter().zip(kept.iter()) {
+        input
+            .outliers
+            .extend(super::checks::find_outlier(name, x, buffer.fs));
+    }
+    force
+}
+
+/// The warning that the shapes (and, for an impulse, the damping) come from part of the
+/// record only; `None` when the buffer holds it whole.
+fn partial_buffer_warning(
+    buffer: &BufferPlan,
+    excitation: Excitation,
+    strongest_s: f64,
+) -> Option<String> {
+    (!buffer.whole).then(|| {
+        format!(
+            "streaming: mode shapes{} and the time plots use {:.1} s of the record \
+             ({:.1}-{:.1} s, around the strongest event at {:.1} s, at {} Hz): the \
+             shape buffer is capped at {BUFFER_SAMPLES} channel-samples",
+            if excitation == Excitation::Impulse {
+                ", damping"
+            } else {
+                ""
+            },
+            buffer.len as f64 / buffer.fs,
+            buffer.start as f64 / buffer.fs,
+            (buffer.start + buffer.len) as f64 / buffer.fs,
+            strongest_s,
+            buffer.fs,
+        )
+    })
 }
 
 /// The `streaming` section of the report; `held` samples per channel are in the buffer.
