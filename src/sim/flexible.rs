@@ -221,7 +221,8 @@ impl FlexibleRide {
         }
         let q_ddot = if m > 0 {
             loads.project(&self.frame, &mut rhs);
-            let mut mass = loads.modal_mass(&self.frame);
+            let mut mass =
+                loads.modal_mass(self.frame.tip_shapes_by_mode(), self.frame.modal_mass_kg());
             solve_dense(&mut mass, rhs, m)
         } else {
             Vec::new()
@@ -457,46 +458,76 @@ impl TipLoads {
         }
     }
 
-    /// `m_f I - Psi^T H Psi`, row-major `m x m` (H symmetric: the upper triangle is formed).
-    /// The loops run over zipped slices (no bounds checks in the inner loops, the hottest of
-    /// the flexible ride); each entry is summed in the same order as the plain loops would.
-    fn modal_mass(&self, frame: &ModalFrame) -> Vec<f64> {
-        let psi = frame.tip_shapes();
+    /// `m_f I - Psi^T H Psi`, row-major `m x m`, from the tip shapes by mode
+    /// (`shapes_by_mode`: `m x 3 n_points`, row j the tip translations of mode j, W axes).
+    ///
+    /// The hottest loop of the flexible ride (once per right-hand side, with `H` new each
+    /// time). Two passes over long rows: `x_j = H psi_j` for each mode j (the block row of
+    /// tip p: its diagonal block and its two neighbours, on fixed-size arrays), then the
+    /// upper triangle's entries `-psi_i . x_j`, four (i, j) pairs at a time so that four
+    /// independent sums hide the adds' latency. Each entry is still summed in the order of
+    /// the row-by-row form, so the result is bit-identical to it (see the test).
+    fn modal_mass(&self, shapes_by_mode: &[f64], modal_mass_kg: f64) -> Vec<f64> {
         let np = self.diagonal.len();
-        let m = psi.len() / (3 * np);
+        let n = 3 * np;
+        let m = shapes_by_mode.len().checked_div(n).unwrap_or(0);
         let mut mass = vec![0.0; m * m];
         if m == 0 {
             return mass;
         }
-        let row = |p: usize, c: usize| &psi[(3 * p + c) * m..(3 * p + c + 1) * m];
-        // X = H Psi, row by row (block row p: the diagonal block and the two neighbours).
-        let mut x = vec![0.0; 3 * np * m];
-        for (r, out) in x.chunks_exact_mut(m).enumerate() {
-            let (p, c) = (r / 3, r % 3);
-            let (prev, after) = ((p + np - 1) % np, (p + 1) % np);
-            for d in 0..3 {
-                let (w0, w1, w2) = (
-                    self.diagonal[p][(c, d)],
-                    self.next[p][(c, d)],
-                    self.next[prev][(d, c)],
-                );
-                let rows = row(p, d).iter().zip(row(after, d)).zip(row(prev, d));
-                for (o, ((r0, r1), r2)) in out.iter_mut().zip(rows) {
-                    *o += w0 * r0 + w1 * r1 + w2 * r2;
+        let mut x = vec![0.0; m * n];
+        for (psi, x_j) in shapes_by_mode.chunks_exact(n).zip(x.chunks_exact_mut(n)) {
+            let tip = |p: usize| [psi[3 * p], psi[3 * p + 1], psi[3 * p + 2]];
+            for (p, out) in x_j.chunks_exact_mut(3).enumerate() {
+                // Neighbours on the ring without `%` (a division, in the innermost loop).
+                let prev = if p == 0 { np - 1 } else { p - 1 };
+                let after = if p + 1 == np { 0 } else { p + 1 };
+                let (v0, v1, v2) = (tip(p), tip(after), tip(prev));
+                // Column-major storage: `data.0[col][row]`.
+                let diagonal = &self.diagonal[p].data.0;
+                let next = &self.next[p].data.0;
+                let before = &self.next[prev].data.0;
+                for (c, o) in out.iter_mut().enumerate() {
+                    let mut s = 0.0;
+                    for d in 0..3 {
+                        s += diagonal[d][c] * v0[d] + next[d][c] * v1[d] + before[c][d] * v2[d];
+                    }
+                    *o = s;
                 }
             }
         }
-        // Psi^T X, upper triangle (row-wise rank-one updates over the 3 n_p tip rows).
-        for (s, h) in psi.chunks_exact(m).zip(x.chunks_exact(m)) {
-            for (i, (&si, mass_row)) in s.iter().zip(mass.chunks_exact_mut(m)).enumerate() {
-                for (o, hj) in mass_row[i..].iter_mut().zip(&h[i..]) {
-                    *o -= si * hj;
-                }
+        let pairs: Vec<(usize, usize)> = (0..m).flat_map(|i| (i..m).map(move |j| (i, j))).collect();
+        let shape = |i: usize| &shapes_by_mode[i * n..(i + 1) * n];
+        let column = |j: usize| &x[j * n..(j + 1) * n];
+        let mut groups = pairs.chunks_exact(4);
+        for g in &mut groups {
+            let (s0, s1, s2, s3) = (shape(g[0].0), shape(g[1].0), shape(g[2].0), shape(g[3].0));
+            let (c0, c1, c2, c3) = (
+                column(g[0].1),
+                column(g[1].1),
+                column(g[2].1),
+                column(g[3].1),
+            );
+            let mut acc = [0.0f64; 4];
+            for r in 0..n {
+                acc[0] -= s0[r] * c0[r];
+                acc[1] -= s1[r] * c1[r];
+                acc[2] -= s2[r] * c2[r];
+                acc[3] -= s3[r] * c3[r];
+            }
+            for (&(i, j), a) in g.iter().zip(acc) {
+                mass[i * m + j] = a;
             }
         }
-        let mu = frame.modal_mass_kg();
+        for &(i, j) in groups.remainder() {
+            let mut acc = 0.0;
+            for (s, c) in shape(i).iter().zip(column(j)) {
+                acc -= s * c;
+            }
+            mass[i * m + j] = acc;
+        }
         for i in 0..m {
-            mass[i * m + i] += mu;
+            mass[i * m + i] += modal_mass_kg;
             for j in 0..i {
                 mass[i * m + j] = mass[j * m + i];
             }
@@ -615,5 +646,77 @@ impl RideModel for FlexibleRide {
     fn fastest_rate_rad_s(&self, spin_rate_rad_s: f64) -> f64 {
         let frame = self.frame.omega_rad_s().last().copied().unwrap_or(0.0);
         frame.max(self.rigid.fastest_rate_rad_s(spin_rate_rad_s))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::frame_modes::transposed;
+
+    /// `m_f I - Psi^T H Psi` as rank-one updates over the tip rows (the form `modal_mass`
+    /// replaced), from `psi` row-major `3 n_points x m`.
+    fn modal_mass_by_rows(loads: &TipLoads, psi: &[f64], mu: f64) -> Vec<f64> {
+        let np = loads.diagonal.len();
+        let m = psi.len() / (3 * np);
+        if m == 0 {
+            return Vec::new();
+        }
+        let row = |p: usize, c: usize| &psi[(3 * p + c) * m..(3 * p + c + 1) * m];
+        let mut x = vec![0.0; 3 * np * m];
+        for (r, out) in x.chunks_exact_mut(m).enumerate() {
+            let (p, c) = (r / 3, r % 3);
+            let (prev, after) = ((p + np - 1) % np, (p + 1) % np);
+            for d in 0..3 {
+                let (w0, w1, w2) = (
+                    loads.diagonal[p][(c, d)],
+                    loads.next[p][(c, d)],
+                    loads.next[prev][(d, c)],
+                );
+                for (j, o) in out.iter_mut().enumerate() {
+                    *o += w0 * row(p, d)[j] + w1 * row(after, d)[j] + w2 * row(prev, d)[j];
+                }
+            }
+        }
+        let mut mass = vec![0.0; m * m];
+        for (s, h) in psi.chunks_exact(m).zip(x.chunks_exact(m)) {
+            for i in 0..m {
+                for j in i..m {
+                    mass[i * m + j] -= s[i] * h[j];
+                }
+            }
+        }
+        for i in 0..m {
+            mass[i * m + i] += mu;
+            for j in 0..i {
+                mass[i * m + j] = mass[j * m + i];
+            }
+        }
+        mass
+    }
+
+    #[test]
+    fn modal_mass_is_bit_identical_to_the_row_by_row_form() {
+        let value = |i: usize| ((i * 7919) % 1013) as f64 / 97.0 - 5.0;
+        // Mode counts of every remainder modulo 4, and a single point (its own neighbour).
+        for (np, m) in [(20, 10), (20, 13), (5, 1), (3, 6), (1, 3), (4, 0)] {
+            let mut loads = TipLoads::new(np);
+            for p in 0..np {
+                loads.diagonal[p] = Matrix3::from_fn(|r, c| value(9 * p + 3 * r.min(c) + r.max(c)));
+                loads.next[p] = Matrix3::from_fn(|r, c| value(500 + 9 * p + 3 * r + c));
+            }
+            let psi: Vec<f64> = (0..3 * np * m).map(|i| value(31 * i + 7) / 3.0).collect();
+            let mu = 1.5e4;
+            let expected = modal_mass_by_rows(&loads, &psi, mu);
+            let got = loads.modal_mass(&transposed(&psi, m), mu);
+            assert_eq!(got.len(), expected.len());
+            for (k, (g, e)) in got.iter().zip(&expected).enumerate() {
+                assert_eq!(
+                    g.to_bits(),
+                    e.to_bits(),
+                    "{np} points, {m} modes, entry {k}"
+                );
+            }
+        }
     }
 }

@@ -96,6 +96,9 @@ pub struct ModalFrame {
     /// Tip translations per modal coordinate, W axes, row-major `3 n_points x m` (row
     /// `3 p + c`: component c of point p).
     tip_shapes_w: Vec<f64>,
+    /// The same by mode: `m x 3 n_points`, row-major (row j: every tip's translation in
+    /// mode j), for the products that run along the tips.
+    tip_shapes_by_mode_w: Vec<f64>,
     /// Tip rotations per modal coordinate, W axes, if the model has rotation rows.
     tip_rotation_shapes_w: Option<Vec<f64>>,
     /// Tip translations per modal coordinate, model axes, row-major `3 n_points x m`.
@@ -151,6 +154,7 @@ impl ModalFrame {
         let tips_model = &frame.tip_map * &psi;
         let in_w = |shapes: &Mat<f64>| shapes_in_w(shapes, &to_w, np);
         let tip_shapes_w = in_w(&tips_model);
+        let tip_shapes_by_mode_w = transposed(&tip_shapes_w, keep);
         let tip_rotation_shapes_w = frame.tip_rotation_map.as_ref().map(|r| in_w(&(r * &psi)));
 
         let modal_loads = psi.transpose() * &frame.loads;
@@ -177,6 +181,7 @@ impl ModalFrame {
             damping_ratio: options.damping_ratio,
             modal_mass_kg,
             tip_shapes_w,
+            tip_shapes_by_mode_w,
             tip_rotation_shapes_w,
             tip_shapes_model: row_major(&tips_model),
             field_loads: row_major(&field),
@@ -258,10 +263,12 @@ impl ModalFrame {
     }
 
     /// Every tip's translation for the modal coordinates `q`, W axes (the same values as
-    /// [`Self::tip_w`] point by point).
+    /// [`Self::tip_w`] point by point, bit for bit).
+    ///
+    /// Summed mode by mode along the tips' rows (`sum_j q_j psi_j`), which vectorises; each
+    /// entry still adds its terms in the order of the dot product.
     pub fn tips_w(&self, q: &[f64]) -> Vec<Vector3<f64>> {
-        let mut flat = vec![0.0; 3 * self.interface.points().len()];
-        matvec(&self.tip_shapes_w, q, &mut flat);
+        let flat = combine_rows(&self.tip_shapes_by_mode_w, q);
         flat.chunks_exact(3)
             .map(|c| Vector3::new(c[0], c[1], c[2]))
             .collect()
@@ -270,6 +277,12 @@ impl ModalFrame {
     /// The tips' translation shapes, W axes, row-major `3 n_points x m`.
     pub fn tip_shapes(&self) -> &[f64] {
         &self.tip_shapes_w
+    }
+
+    /// The tips' translation shapes by mode, W axes, row-major `m x 3 n_points` (the
+    /// transpose of [`Self::tip_shapes`]).
+    pub fn tip_shapes_by_mode(&self) -> &[f64] {
+        &self.tip_shapes_by_mode_w
     }
 
     /// The tips' rotation shapes, W axes, row-major `3 n_points x m`, if the model has them.
@@ -440,6 +453,33 @@ pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
 /// `out[i] = dot(row i, x)` for the row-major matrix `a` of `out.len()` rows of `x.len()`
 /// columns. Four rows at a time: each row is still summed in order, so the values are those of
 /// [`dot`], but four independent sums are in flight instead of one chain of additions.
+/// `sum_j x_j a_j` over the rows `a_j` of `a` (row-major `x.len() x n`): `a^T x`, summed
+/// row after row so that it vectorises along the rows, each entry in the order of the dot
+/// product (bit-identical to [`matvec`] on the transpose).
+pub(crate) fn combine_rows(a: &[f64], x: &[f64]) -> Vec<f64> {
+    let n = a.len().checked_div(x.len()).unwrap_or(0);
+    // -0.0: the neutral element `dot` starts from, so that even the sign of a zero matches.
+    let mut out = vec![-0.0; n];
+    for (row, &xj) in a.chunks_exact(n.max(1)).zip(x) {
+        for (o, r) in out.iter_mut().zip(row) {
+            *o += r * xj;
+        }
+    }
+    out
+}
+
+/// `a` (row-major, `rows x cols`) transposed (row-major `cols x rows`).
+pub(crate) fn transposed(a: &[f64], cols: usize) -> Vec<f64> {
+    let rows = a.len().checked_div(cols).unwrap_or(0);
+    let mut t = vec![0.0; a.len()];
+    for (r, row) in a.chunks_exact(cols.max(1)).enumerate().take(rows) {
+        for (c, &v) in row.iter().enumerate() {
+            t[c * rows + r] = v;
+        }
+    }
+    t
+}
+
 pub(crate) fn matvec(a: &[f64], x: &[f64], out: &mut [f64]) {
     let m = x.len();
     debug_assert_eq!(a.len(), out.len() * m);
@@ -465,6 +505,23 @@ pub(crate) fn matvec(a: &[f64], x: &[f64], out: &mut [f64]) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn combine_rows_gives_the_values_of_matvec_on_the_transpose() {
+        for (rows, m) in [(1, 3), (4, 10), (7, 10), (60, 10), (9, 12), (60, 1)] {
+            let a: Vec<f64> = (0..rows * m)
+                .map(|i| ((i * 7919) % 1013) as f64 / 97.0 - 5.0)
+                .collect();
+            let x: Vec<f64> = (0..m).map(|j| 1.0 / (j as f64 + 0.3) - 1.0).collect();
+            let mut expected = vec![f64::NAN; rows];
+            matvec(&a, &x, &mut expected);
+            let got = combine_rows(&transposed(&a, m), &x);
+            assert_eq!(got.len(), rows);
+            for (i, (g, e)) in got.iter().zip(&expected).enumerate() {
+                assert_eq!(g.to_bits(), e.to_bits(), "{rows} x {m}, entry {i}");
+            }
+        }
+    }
 
     #[test]
     fn matvec_gives_the_values_of_dot_row_by_row() {
