@@ -286,7 +286,8 @@ impl Chart {
         let ((x0, x1), (y0, y1)) = self.data_ranges();
         let labelled = self.series.iter().any(|s| !s.label.is_empty());
         let right = if self.legend_outside && labelled {
-            LEGEND_WIDTH_PX
+            // Wide enough for the longest label (the legend starts 10 px right of the plot).
+            LEGEND_WIDTH_PX.max(self.legend_box_width_px() + 24)
         } else {
             12
         };
@@ -330,6 +331,19 @@ impl Chart {
         Ok(())
     }
 
+    /// Width of the legend box, px: the swatch, a gap and the longest label (estimated at
+    /// 0.55 em per character at the drawn size).
+    fn legend_box_width_px(&self) -> u32 {
+        let font_px = f64::from(TICK_FONT_PX) / 1.24;
+        let longest = self
+            .series
+            .iter()
+            .map(|s| s.label.chars().count())
+            .max()
+            .unwrap_or(0);
+        LEGEND_SWATCH_PX + 12 + (0.55 * font_px * longest as f64).ceil() as u32
+    }
+
     /// The legend: one row per labelled series, its line (or marker) in the series' colour
     /// and width, then the label. Drawn on `area` itself rather than through plotters'
     /// series labels: without a font engine plotters measures every text as zero wide, so its
@@ -351,14 +365,8 @@ impl Chart {
         let (w, _) = plot.dim_in_pixel();
         let font_px = f64::from(TICK_FONT_PX) / 1.24;
         let row = (1.6 * font_px).ceil() as i32;
-        let swatch = 24;
-        let longest = entries
-            .iter()
-            .map(|(_, s)| s.label.chars().count())
-            .max()
-            .unwrap_or(0);
-        let text_w = (0.55 * font_px * longest as f64).ceil() as i32;
-        let box_w = swatch + 12 + text_w;
+        let swatch = LEGEND_SWATCH_PX as i32;
+        let box_w = self.legend_box_width_px() as i32;
         let (left, top) = (px - ax, py - ay);
         let x0 = if self.legend_outside {
             left + w as i32 + 10
@@ -535,7 +543,10 @@ impl Chart {
     }
 }
 
-/// Width of the legend column when the legend is drawn outside the plot area, px.
+/// Length of a legend entry's swatch, px.
+const LEGEND_SWATCH_PX: u32 = 24;
+
+/// Least width of the legend column when the legend is drawn outside the plot area, px.
 pub const LEGEND_WIDTH_PX: u32 = 190;
 
 /// Largest magnitude plotted; beyond it values are clipped (a huge but finite value must not

@@ -394,7 +394,10 @@ pub fn convergence_svg(cases: &[FrequencyCase], modes: usize) -> Result<String> 
                 "largest |f_reduced - f_full| / f_full (%)",
             )
             .with_log_y()
-            .with_x_range(0.0, max_m.max(1.0));
+            .with_x_range(0.0, max_m.max(1.0))
+            // Beside the plot: inside, the legend of up to eleven series hid the Craig-Bampton
+            // curves it describes.
+            .with_legend_outside();
             let err = |r: &ReducedFrequencies, n: usize| {
                 (100.0 * max_error(r, n)).max(ERROR_FLOOR_PERCENT)
             };
@@ -431,10 +434,6 @@ pub fn convergence_svg(cases: &[FrequencyCase], modes: usize) -> Result<String> 
             )
         })
         .collect();
-    render_grid(
-        &charts,
-        charts.len().min(2),
-        600 * charts.len().min(2) as u32,
-        480 * charts.len().div_ceil(2) as u32,
-    )
+    // One column: each chart keeps the full width beside its long legend labels.
+    render_grid(&charts, 1, 1200, 480 * charts.len() as u32)
 }
