@@ -92,7 +92,8 @@ pub fn run_recorded(cli: Cli, argv: Vec<String>) -> Result<()> {
     let Some(plan) = plan(&cli.command) else {
         return dispatch(&cli);
     };
-    let outputs = RunOutputs::begin(argv.clone(), &plan.targets, &plan.inputs)?;
+    let outputs = RunOutputs::begin(argv.clone(), &plan.targets, &plan.inputs)
+        .map_err(|e| flags::name_flags(&cli.command, e))?;
     match dispatch(&cli).and_then(|()| write_index_pages(&cli.command, &plan, &argv)) {
         Ok(()) => {
             outputs.finish()?;
@@ -188,7 +189,7 @@ const EQUILIBRIUM_FILES: &[&str] = &["index.html", "equilibrium.csv", "equilibri
 fn dir(path: &std::path::Path, names: &'static [&'static str]) -> OutputTarget {
     OutputTarget::Dir {
         path: path.to_path_buf(),
-        flag: "--out",
+        option: "out",
         names,
     }
 }
@@ -209,16 +210,16 @@ fn plan(command: &Command) -> Option<Plan> {
             let out = args.out.as_ref().filter(|_| !args.print_config)?;
             let mut targets = vec![OutputTarget::File {
                 path: out.clone(),
-                flag: "--out",
+                option: "out",
             }];
             targets.push(OutputTarget::File {
                 path: synth::params_out(args, out),
-                flag: "--params-out",
+                option: "params_out",
             });
             if let Some(p) = &args.sensors_out {
                 targets.push(OutputTarget::File {
                     path: p.clone(),
-                    flag: "--sensors-out",
+                    option: "sensors_out",
                 });
             }
             let inputs = args.config.iter().chain(&args.sensors).cloned().collect();
@@ -227,7 +228,7 @@ fn plan(command: &Command) -> Option<Plan> {
         Command::Generate(args) => (
             vec![OutputTarget::File {
                 path: args.out.clone(),
-                flag: "--out",
+                option: "out",
             }],
             args.config.iter().cloned().collect(),
         ),
@@ -243,7 +244,7 @@ fn plan(command: &Command) -> Option<Plan> {
             if let Some(r) = &args.report_dir {
                 targets.push(OutputTarget::Dir {
                     path: r.clone(),
-                    flag: "--report-dir",
+                    option: "report_dir",
                     names: REDUCE_FILES,
                 });
             }

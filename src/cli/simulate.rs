@@ -18,6 +18,7 @@ use enterprise_modal::sim::{
 use enterprise_modal::{Error, Result};
 
 use super::Context;
+use super::flags::Flags;
 
 /// How the swing acceleration of the analytical model is computed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -197,19 +198,16 @@ fn parameters(args: &Args) -> Result<(RideParameters, GondolaBody, String)> {
         params.hinge_damping_ratio = z;
         params
             .validate()
-            .map_err(|e| Error::parameter("--hinge-damping-ratio", e.to_string()))?;
+            .map_err(|e| e.context(format!("--hinge-damping-ratio {z}")))?;
     }
     if let Some(c) = args.hinge_damping_n_m_s_per_deg {
         // One damper for every model: as a ratio of the ride parameters' point mass.
         let per_rad = c.to_degrees();
         params.hinge_damping_ratio =
             per_rad / (2.0 * params.m_kg * params.l_m * params.l_m * params.omega_0_rad_s());
-        params.validate().map_err(|e| {
-            Error::parameter(
-                "--hinge-damping-n-m-s-per-deg",
-                format!("{c} N m s/deg: {e}"),
-            )
-        })?;
+        params
+            .validate()
+            .map_err(|e| e.context(format!("--hinge-damping-n-m-s-per-deg {c}")))?;
     }
     params.validate()?;
     Ok((params, gondola, source))
@@ -404,6 +402,6 @@ fn summarise(outcome: &RideOutcome, ctx: &Context) {
         .iter()
         .chain(outcome.frame.iter().flat_map(|f| f.notes.iter()));
     for n in notes {
-        ctx.say(format!("note: {n}"));
+        ctx.say(format!("note: {}", Flags::SIMULATE.spell_in(n)));
     }
 }

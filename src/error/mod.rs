@@ -15,7 +15,10 @@
 //!
 //! Options are named by their library names (`sample_rate_hz`, the field of the options
 //! struct), never by a command-line flag: the CLI renames them ([`Error::rename_options`]).
-//! Advice that names an option travels as an [`OptionHint`] for the same reason.
+//! Advice that names an option travels as an [`OptionHint`] for the same reason. A message
+//! or warning that mentions an option quotes it in backticks, `` `option` `` or
+//! `` `option = value` ``, so that a front end can spell it its own way
+//! ([`spell_quoted_options`]).
 //!
 //! [`location`] turns byte offsets into the line and column every message names.
 
@@ -116,7 +119,7 @@ pub enum ErrorKind {
 /// Advice that names a library option: setting `option` (to `value`, if given) does
 /// `effect`. Shown as `` `sample_rate_hz = HZ` gives the sample rate instead ``; a front end
 /// that spells options differently sets [`OptionHint::spelled`] through
-/// [`Error::rename_options`] (the CLI: `` `--sample-rate HZ` gives ... ``).
+/// [`Error::rename_options`] (a command-line front end shows its flag instead).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct OptionHint {
     /// The option's library name (the field of the options struct).
@@ -127,8 +130,8 @@ pub struct OptionHint {
     /// What setting it does: a verb phrase (`replaces isolated spikes by the mean of their
     /// neighbours`).
     pub effect: String,
-    /// The option as the front end spells it, option and value together (`--spikes mask`);
-    /// `None`: the library spelling.
+    /// The option as the front end spells it, option and value together (a flag and its
+    /// value); `None`: the library spelling.
     pub spelled: Option<String>,
 }
 
@@ -167,9 +170,34 @@ impl std::fmt::Display for OptionHint {
 }
 
 /// How a front end spells a library option: `spell(option, value)` is the spelling of
-/// `option` set to `value` (`("spikes", Some("mask"))` -> `--spikes mask`), or `None` for an
-/// option it does not rename.
+/// `option` set to `value` (for a command line, `("spikes", Some("mask"))` gives the flag
+/// followed by `mask`), or `None` for an option it does not rename.
 pub type OptionSpelling<'a> = dyn Fn(&str, Option<&str>) -> Option<String> + 'a;
+
+/// `text` with every option it quotes (`` `option` `` or `` `option = value` ``, see the
+/// module docs) spelled as `spell` says (`` `units_override = g` `` -> `` `--units g` ``);
+/// quoted text that `spell` does not know (a channel name, a value) stays as it is. For
+/// warnings and notes, which are plain text; errors are renamed by [`Error::rename_options`].
+pub fn spell_quoted_options(text: &str, spell: &OptionSpelling<'_>) -> String {
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text;
+    while let Some(open) = rest.find('`') {
+        let Some(len) = rest[open + 1..].find('`') else {
+            break;
+        };
+        let quoted = &rest[open + 1..open + 1 + len];
+        let spelled = match quoted.split_once(" = ") {
+            Some((option, value)) => spell(option.trim(), Some(value.trim())),
+            None => spell(quoted, None),
+        };
+        out.push_str(&rest[..=open]);
+        out.push_str(spelled.as_deref().unwrap_or(quoted));
+        out.push('`');
+        rest = &rest[open + len + 2..];
+    }
+    out.push_str(rest);
+    out
+}
 
 fn hints_text(hints: &[OptionHint]) -> String {
     hints
@@ -431,21 +459,26 @@ impl Error {
     }
 
     /// The same error with every option it names spelled as `spell` says: the name of an
-    /// [`Error::InvalidParameter`] (`sample_rate_hz` -> `--sample-rate`; a dotted name by its
-    /// first part: `start.k_tip` -> `--start k_tip`) and the options of its
-    /// [`OptionHint`]s. Names `spell` does not know stay as they are.
+    /// [`Error::InvalidParameter`] (`sample_rate_hz`, or a dotted name such as `start.k_tip`,
+    /// -> the front end's name for it), the options its messages quote
+    /// ([`spell_quoted_options`]) and the options of its [`OptionHint`]s. Names `spell` does
+    /// not know stay as they are; a parser's message is left alone.
     pub fn rename_options(self, spell: &OptionSpelling<'_>) -> Self {
+        let text = |message: String| spell_quoted_options(&message, spell);
         match self {
-            Self::InvalidParameter { name, message } => {
-                let renamed = spell(&name, None).or_else(|| {
-                    let (head, rest) = name.split_once('.')?;
-                    spell(head, None).map(|flag| format!("{flag} {rest}"))
-                });
-                Self::InvalidParameter {
-                    name: renamed.unwrap_or(name),
-                    message,
-                }
-            }
+            Self::InvalidParameter { name, message } => Self::InvalidParameter {
+                name: spell(&name, None).unwrap_or(name),
+                message: text(message),
+            },
+            Self::InvalidInput { location, message } => Self::InvalidInput {
+                location,
+                message: text(message),
+            },
+            Self::Analysis(message) => Self::Analysis(text(message)),
+            Self::Failed { failure, message } => Self::Failed {
+                failure,
+                message: text(message),
+            },
             Self::Hinted { source, hints } => Self::Hinted {
                 source: Box::new(source.rename_options(spell)),
                 hints: hints
@@ -457,7 +490,7 @@ impl Error {
                     .collect(),
             },
             Self::Context { context, source } => Self::Context {
-                context,
+                context: text(context),
                 source: Box::new(source.rename_options(spell)),
             },
             other => other,
@@ -550,20 +583,26 @@ mod tests {
         assert!(std::error::Error::source(&e).is_some());
     }
 
+    /// A front end that spells options as short flags (`-r HZ`), `start.KEY` as `-S KEY`.
+    fn short_flags(option: &str, value: Option<&str>) -> Option<String> {
+        if let Some(key) = option.strip_prefix("start.") {
+            return Some(format!("-S {key}"));
+        }
+        let flag = match option {
+            "sample_rate_hz" => "-r",
+            "spikes" => "-s",
+            "resample" => "-R",
+            _ => return None,
+        };
+        Some(match value {
+            Some(v) if option != "resample" => format!("{flag} {v}"),
+            _ => flag.to_string(),
+        })
+    }
+
     #[test]
     fn options_are_renamed_by_the_front_end_only() {
-        let spell = |option: &str, value: Option<&str>| -> Option<String> {
-            let flag = match option {
-                "sample_rate_hz" => "--sample-rate",
-                "spikes" => "--spikes",
-                "start" => "--start",
-                _ => return None,
-            };
-            Some(match value {
-                Some(v) => format!("{flag} {v}"),
-                None => flag.to_string(),
-            })
-        };
+        let spell = short_flags;
         let e = Error::parameter("sample_rate_hz", "must be a positive number of Hz, got -1");
         assert_eq!(
             e.to_string(),
@@ -571,12 +610,12 @@ mod tests {
         );
         assert_eq!(
             e.rename_options(&spell).to_string(),
-            "invalid parameter `--sample-rate`: must be a positive number of Hz, got -1"
+            "invalid parameter `-r`: must be a positive number of Hz, got -1"
         );
         let e = Error::parameter("start.k_tip", "must be > 0");
         assert_eq!(
             e.rename_options(&spell).to_string(),
-            "invalid parameter `--start k_tip`: must be > 0"
+            "invalid parameter `-S k_tip`: must be > 0"
         );
         let e = Error::input(Location::file("r.csv").line(3), "sample 1e308 is too large")
             .with_hints(vec![
@@ -590,8 +629,41 @@ mod tests {
         );
         assert_eq!(
             e.rename_options(&spell).to_string(),
-            "r.csv, line 3: sample 1e308 is too large (`--spikes mask` replaces isolated ones; \
+            "r.csv, line 3: sample 1e308 is too large (`-s mask` replaces isolated ones; \
              `max_abs` sets the limit)"
+        );
+    }
+
+    #[test]
+    fn options_quoted_in_messages_are_renamed_and_nothing_else() {
+        let spell = short_flags;
+        // A warning: plain text.
+        assert_eq!(
+            spell_quoted_options(
+                "channel `spikes2`: `resample = true` has no effect; `sample_rate_hz = 50` \
+                 overrides the files' 100 Hz, `max_abs` is left",
+                &spell
+            ),
+            "channel `spikes2`: `-R` has no effect; `-r 50` overrides the files' 100 Hz, \
+             `max_abs` is left"
+        );
+        // Backticks pair from the left; an unpaired one is kept as text.
+        assert_eq!(
+            spell_quoted_options("odd ` `spikes` quote", &spell),
+            "odd ` `spikes` quote"
+        );
+        assert_eq!(spell_quoted_options("`spikes`", &spell), "`-s`");
+        // The messages of errors, through context, as well as their names.
+        let e = Error::analysis("too stiff; check `sample_rate_hz`")
+            .context("integrating with `spikes = mask`");
+        assert_eq!(
+            e.rename_options(&spell).to_string(),
+            "integrating with `-s mask`: analysis failed: too stiff; check `-r`"
+        );
+        let e = Error::input(Location::file("f.json"), "no support `x` (`spikes`)");
+        assert_eq!(
+            e.rename_options(&spell).to_string(),
+            "f.json: no support `x` (`-s`)"
         );
     }
 }

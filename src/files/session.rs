@@ -60,8 +60,9 @@ impl FileId {
 pub struct Protected {
     /// The output file, as the command would name it.
     pub path: PathBuf,
-    /// The option that chose it (`--out`), for the message.
-    pub flag: String,
+    /// The option that chose it (`out`), for the message; `None` for a file the command
+    /// chose itself.
+    pub option: Option<String>,
     /// Its identity.
     pub id: FileId,
 }
@@ -150,7 +151,7 @@ pub fn active() -> bool {
 
 fn conflict(input: &Path, out: &Protected) -> Error {
     Error::parameter(
-        out.flag.clone(),
+        out.option.as_deref().unwrap_or("output"),
         format!(
             "the output `{}` is the input `{}` (the same file{}): the run would overwrite its \
              own input; choose another output {}",
@@ -161,7 +162,7 @@ fn conflict(input: &Path, out: &Protected) -> Error {
             } else {
                 " under another name or link".to_string()
             },
-            if out.flag.starts_with("--") {
+            if out.option.is_some() {
                 "directory or file"
             } else {
                 "location"
@@ -229,7 +230,7 @@ pub fn check_output(path: &Path) -> Result<()> {
                 &input.path,
                 &Protected {
                     path: path.to_path_buf(),
-                    flag: "output".to_string(),
+                    option: None,
                     id: id.clone(),
                 },
             ));

@@ -6,7 +6,7 @@
 //!   is an ordinary channel. Only the first time column is used; further ones are ignored
 //!   with a warning.
 //! - Every other column is a channel named by its header without the unit.
-//! - `--units` ([`IngestOptions::units_override`]) sets the unit of every acceleration
+//! - [`IngestOptions::units_override`] sets the unit of every acceleration
 //!   channel, i.e. one whose header gives an acceleration unit or no unit at all; velocity,
 //!   force and unrecognised units are left alone.
 //! - One empty trailing header field (a trailing delimiter) is dropped.
@@ -332,13 +332,13 @@ fn check_columns(
     Ok(())
 }
 
-/// Sets the unit of every acceleration (or unit-less) channel to `--units`.
+/// Sets the unit of every acceleration (or unit-less) channel to `units_override`.
 fn apply_units_override(
     channels: &mut [ChannelColumn],
     override_unit: &Unit,
     warnings: &mut Vec<String>,
 ) -> Result<()> {
-    let (to_si, flag) = override_factor(override_unit)?;
+    let (to_si, value) = override_factor(override_unit)?;
     let mut applied = 0;
     for channel in channels.iter_mut() {
         let is_acceleration = matches!(channel.unit, Unit::MetersPerSecond2 | Unit::Unknown);
@@ -347,7 +347,7 @@ fn apply_units_override(
         }
         if channel.unit == Unit::MetersPerSecond2 && channel.to_si != to_si {
             warnings.push(format!(
-                "channel `{}`: header `{}` overridden by --units {flag}",
+                "channel `{}`: header `{}` overridden by `units_override = {value}`",
                 channel.name, channel.label
             ));
         }
@@ -357,13 +357,14 @@ fn apply_units_override(
     }
     if applied == 0 {
         warnings.push(format!(
-            "--units {flag} applies to no channel: all channels have a non-acceleration unit"
+            "`units_override = {value}` applies to no channel: all channels have a \
+             non-acceleration unit"
         ));
     }
     Ok(())
 }
 
-/// Factor to m/s^2 and flag spelling of a `--units` value: [`Unit::MetersPerSecond2`], or
+/// Factor to m/s^2 and spelling of a `units_override` value: [`Unit::MetersPerSecond2`], or
 /// g as `Unit::Other("g")` (see [`Unit::parse_override`]).
 fn override_factor(unit: &Unit) -> Result<(f64, &'static str)> {
     match unit {
@@ -470,7 +471,7 @@ mod tests {
                 (Unit::Newton, 1.0)
             ]
         );
-        assert!(layout.warnings[0].contains("overridden by --units g"));
+        assert!(layout.warnings[0].contains("overridden by `units_override = g`"));
 
         let options = IngestOptions {
             units_override: Some(Unit::Newton),

@@ -2,7 +2,7 @@
 //!
 //! Two kinds, both named with their line and column:
 //! - **out of range**: non-finite (a value that overflows on conversion to SI, `1.7e308 g`) or
-//!   beyond the channel's limit: `--max-abs` when given, else a physical range by unit
+//!   beyond the channel's limit: `max_abs` when given, else a physical range by unit
 //!   ([`physical_limit`]: 10^6 m/s^2, about 100,000 g, beyond any accelerometer on a
 //!   structure; 10^3 m/s; 10^9 N). A logger's overload value (`1.7e308`, `9.9e37`) is the
 //!   typical case: left in, it makes every spectrum non-finite and hung the plotting.
@@ -33,7 +33,7 @@ pub const SPIKE_FACTOR: f64 = 10.0;
 /// Masked samples listed by line in the warning, per channel.
 const LISTED: usize = 5;
 
-/// What to do with out-of-range samples and spikes (`--spikes`).
+/// What to do with out-of-range samples and spikes (`spikes` of the ingest options).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum SpikePolicy {
@@ -58,7 +58,7 @@ impl std::str::FromStr for SpikePolicy {
 /// The physical range of a channel in its SI unit: samples beyond it are refused or masked.
 pub fn physical_limit(unit: &Unit) -> f64 {
     match unit {
-        // Unknown units are read as accelerations (`--units` applies to them).
+        // Unknown units are read as accelerations (`units_override` applies to them).
         Unit::MetersPerSecond2 | Unit::Unknown => 1e6,
         Unit::MetersPerSecond => 1e3,
         Unit::Newton => 1e9,
@@ -364,7 +364,7 @@ impl<M: Copy> Screen<M> {
                     .map(|o| format!("line {} ({})", o.line, describe(o, &units[c])))
                     .collect();
                 format!(
-                    "channel `{}`: {} sample{} masked by --spikes mask (replaced by the mean of \
+                    "channel `{}`: {} sample{} masked by `spikes = mask` (replaced by the mean of \
                      the neighbours): {}{}",
                     names[c],
                     m.count,

@@ -697,7 +697,8 @@ impl<R: Read> CsvStream<R> {
             _ => {}
         }
         if self.mode.is_none() && self.options.resample {
-            warnings.push("--resample has no effect: the file has no time column".to_string());
+            warnings
+                .push("`resample = true` has no effect: the file has no time column".to_string());
         }
         let duration_s = self.samples_out as f64 / self.sample_rate_hz;
         warnings.extend(checks::short_record_warning(

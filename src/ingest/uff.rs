@@ -592,11 +592,11 @@ fn assemble_recording(
     let mut fs = 1.0 / first.step_s;
     if let Some(given) = options.sample_rate_hz {
         warnings.push(format!(
-            "--sample-rate {given} Hz overrides the files' increment ({fs} Hz)"
+            "`sample_rate_hz = {given}` overrides the files' increment ({fs} Hz)"
         ));
         fs = given;
     }
-    // `--units g|m/s2` gives the unit of channels whose dataset names none.
+    // `units_override` (g or m/s2) gives the unit of channels whose dataset names none.
     let channels: Vec<Channel> = records
         .into_iter()
         .zip(names)

@@ -64,20 +64,20 @@ pub fn channel_unit(text: &str) -> Option<(Unit, f64)> {
     }
 }
 
-/// Parses `--channel-units s1=m/s,s2=m/s2`: `NAME=UNIT` pairs separated by commas.
+/// Parses a `channel_units` spec, `s1=m/s,s2=m/s2`: `NAME=UNIT` pairs separated by commas.
 pub fn parse_channel_units(spec: &str) -> crate::error::Result<Vec<(String, String)>> {
     let mut out: Vec<(String, String)> = Vec::new();
     for entry in spec.split(',').map(str::trim).filter(|e| !e.is_empty()) {
         let Some((name, unit)) = entry.rsplit_once('=') else {
             return Err(crate::error::Error::parameter(
-                "--channel-units",
+                "channel_units",
                 format!("`{entry}`: expected NAME=UNIT, e.g. s1=m/s2"),
             ));
         };
         let (name, unit) = (name.trim(), unit.trim());
         if channel_unit(unit).is_none() {
             return Err(crate::error::Error::parameter(
-                "--channel-units",
+                "channel_units",
                 format!(
                     "`{entry}`: unit `{unit}` is not one identify converts (m/s2, g, mg, Gal, m/s, \
                      mm/s, N, kN, lbf)"
@@ -86,7 +86,7 @@ pub fn parse_channel_units(spec: &str) -> crate::error::Result<Vec<(String, Stri
         }
         if out.iter().any(|(n, _)| n == name) {
             return Err(crate::error::Error::parameter(
-                "--channel-units",
+                "channel_units",
                 format!("channel `{name}` is given twice"),
             ));
         }
@@ -277,7 +277,7 @@ mod tests {
         ] {
             let e = parse_channel_units(bad).unwrap_err().to_string();
             assert!(
-                e.contains("--channel-units") && e.contains(needle),
+                e.contains("invalid parameter `channel_units`") && e.contains(needle),
                 "{bad}: {e}"
             );
         }
@@ -287,16 +287,16 @@ mod tests {
             &crate::ingest::IngestOptions::default(),
         )
         .unwrap();
-        let notes = apply_channel_units(&mut r, &u[..0], "--channel-units").unwrap();
+        let notes = apply_channel_units(&mut r, &u[..0], "channel_units").unwrap();
         assert!(notes.is_empty());
-        apply_channel_units(&mut r, &[("a".into(), "mm/s".into())], "--channel-units").unwrap();
+        apply_channel_units(&mut r, &[("a".into(), "mm/s".into())], "channel_units").unwrap();
         assert_eq!(r.channels[0].unit, Unit::MetersPerSecond);
         assert!((r.channels[0].samples[2] - 0.003).abs() < 1e-15);
-        let e = apply_channel_units(&mut r, &[("b".into(), "m/s".into())], "--channel-units")
+        let e = apply_channel_units(&mut r, &[("b".into(), "m/s".into())], "channel_units")
             .unwrap_err()
             .to_string();
         assert!(e.contains("header gives"), "{e}");
-        let e = apply_channel_units(&mut r, &[("zz".into(), "m/s".into())], "--channel-units")
+        let e = apply_channel_units(&mut r, &[("zz".into(), "m/s".into())], "channel_units")
             .unwrap_err()
             .to_string();
         assert!(e.contains("channels are: a, b"), "{e}");

@@ -117,8 +117,8 @@ pub struct DemoStep {
 
 /// Writes `dir/index.html` for a run of `kind` with command line `command`, from the files
 /// the open file session has recorded in `dir` so far and the key tables of the results in
-/// `results` (usually `dir`; `reduce --report-dir` puts them elsewhere). Call it after every
-/// other result.
+/// `results` (usually `dir`; a separate report directory of `reduce` puts them elsewhere).
+/// Call it after every other result.
 pub fn write_run_index(
     kind: RunKind,
     dir: &Path,

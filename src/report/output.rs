@@ -177,8 +177,8 @@ pub enum OutputTarget {
     Dir {
         /// The directory.
         path: PathBuf,
-        /// The option that names it (`--out`), for messages.
-        flag: &'static str,
+        /// The option that names it (`out`), for messages; the CLI spells it as its flag.
+        option: &'static str,
         /// Names of the files the command may write there.
         names: &'static [&'static str],
     },
@@ -187,7 +187,7 @@ pub enum OutputTarget {
         /// The file.
         path: PathBuf,
         /// The option that names it.
-        flag: &'static str,
+        option: &'static str,
     },
 }
 
@@ -199,9 +199,9 @@ impl OutputTarget {
         }
     }
 
-    fn flag(&self) -> &'static str {
+    fn option(&self) -> &'static str {
         match self {
-            Self::Dir { flag, .. } | Self::File { flag, .. } => flag,
+            Self::Dir { option, .. } | Self::File { option, .. } => option,
         }
     }
 }
@@ -219,7 +219,7 @@ fn matches_pattern(pattern: &str, name: &str) -> bool {
 /// The output files of one command run, from before it starts to its manifest.
 ///
 /// [`RunOutputs::begin`], before any work:
-/// - checks every target: a `--out` directory that exists as a file, or a place that cannot
+/// - checks every target: an output directory that exists as a file, or a place that cannot
 ///   be written, is refused now rather than after the analysis;
 /// - refuses a run whose inputs include a file it would write (compared by identity, so a
 ///   hard or symbolic link to an input counts), and keeps protecting them for inputs read
@@ -263,7 +263,7 @@ impl RunOutputs {
             protected.extend(candidates.into_iter().filter_map(|path| {
                 FileId::of(&path).map(|id| Protected {
                     path,
-                    flag: t.flag().to_string(),
+                    option: Some(t.option().to_string()),
                     id,
                 })
             }));
@@ -275,7 +275,7 @@ impl RunOutputs {
             if let Some(id) = FileId::of(&m) {
                 protected.push(Protected {
                     path: m.clone(),
-                    flag: targets[0].flag().to_string(),
+                    option: Some(targets[0].option().to_string()),
                     id,
                 });
             }
@@ -415,12 +415,12 @@ fn join_clean(dir: &Path, name: &str) -> PathBuf {
 
 /// Refuses a target that cannot be written, before any work.
 fn check_target(target: &OutputTarget) -> Result<()> {
-    let flag = target.flag();
+    let option = target.option();
     match target {
         OutputTarget::Dir { path, .. } => {
             if path.exists() && !path.is_dir() {
                 return Err(Error::parameter(
-                    flag,
+                    option,
                     format!(
                         "`{}` exists and is not a directory: name a directory (it is created if \
                          absent)",
@@ -432,13 +432,13 @@ fn check_target(target: &OutputTarget) -> Result<()> {
         OutputTarget::File { path, .. } => {
             if path.is_dir() {
                 return Err(Error::parameter(
-                    flag,
+                    option,
                     format!("`{}` is a directory: name a file", path.display()),
                 ));
             }
             if path.file_name().is_none() {
                 return Err(Error::parameter(
-                    flag,
+                    option,
                     format!("`{}` names no file", path.display()),
                 ));
             }
@@ -458,7 +458,7 @@ fn check_target(target: &OutputTarget) -> Result<()> {
     }
     if !existing.is_dir() {
         return Err(Error::parameter(
-            flag,
+            option,
             format!(
                 "cannot create `{}`: `{}` is not a directory",
                 dir.display(),
@@ -473,7 +473,7 @@ fn check_target(target: &OutputTarget) -> Result<()> {
             Ok(())
         }
         Err(e) => Err(Error::parameter(
-            flag,
+            option,
             format!(
                 "cannot write into `{}` ({e}): choose another output location",
                 existing.display()
@@ -742,7 +742,7 @@ mod tests {
         std::fs::write(&file, b"x").unwrap();
         let target = OutputTarget::Dir {
             path: file.clone(),
-            flag: "--out",
+            option: "out",
             names: &["*.json"],
         };
         let e = check_target(&target).unwrap_err();
@@ -750,13 +750,13 @@ mod tests {
         assert!(e.to_string().contains("not a directory"), "{e}");
         let target = OutputTarget::Dir {
             path: file.join("sub"),
-            flag: "--out",
+            option: "out",
             names: &["*.json"],
         };
         assert!(check_target(&target).is_err());
         let target = OutputTarget::Dir {
             path: dir.path().join("new").join("deeper"),
-            flag: "--out",
+            option: "out",
             names: &["*.json"],
         };
         check_target(&target).unwrap();

@@ -152,9 +152,9 @@ pub fn select_supports(
         if picked.is_empty() {
             let available: Vec<String> = supports.iter().map(name_of).collect();
             return Err(Error::parameter(
-                context,
+                "frame.supports",
                 format!(
-                    "lists no support named `{n}` (--frame-supports; it has: {})",
+                    "{context} lists no support named `{n}`; it has: {}",
                     if available.is_empty() {
                         "none".to_string()
                     } else {

@@ -65,13 +65,13 @@ impl ModalOptions {
     fn check(&self) -> Result<()> {
         if !(self.cutoff_hz.is_finite() && (0.0..=MAX_CUTOFF_HZ).contains(&self.cutoff_hz)) {
             return Err(Error::parameter(
-                "--frame-cutoff-hz",
+                "frame.cutoff_hz",
                 format!("must be in [0, {MAX_CUTOFF_HZ}] Hz, got {}", self.cutoff_hz),
             ));
         }
         if !(self.damping_ratio.is_finite() && (0.0..1.0).contains(&self.damping_ratio)) {
             return Err(Error::parameter(
-                "--frame-damping-ratio",
+                "frame.damping_ratio",
                 format!(
                     "must be a fraction of critical damping in [0, 1), got {}",
                     self.damping_ratio

@@ -111,7 +111,10 @@ impl Trajectory {
     pub fn check_room(&self, t: f64) -> Result<()> {
         match self.max_steps {
             Some(max) if self.t0.len() >= max => Err(Error::analysis(format!(
-                "the integration needs more than {max} steps (stopped at t = {t:.4} s, {} MiB of                  dense output): the equations are too stiff for the explicit integrator or the                  tolerance too tight; check the damping, the sequence's accelerations and                  --tolerance",
+                "the integration needs more than {max} steps (stopped at t = {t:.4} s, {} MiB of \
+                 dense output): the equations are too stiff for the explicit integrator or the \
+                 tolerance too tight; check the damping, the sequence's accelerations and \
+                 `integrator.tolerance`",
                 (max * step_bytes(self.dim)) >> 20
             ))),
             _ => Ok(()),

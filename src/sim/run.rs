@@ -33,7 +33,7 @@ use super::rigid::{HingeGeometry, RigidGondolas};
 use super::rk4::Rk4;
 use super::sequence::RideSequence;
 use super::supported_frame::SupportedFrame;
-use crate::error::{Error, Result};
+use crate::error::{Error, OptionHint, Result};
 use crate::reduce::ReducedModel;
 
 /// Largest number of output samples (a guard against a mistyped rate).
@@ -272,25 +272,22 @@ fn check_request(request: &RideRequest) -> Result<()> {
     request.params.validate()?;
     request.gondola.validate()?;
     if request.models.is_empty() {
-        return Err(Error::parameter("--model", "no model to run"));
+        return Err(Error::parameter("models", "no model to run"));
     }
     if request.models.contains(&ModelKind::Flexible) && request.frame.is_none() {
-        return Err(Error::parameter(
-            "--model",
-            "the flexible model needs the reduced frame: give --frame DIR/reduced.json",
-        ));
+        return Err(needs_frame());
     }
     let rate = request.output_rate_hz;
     if !(rate.is_finite() && rate > 0.0) {
         return Err(Error::parameter(
-            "--output-rate-hz",
+            "output_rate_hz",
             format!("must be a positive rate in Hz, got {rate}"),
         ));
     }
     let samples = request.sequence.duration_s() * rate;
     if samples + 2.0 > MAX_SAMPLES as f64 {
         return Err(Error::parameter(
-            "--output-rate-hz",
+            "output_rate_hz",
             format!(
                 "{rate} Hz over the {} s of the sequence `{}` gives {samples:.0} samples, more \
                  than the limit of {MAX_SAMPLES}",
@@ -304,7 +301,7 @@ fn check_request(request: &RideRequest) -> Result<()> {
             let (lo, hi) = TOLERANCE_RANGE;
             if !(tolerance.is_finite() && (lo..=hi).contains(&tolerance)) {
                 return Err(Error::parameter(
-                    "--tolerance",
+                    "integrator.tolerance",
                     format!("must be in [{lo:e}, {hi:e}], got {tolerance}"),
                 ));
             }
@@ -312,13 +309,24 @@ fn check_request(request: &RideRequest) -> Result<()> {
         IntegratorChoice::FixedStep { step_s } => {
             if !(step_s.is_finite() && step_s > 0.0) {
                 return Err(Error::parameter(
-                    "--fixed-step-s",
+                    "integrator.step_s",
                     format!("must be a positive time in s, got {step_s}"),
                 ));
             }
         }
     }
     Ok(())
+}
+
+/// The flexible model without a frame to run on.
+fn needs_frame() -> Error {
+    Error::parameter("models", "the flexible model needs the reduced frame").with_hints(vec![
+        OptionHint::set(
+            "frame",
+            "DIR/reduced.json",
+            "gives it (written by `reduce`)",
+        ),
+    ])
 }
 
 /// The frame prepared for the models, with what the report says about it.
@@ -415,12 +423,7 @@ fn build_model(
             quasi_static(f),
             params,
         )),
-        (ModelKind::Flexible, None) => {
-            return Err(Error::parameter(
-                "--model",
-                "the flexible model needs --frame",
-            ));
-        }
+        (ModelKind::Flexible, None) => return Err(needs_frame()),
         (ModelKind::Flexible, Some(f)) => {
             let modal = ModalFrame::new(
                 &f.reduced,
@@ -494,7 +497,7 @@ fn integrator_for(
         IntegratorChoice::FixedStep { step_s } => {
             if step_s * fastest > MAX_STEP_PHASE {
                 return Err(Error::parameter(
-                    "--fixed-step-s",
+                    "integrator.step_s",
                     format!(
                         "a step of {step_s} s is too coarse for the {}: its fastest motion is \
                          {fastest:.3} rad/s ({:.3} Hz), and RK4 needs h omega <= \

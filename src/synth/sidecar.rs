@@ -1,6 +1,6 @@
 //! The parameter sidecar: a JSON file next to every generated CSV that says the data are
-//! synthetic and holds every parameter that made them (readable back with
-//! `synth --config FILE.synth.json`), the quantities derived from them and what an
+//! synthetic and holds every parameter that made them (readable back as a configuration by
+//! [`ImpulseTest::read_config`]), the quantities derived from them and what an
 //! identification should find.
 
 use serde::Serialize;
@@ -66,7 +66,7 @@ pub struct Sidecar {
     pub command: Option<String>,
     /// The files written.
     pub files: SidecarFiles,
-    /// Every parameter (the `synth --config` format).
+    /// Every parameter (the configuration format of [`ImpulseTest::read_config`]).
     pub parameters: ImpulseTest,
     /// Derived quantities.
     pub derived: Derived,
