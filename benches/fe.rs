@@ -10,13 +10,12 @@
 
 use std::time::Instant;
 
+use enterprise_modal::eigen::modal_analysis::{ModesRequest, ModesTarget, modal_analysis};
 use enterprise_modal::eigen::{self, LanczosOptions};
 use enterprise_modal::fe::enterprise::{EnterpriseConfig, generate, names};
 use enterprise_modal::fe::model_file::{model_to_toml, parse_model};
 use enterprise_modal::fe::{AssemblyOptions, System};
-use enterprise_modal::report::fe::{
-    ModesRequest, ModesTarget, ReportOptions, analyse_modes, write_modes_report,
-};
+use enterprise_modal::report::fe::{ReportOptions, write_modes_report};
 
 /// CPU time of this process (user + system), s, from /proc/self/stat on Linux (clock ticks
 /// of 10 ms, the usual USER_HZ = 100); `None` elsewhere. On a shared machine the CPU time is
@@ -103,8 +102,8 @@ fn main() {
         static_gravity: true,
         ..ModesRequest::default()
     };
-    let analysis = time("analyse_modes (build + 20 modes + static)", reps, || {
-        analyse_modes(&model, &request).expect("analysis")
+    let analysis = time("modal_analysis (build + 20 modes + static)", reps, || {
+        modal_analysis(&model, &request).expect("analysis")
     });
     let dir = std::env::temp_dir().join(format!("fe-bench-{}", std::process::id()));
     time("write modes.json + modes.csv", reps, || {

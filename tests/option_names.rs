@@ -60,48 +60,45 @@ fn ride_error(request: &RideRequest) -> enterprise_modal::Error {
 fn simulate_names_request_fields_and_the_cli_names_their_flags() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let e = ride_error(&RideRequest {
-        output_rate_hz: 0.0,
-        ..analytical()
-    });
-    assert_eq!(e.kind(), ErrorKind::InvalidParameter);
-    assert_eq!(
-        e.to_string(),
-        "invalid parameter `output_rate_hz`: must be a positive rate in Hz, got 0"
-    );
-    assert_eq!(
-        cli_error(&["simulate", "--output-rate-hz", "0", "--out", "o"], d),
+    // (the spoilt request, the library's message, the flag, its value, the CLI's message)
+    let cases = [
         (
-            Some(2),
-            "invalid parameter `--output-rate-hz`: must be a positive rate in Hz, got 0".into()
-        )
-    );
-
-    let e = ride_error(&RideRequest {
-        integrator: IntegratorChoice::Adaptive { tolerance: 0.0 },
-        ..analytical()
-    });
-    assert_eq!(
-        e.to_string(),
-        "invalid parameter `integrator.tolerance`: must be in [1e-12, 1e-3], got 0"
-    );
-    assert_eq!(
-        cli_error(&["simulate", "--tolerance", "0", "--out", "o"], d).1,
-        "invalid parameter `--tolerance`: must be in [1e-12, 1e-3], got 0"
-    );
-
-    let e = ride_error(&RideRequest {
-        integrator: IntegratorChoice::FixedStep { step_s: -0.1 },
-        ..analytical()
-    });
-    assert_eq!(
-        e.to_string(),
-        "invalid parameter `integrator.step_s`: must be a positive time in s, got -0.1"
-    );
-    assert_eq!(
-        cli_error(&["simulate", "--fixed-step-s", "-0.1", "--out", "o"], d).1,
-        "invalid parameter `--fixed-step-s`: must be a positive time in s, got -0.1"
-    );
+            RideRequest {
+                output_rate_hz: 0.0,
+                ..analytical()
+            },
+            "invalid parameter `output_rate_hz`: must be a positive rate in Hz, got 0",
+            ["--output-rate-hz", "0"],
+            "invalid parameter `--output-rate-hz`: must be a positive rate in Hz, got 0",
+        ),
+        (
+            RideRequest {
+                integrator: IntegratorChoice::Adaptive { tolerance: 0.0 },
+                ..analytical()
+            },
+            "invalid parameter `integrator.tolerance`: must be in [1e-12, 1e-3], got 0",
+            ["--tolerance", "0"],
+            "invalid parameter `--tolerance`: must be in [1e-12, 1e-3], got 0",
+        ),
+        (
+            RideRequest {
+                integrator: IntegratorChoice::FixedStep { step_s: -0.1 },
+                ..analytical()
+            },
+            "invalid parameter `integrator.step_s`: must be a positive time in s, got -0.1",
+            ["--fixed-step-s", "-0.1"],
+            "invalid parameter `--fixed-step-s`: must be a positive time in s, got -0.1",
+        ),
+    ];
+    for (request, library, [flag, value], shown) in cases {
+        let e = ride_error(&request);
+        assert_eq!(e.kind(), ErrorKind::InvalidParameter);
+        assert_eq!(e.to_string(), library);
+        assert_eq!(
+            cli_error(&["simulate", flag, value, "--out", "o"], d),
+            (Some(2), shown.to_string())
+        );
+    }
 
     // Advice names the option that remedies the error.
     let e = ride_error(&RideRequest {

@@ -16,7 +16,8 @@
 //! - [`SymmetricFactor`]: the shared planned LDL^T factorisation with inertia ([`factor`]);
 //! - [`modal_analysis()`]: the modal analysis of a model (assembly, solve, effective masses,
 //!   classification, static gravity deflection) that `modes` reports
-//!   ([module](mod@modal_analysis)).
+//!   ([module](mod@modal_analysis)), and its summary, the data of `modes.json`
+//!   ([`modal_summary`]).
 //!
 //! Eigenvalues are `omega^2` in rad^2/s^2 when `K` is in N/m and `M` in kg (any consistent
 //! unit system works; the frequency conversion assumes seconds).
@@ -26,6 +27,7 @@ pub mod factor;
 pub mod lanczos;
 pub mod matrix_market;
 pub mod modal_analysis;
+pub mod modal_summary;
 pub mod pencil;
 pub mod static_solve;
 

@@ -1,7 +1,8 @@
 //! The modal analysis of a model file: assemble ([`crate::fe`]), solve ([`super::lanczos`]),
 //! post-process ([`crate::fe::modal`]: generalised and effective masses, classification) and
 //! optionally the static deflection under the model's gravity. [`modal_analysis`] is data in,
-//! data out; `crate::report::fe` writes the files of the `modes` command.
+//! data out; [`super::modal_summary`] turns its result into the data of `modes.json`, and
+//! `crate::report::fe` writes the files of the `modes` command.
 
 use std::time::Instant;
 
@@ -30,7 +31,7 @@ pub enum ModesTarget {
     },
 }
 
-/// What [`analyse_modes`] should do.
+/// What [`modal_analysis`] should do.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ModesRequest {
     /// Modes to compute.
@@ -247,4 +248,50 @@ pub fn classify_modes(
             })
             .collect(),
     ))
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+    use crate::fe::enterprise::{EnterpriseConfig, generate};
+
+    /// A small Enterprise-like wheel: 8 booms, 2 panels, coarse mesh, cyclic symmetry.
+    pub(crate) fn small_wheel() -> Model {
+        generate(&EnterpriseConfig {
+            mesh: 1,
+            booms: 8,
+            panels: 2,
+            lower_rings: vec![1, 2],
+            upper_rings: vec![2],
+            lower_bracing_panels: vec![0],
+            upper_bracing_panels: vec![1],
+            ..EnterpriseConfig::default()
+        })
+        .unwrap()
+    }
+
+    #[test]
+    fn bad_requests_are_errors() {
+        let model = small_wheel();
+        let e = modal_analysis(
+            &model,
+            &ModesRequest {
+                parameters: vec![("nope".into(), 1.0)],
+                ..ModesRequest::default()
+            },
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("nope"), "{e}");
+        let e = modal_analysis(
+            &model,
+            &ModesRequest {
+                exclude_groups: vec!["bearing".into()],
+                static_gravity: true,
+                target: ModesTarget::Lowest(8),
+                ..ModesRequest::default()
+            },
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("static"), "{e}");
+    }
 }
