@@ -220,5 +220,13 @@ fn bad_job_exits_with_two_and_names_the_key() {
         .output()
         .unwrap();
     assert_eq!(run.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&run.stderr).contains("nothing"));
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    // The library's `start`, spelled as the flag; said once.
+    assert!(
+        stderr.starts_with(
+            "error: invalid parameter `--start`: `nothing` is not tuned by the job; it tunes: "
+        ),
+        "{stderr}"
+    );
+    assert_eq!(stderr.matches("invalid parameter").count(), 1, "{stderr}");
 }

@@ -175,7 +175,7 @@ impl std::fmt::Display for OptionHint {
 pub type OptionSpelling<'a> = dyn Fn(&str, Option<&str>) -> Option<String> + 'a;
 
 /// `text` with every option it quotes (`` `option` `` or `` `option = value` ``, see the
-/// module docs) spelled as `spell` says (`` `units_override = g` `` -> `` `--units g` ``);
+/// module docs) spelled as `spell` says (`` `units_override = g` `` -> the flag and `g`);
 /// quoted text that `spell` does not know (a channel name, a value) stays as it is. For
 /// warnings and notes, which are plain text; errors are renamed by [`Error::rename_options`].
 pub fn spell_quoted_options(text: &str, spell: &OptionSpelling<'_>) -> String {

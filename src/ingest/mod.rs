@@ -17,16 +17,16 @@
 //! 3. [`header`] and [`units`]: time column, channel names and units;
 //! 4. [`cell`]: numbers, and what is wrong with a cell that is none;
 //! 5. [`timing`]: nominal step, jitter, irregular steps (default tolerance 1 %, justified
-//!    there); [`resample`]: linear interpolation onto a uniform grid with `--resample`;
+//!    there); [`resample`]: linear interpolation onto a uniform grid with `resample`;
 //! 6. [`outliers`]: non-finite, out-of-range samples and isolated spikes, refused or masked
-//!    (`--max-abs`, `--spikes refuse|mask`);
+//!    (`max_abs`, `spikes`: refuse or mask);
 //! 7. [`checks`]: flat channels, clipping, short records, unexpected sample rate.
 //!
 //! # File format
 //! A header row, then one row per sample. The time column (`time`, `t`, `Time (s)`,
 //! `time_s`, `timestamp`, `time (ms)`, `t_ms`, ...) is optional if the sample rate is given.
 //! Units in brackets or parentheses (`ax (m/s^2)`, `s1 [g]`, `F (N)`) or as a suffix
-//! (`acc_m_s2`, `s1_g`) are converted to SI; `--units g|m/s2` sets the unit of all
+//! (`acc_m_s2`, `s1_g`) are converted to SI; `units_override` (g or m/s2) sets the unit of all
 //! acceleration channels (those with an acceleration unit or none).
 
 pub mod cell;
@@ -73,14 +73,14 @@ pub enum Unit {
 }
 
 impl Unit {
-    /// The input unit g for [`IngestOptions::units_override`] (`--units g`): represented as
+    /// The input unit g for [`IngestOptions::units_override`]: represented as
     /// `Unit::Other("g")` because samples are never stored in g; channels given in g are
     /// multiplied by [`STANDARD_GRAVITY_M_S2`] and stored as [`Unit::MetersPerSecond2`].
     pub fn g() -> Self {
         Unit::Other("g".to_string())
     }
 
-    /// Parses a `--units` value: `g` or `m/s2` (also `m/s^2`, `m/s²`).
+    /// Parses a `units_override` value: `g` or `m/s2` (also `m/s^2`, `m/s²`).
     pub fn parse_override(text: &str) -> Result<Self> {
         let to_si = match units::parse_unit(text) {
             units::ParsedUnit::Channel {
@@ -119,19 +119,19 @@ impl std::fmt::Display for Unit {
     }
 }
 
-/// Options that control how a CSV recording is read and validated. The CLI flags
-/// (`--sample-rate`, `--units`, `--resample`) map onto these fields.
+/// Options that control how a CSV recording is read and validated. Errors, warnings and
+/// advice name them by these field names (`sample_rate_hz`, `spikes = mask`).
 #[derive(Debug, Clone)]
 pub struct IngestOptions {
-    /// Sample rate in Hz for files without a time column (`--sample-rate`). If the file has a
+    /// Sample rate in Hz for files without a time column. If the file has a
     /// time column anyway, the given rate wins and the column is only reported on.
     pub sample_rate_hz: Option<f64>,
-    /// Overrides the unit of every acceleration channel (`--units g|m/s2`): one whose header
+    /// Overrides the unit of every acceleration channel (g or m/s2): one whose header
     /// gives an acceleration unit or none. `Some(Unit::MetersPerSecond2)` for m/s^2,
     /// `Some(Unit::g())` for g; see [`Unit::parse_override`].
     pub units_override: Option<Unit>,
     /// Resample onto a uniform grid at the nominal rate by linear interpolation instead of
-    /// rejecting irregular time stamps (`--resample`). When set, every file with a time
+    /// rejecting irregular time stamps. When set, every file with a time
     /// column is resampled (the decision cannot wait for the end of a stream).
     pub resample: bool,
     /// Largest allowed deviation of a time step from the nominal step, relative to the
@@ -145,10 +145,10 @@ pub struct IngestOptions {
     /// The lowest frequency of interest in Hz; a record shorter than 10 of its periods gives
     /// a warning.
     pub lowest_frequency_hz: Option<f64>,
-    /// Largest plausible |sample| in each channel's SI unit (`--max-abs`), replacing the
+    /// Largest plausible |sample| in each channel's SI unit, replacing the
     /// physical range of [`outliers::physical_limit`]; samples beyond are outliers.
     pub max_abs: Option<f64>,
-    /// What to do with out-of-range samples and isolated spikes (`--spikes`).
+    /// What to do with out-of-range samples and isolated spikes.
     pub spikes: SpikePolicy,
 }
 
@@ -226,7 +226,7 @@ pub struct TimingReport {
     pub jitter_max_s: f64,
     /// Whether the samples were resampled onto a uniform grid.
     pub resampled: bool,
-    /// Whether the time axis came from a time column (`false`: from `--sample-rate`).
+    /// Whether the time axis came from a time column (`false`: from `sample_rate_hz`).
     pub from_time_column: bool,
     /// The nominal step in s that steps are checked against (and the resampling grid step).
     pub nominal_step_s: f64,

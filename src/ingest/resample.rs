@@ -6,7 +6,7 @@
 //! simple, local (so it streams with one row of state) and never overshoots; its price is a
 //! slight low-pass: for a sine of frequency `f` sampled at `fs` the error is at most
 //! `(pi f / fs)^2 / 2` of the amplitude (0.6 % at `fs / 20`, 2.4 % at `fs / 10`), which is
-//! why `--resample` is an explicit choice and not the default. Gaps (dropped samples) are
+//! why resampling is an explicit choice (`resample`) and not the default. Gaps (dropped samples) are
 //! bridged by a straight line; the stream warns about them.
 
 /// Streaming linear resampler: push raw rows in time order, take grid rows out.

@@ -43,7 +43,7 @@ pub struct Sensor {
     #[serde(default = "default_polarity")]
     pub polarity: i8,
     /// The channel's unit (`m/s2`, `g`, `m/s`, `mm/s`, ...), for records whose header gives
-    /// none; the same as `--channel-units NAME=UNIT`.
+    /// none; the same as a `channel_units` entry `NAME=UNIT`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub unit: Option<String>,
 }

@@ -21,7 +21,7 @@
 //! stamps wandering off a uniform grid over many steps, as a phone's sensor clock does) is a
 //! rate change of a few ppm and moves identified frequencies by the same few ppm; it is
 //! reported, not rejected. Dropped samples, duplicated stamps and phone-style jitter of
-//! 10-50 % are rejected with a message that says to use `--resample`.
+//! 10-50 % are rejected with a message that advises `resample`.
 //!
 //! **Streaming.** The nominal step is fixed from the first block; every later step is checked
 //! against it as it is read. The statistics cover the whole record.

@@ -555,8 +555,8 @@ fn time_signals_svg(r: &IdentifyResult) -> Result<String> {
     render_grid(&charts, 1, 1100, (220 * rows as u32).max(300))
 }
 
-/// Frequency range shown in spectra and the stabilisation diagram: the band given with
-/// `--band`; otherwise from 0 to 1.25 times the highest reported mode (at least ten lines past
+/// Frequency range shown in spectra and the stabilisation diagram: the analysis band
+/// (`band_hz`) when given; otherwise from 0 to 1.25 times the highest reported mode (at least ten lines past
 /// it), so that the plot shows the modes rather than the noise floor up to 0.8 x Nyquist.
 pub fn shown_range(r: &IdentifyResult) -> (f64, f64) {
     let nyq = r.signals.sample_rate_hz.max(r.spectra.sample_rate_hz) / 2.0;

@@ -669,7 +669,7 @@ pub const EQUILIBRIUM_FIGURES: [&str; 3] = [
 ];
 
 /// An angle in degrees with the round-off of the degree-radian-degree trip removed (to 1e-9
-/// deg), so that `--lift 30` reports 30, not 29.999999999999996.
+/// deg), so that a lift of 30 deg reports 30, not 29.999999999999996.
 fn tidy_deg(rad: f64) -> f64 {
     let d = rad.to_degrees();
     let r = (d * 1e9).round() / 1e9;

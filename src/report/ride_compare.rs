@@ -1,6 +1,6 @@
-//! The comparison table of `simulate --compare`: `compare.csv`, one row per pair of models with
-//! the largest differences of swing angle, swing rate, the three g-force components and the
-//! frame's axial deflection over all gondolas (points) and samples.
+//! The comparison table of a ride run with several models: `compare.csv`, one row per pair of
+//! models with the largest differences of swing angle, swing rate, the three g-force
+//! components and the frame's axial deflection over all gondolas (points) and samples.
 
 use std::path::{Path, PathBuf};
 

@@ -1,8 +1,8 @@
-//! The frame's files of `simulate --frame`: `frame.csv` (interface-point deflections over the
-//! ride; `frame-<model>.csv` for the other models of a comparison), fig. 16 (the deflection of
-//! an interface point along the wheel axis over the ride, every model with a frame, and the
-//! flexible model's quasi-static part), the spectrum of the frame's dynamic deflection, and
-//! `frame-deflection.svg` (four points and the envelope over all of them).
+//! The frame's files of a ride on a reduced frame: `frame.csv` (interface-point deflections
+//! over the ride; `frame-<model>.csv` for the other models of a comparison), fig. 16 (the
+//! deflection of an interface point along the wheel axis over the ride, every model with a
+//! frame, and the flexible model's quasi-static part), the spectrum of the frame's dynamic
+//! deflection, and `frame-deflection.svg` (four points and the envelope over all of them).
 //!
 //! `frame.csv` has `t_s` and, per interface point (in order of angle from the reduced model's
 //! x axis), `uz_<point>_mm` (displacement along the wheel axis, + = +z of the reduced model)

@@ -1,6 +1,6 @@
-//! Differences between the models of one ride (`simulate --compare`): the largest difference in
-//! swing angle and in each g-force component over all gondolas and samples, and in the frame's
-//! axial deflection, for every pair of models.
+//! Differences between the models of one ride (a ride run with several models): the largest
+//! difference in swing angle and in each g-force component over all gondolas and samples, and
+//! in the frame's axial deflection, for every pair of models.
 
 use serde::Serialize;
 

@@ -69,7 +69,7 @@ impl ImpulseTest {
     }
 
     /// The sensor layout as a TOML file in the [`crate::ingest::sensors::SensorLayout`]
-    /// format (what `identify --sensors` reads), with a comment saying where it came from.
+    /// format (the sensor layout `identify` reads), with a comment saying where it came from.
     pub fn sensor_layout_toml(&self) -> Result<String> {
         let body = toml::to_string(&self.sensor_layout())
             .map_err(|e| Error::analysis(format!("cannot write the sensor layout: {e}")))?;

@@ -566,8 +566,8 @@ impl ImpulseTest {
         (self.duration_s * self.sample_rate_hz).round() as usize
     }
 
-    /// The sensor layout as a test report would declare it (the `--sensors` file of
-    /// `identify`).
+    /// The sensor layout as a test report would declare it (the sensor layout file that
+    /// `identify` reads).
     pub fn sensor_layout(&self) -> SensorLayout {
         SensorLayout {
             sensors: self.sensors.iter().map(SynthSensor::to_sensor).collect(),
