@@ -32,13 +32,19 @@ const fn switch(option: &'static str, flag: &'static str) -> Flag {
     }
 }
 
-/// `identify`: the options of the recording reader ([`enterprise_modal::ingest::IngestOptions`]).
+/// `identify`: the options of the recording reader ([`enterprise_modal::ingest::IngestOptions`])
+/// and of the analysis ([`enterprise_modal::identify::IdentifyOptions`]).
 const IDENTIFY: &[Flag] = &[
     flag("sample_rate_hz", "--sample-rate"),
     flag("units_override", "--units"),
     flag("max_abs", "--max-abs"),
     flag("spikes", "--spikes"),
     switch("resample", "--resample"),
+    flag("force", "--force"),
+    flag("hammer.block_s", "--block-s"),
+    flag("hammer.trigger_fraction", "--trigger-fraction"),
+    flag("hammer.pre_trigger_s", "--pre-trigger-s"),
+    flag("hammer.exponential_tau_s", "--exp-window-tau-s"),
 ];
 
 /// `update`: the overrides of the job ([`enterprise_modal::update::JobOverrides`]).

@@ -5,12 +5,13 @@
 use std::path::PathBuf;
 
 use enterprise_modal::identify::{
-    Excitation, IdentifyOptions, IdentifyRequest, IdentifyResult, ModeGuide, PreprocessOptions,
-    SsiOptions, StreamMode, WelchSettings, run_identify,
+    Excitation, FrfKind, HammerAnalysis, IdentifyOptions, IdentifyRequest, IdentifyResult,
+    ModeGuide, PreprocessOptions, SsiOptions, StreamMode, WelchSettings, run_identify,
 };
 use enterprise_modal::ingest::units::parse_channel_units;
 use enterprise_modal::ingest::{IngestOptions, Unit};
 use enterprise_modal::report::identify::write_identify_report;
+use enterprise_modal::signal::hammer::HammerOptions;
 use enterprise_modal::signal::{Detrend, Window};
 use enterprise_modal::{Error, Result};
 
@@ -56,9 +57,31 @@ pub struct Options {
     #[arg(long, value_name = "NAME")]
     pub reference: Option<String>,
 
-    /// Measured force channel (N): adds H1, H2 and coherence (frf.csv, frf.svg).
+    /// Measured force channel (N): a hammer test. Hits are found on it, the FRFs H1, H2
+    /// (and the coherence, with 2 hits or more) averaged over them, modes fitted to H1
+    /// (frf.csv, frf.svg, modes.json `hammer`).
     #[arg(long, value_name = "NAME")]
     pub force: Option<String>,
+
+    /// Hammer test: block length per hit in s (default: the shortest spacing of the hits,
+    /// or with one hit the rest of the record).
+    #[arg(long, value_name = "S", value_parser = positive_hz, requires = "force")]
+    pub block_s: Option<f64>,
+
+    /// Hammer test: trigger level as a fraction of the largest force.
+    #[arg(long, default_value_t = 0.1, value_name = "FRACTION", requires = "force",
+          value_parser = parse_fraction)]
+    pub trigger_fraction: f64,
+
+    /// Hammer test: seconds of each block before the trigger.
+    #[arg(long, default_value_t = 0.01, value_name = "S", requires = "force",
+          value_parser = non_negative)]
+    pub pre_trigger_s: f64,
+
+    /// Hammer test: time constant in s of an exponential window exp(-t / tau) on force and
+    /// responses (for responses that outlast the block); the damping it adds is removed.
+    #[arg(long, value_name = "S", value_parser = positive_hz, requires = "force")]
+    pub exp_window_tau_s: Option<f64>,
 
     /// Sample rate in Hz, for files without a time column.
     #[arg(long, value_name = "HZ")]
@@ -170,6 +193,30 @@ fn positive_hz(s: &str) -> std::result::Result<f64, String> {
     }
 }
 
+fn parse_fraction(s: &str) -> std::result::Result<f64, String> {
+    let v: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{s}` is not a number"))?;
+    if v > 0.0 && v < 1.0 {
+        Ok(v)
+    } else {
+        Err(format!("must be a fraction between 0 and 1, got `{s}`"))
+    }
+}
+
+fn non_negative(s: &str) -> std::result::Result<f64, String> {
+    let v: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{s}` is not a number"))?;
+    if v.is_finite() && v >= 0.0 {
+        Ok(v)
+    } else {
+        Err(format!("must be 0 or more, got `{s}`"))
+    }
+}
+
 fn parse_overlap(s: &str) -> std::result::Result<f64, String> {
     let v: f64 = s
         .trim()
@@ -235,6 +282,13 @@ impl Options {
         IdentifyOptions {
             reference: self.reference.clone(),
             force: self.force.clone(),
+            hammer: HammerOptions {
+                trigger_fraction: self.trigger_fraction,
+                pre_trigger_s: self.pre_trigger_s,
+                block_s: self.block_s,
+                exponential_tau_s: self.exp_window_tau_s,
+                ..HammerOptions::default()
+            },
             excitation: self.excitation,
             preprocess: PreprocessOptions {
                 detrend: self.detrend,
@@ -306,6 +360,9 @@ pub fn run(args: &Args, ctx: Context) -> Result<()> {
         eprintln!("warning: {w}");
     }
     print_summary(result, ctx);
+    if let Some(h) = &result.hammer {
+        print_hammer(h, ctx);
+    }
     ctx.say(format!(
         "wrote {} files to {}: {}",
         written.len(),
@@ -432,6 +489,69 @@ fn print_summary(r: &IdentifyResult, ctx: Context) {
                         .join(", ")
                 )
             }
+        ));
+    }
+}
+
+fn print_hammer(h: &HammerAnalysis, ctx: Context) {
+    let hits: Vec<String> = h
+        .hit_reports
+        .iter()
+        .map(|x| {
+            format!(
+                "{:.3} s ({:.4} N, {:.2} ms)",
+                x.time_s, x.peak_force_n, x.pulse_ms
+            )
+        })
+        .collect();
+    ctx.say(format!(
+        "hammer: {} hit(s) at {}; block {:.4} s ({}){}",
+        hits.len(),
+        hits.join(", "),
+        h.block_s(),
+        h.block_rule,
+        h.options
+            .exponential_tau_s
+            .map_or(String::new(), |t| format!(
+                "; exponential window tau {t} s (damping corrected)"
+            ))
+    ));
+    if let Some(note) = &h.coherence_note {
+        ctx.say(format!("hammer: no coherence: {note}"));
+    }
+    ctx.say(format!(
+        "{:>3} {:>10} {:>8} {:>10}  FRF modes ({}{}), coherence per response",
+        "#",
+        "f Hz",
+        "zeta",
+        "fit on",
+        match h.kind {
+            FrfKind::Receptance => "receptance",
+            FrfKind::Mobility => "mobility",
+            FrfKind::Accelerance => "accelerance",
+        },
+        if h.kind_assumed { ", assumed" } else { "" }
+    ));
+    for (k, m) in h.modes.iter().enumerate() {
+        let coherence = m
+            .frf
+            .iter()
+            .map(|f| {
+                format!(
+                    "{} {}",
+                    f.channel,
+                    f.coherence.map_or("-".to_string(), |c| format!("{c:.3}"))
+                )
+            })
+            .collect::<Vec<_>>()
+            .join("  ");
+        ctx.say(format!(
+            "{:>3} {:>10.4} {:>8.5} {:>10}  {}",
+            k + 1,
+            m.frequency_hz,
+            m.damping_ratio,
+            m.channel,
+            coherence
         ));
     }
 }

@@ -10,6 +10,7 @@ use crate::ingest::sensors::SensorLayout;
 use super::efdd::{DampingEstimate, DampingMethod, efdd_damping};
 use super::fdd::rank_one_spectrum;
 use super::flags::ModeFlag;
+use super::hammer::HammerAnalysis;
 use super::mac::{mac, mpc};
 use super::nodal::{NodalClassification, classify_nodal_diameter};
 use super::options::{COMPLEX_SHAPE_MPC, Excitation, FDD_FALLBACK_PHASE_MPC, IdentifyOptions};
@@ -36,6 +37,8 @@ pub(crate) struct ModalStageInput<'a> {
     pub(crate) layout: Option<&'a SensorLayout>,
     /// The options.
     pub(crate) options: &'a IdentifyOptions,
+    /// The hammer test, with a measured force.
+    pub(crate) hammer: Option<&'a HammerAnalysis>,
 }
 
 /// One FDD mode before SSI is paired with it.
@@ -131,7 +134,7 @@ pub(crate) fn fdd_modes(
                 u_phys
             };
         let nodal = nodal_with_fallback(input, &phase, &fdd_shape, u, &mut flags);
-        let frf = frf_at(input, peak.line);
+        let frf = frf_at(input, frequency_hz);
         modes.push(FddMode {
             estimate: FddEstimate {
                 frequency_hz,
@@ -340,26 +343,10 @@ fn nodal_with_fallback(
     nodal
 }
 
-/// FRF values at line `line` (with a measured force).
-pub(crate) fn frf_at(input: &ModalStageInput<'_>, line: usize) -> Vec<FrfAtMode> {
+/// FRF values at the line nearest `frequency_hz` (with a measured force).
+pub(crate) fn frf_at(input: &ModalStageInput<'_>, frequency_hz: f64) -> Vec<FrfAtMode> {
     input
-        .stage
-        .frf
-        .as_ref()
-        .map(|f| {
-            let line = line.min(f.frequencies_hz.len().saturating_sub(1));
-            input
-                .names
-                .iter()
-                .enumerate()
-                .map(|(r, c)| FrfAtMode {
-                    channel: c.clone(),
-                    h1_magnitude: f.h1[r][line].norm(),
-                    h1_phase_deg: f.h1[r][line].arg().to_degrees(),
-                    h2_magnitude: f.h2[r][line].norm(),
-                    coherence: f.coherence[r][line],
-                })
-                .collect()
-        })
+        .hammer
+        .map(|h| h.at(input.names, frequency_hz))
         .unwrap_or_default()
 }

@@ -508,10 +508,7 @@ fn ssi_only_report(c: &SsiMode, input: &ModalStageInput<'_>) -> Result<Identifie
             damping_difference_rel: None,
             agrees: None,
         }),
-        frf: super::fdd_stage::frf_at(
-            input,
-            (c.frequency_hz / input.stage.spectra.resolution_hz()).round() as usize,
-        ),
+        frf: super::fdd_stage::frf_at(input, c.frequency_hz),
         kurtosis,
         envelope_decay,
         pre_onset_level,
@@ -587,7 +584,7 @@ fn flag_harmonic(m: &mut IdentifiedMode, df: f64, warnings: &mut Vec<String>) {
 }
 
 fn flag_coherence(m: &mut IdentifiedMode) {
-    if !m.frf.is_empty() && m.frf.iter().all(|f| f.coherence < 0.8) {
+    if !m.frf.is_empty() && m.frf.iter().all(|f| f.coherence.is_some_and(|c| c < 0.8)) {
         m.flags.push(ModeFlag::LowCoherence);
     }
 }

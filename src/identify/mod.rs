@@ -19,6 +19,7 @@ pub mod energy_profile;
 pub mod fdd;
 pub mod fdd_stage;
 pub mod flags;
+pub mod hammer;
 pub mod hermitian;
 pub mod mac;
 pub mod merge;
@@ -39,6 +40,7 @@ pub use checks::InputReport;
 pub use efdd::{DampingEstimate, DampingMethod, EfddOptions};
 pub use fdd::{SingularValueSpectrum, singular_value_spectrum};
 pub use flags::ModeFlag;
+pub use hammer::{FrfKind, FrfMode, HammerAnalysis, HitReport, hammer_analysis};
 pub use mac::{mac, mpc};
 pub use nodal::{NodalClassification, NodalOptions, classify_nodal_diameter};
 pub use options::{

@@ -3,6 +3,7 @@
 
 use serde::Serialize;
 
+use crate::signal::hammer::HammerOptions;
 use crate::signal::{Detrend, Window};
 
 use super::efdd::EfddOptions;
@@ -259,8 +260,10 @@ impl Default for FddOnlyRule {
 pub struct IdentifyOptions {
     /// Reference channel for shapes (default: the first response channel).
     pub reference: Option<String>,
-    /// Measured force channel, if any.
+    /// Measured force channel, if any: a hammer test ([`super::hammer`]).
     pub force: Option<String>,
+    /// Hit detection and windows of a hammer test (with `force`).
+    pub hammer: HammerOptions,
     /// Impulse or ambient test.
     pub excitation: Excitation,
     /// Preprocessing.
@@ -293,6 +296,7 @@ impl Default for IdentifyOptions {
         Self {
             reference: None,
             force: None,
+            hammer: HammerOptions::default(),
             excitation: Excitation::default(),
             preprocess: PreprocessOptions::default(),
             band_hz: None,

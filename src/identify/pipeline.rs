@@ -8,8 +8,8 @@
 //!    offsets and drift, duplicated channels and scale disparity are reported.
 //! 1. Preprocess every channel: detrend (mean or line), optional zero-phase high-pass,
 //!    optional anti-aliased decimation.
-//! 2. Welch spectral matrix (segment from the record, [`super::spectral`]), FRFs with a
-//!    force.
+//! 2. Welch spectral matrix (segment from the record, [`super::spectral`]); with a force,
+//!    the hammer test: hits, FRFs averaged over them, modes from the FRF ([`super::hammer`]).
 //! 3. FDD singular values, peaks.
 //! 4. Per peak: eFDD damping and frequency, phase-based shape, nodal diameter
 //!    ([`super::fdd_stage`]).
@@ -32,6 +32,7 @@ use super::checks::{
     find_outlier, spectral_duplicates,
 };
 use super::fdd_stage::{ModalStageInput, fdd_modes};
+use super::hammer::{HammerAnalysis, HammerInput, hammer_analysis};
 use super::merge::{Merged, merge};
 use super::options::{Excitation, IdentifyOptions, PreprocessOptions};
 use super::result::{AnalysedSignals, IdentifyResult};
@@ -224,6 +225,7 @@ pub(crate) struct ResultParts {
     pub(crate) excitation: Excitation,
     pub(crate) options: IdentifyOptions,
     pub(crate) streaming: Option<StreamingReport>,
+    pub(crate) hammer: Option<HammerAnalysis>,
 }
 
 /// The one place an [`IdentifyResult`] is built.
@@ -246,7 +248,7 @@ pub(crate) fn assemble(p: ResultParts) -> IdentifyResult {
         ssi: p.ssi,
         ssi_unmatched: p.merged.unmatched,
         fdd_candidates: p.merged.fdd_candidates,
-        frf: p.stage.frf,
+        hammer: p.hammer,
         warnings: p.warnings,
         excitation: p.excitation,
         options: p.options,
@@ -434,6 +436,20 @@ pub fn identify(
         pre.detrend == crate::signal::Detrend::Linear || pre.highpass_hz.is_some(),
     ));
     let excitation = options.excitation.resolve(is_free_decay(&chans));
+    let hammer = force_samples
+        .as_deref()
+        .map(|force| {
+            let input = HammerInput {
+                force,
+                responses: &chans,
+                names: &plan.names,
+                unit: &all_units[plan.outputs[0]],
+                fs,
+                band: stage.band,
+            };
+            hammer_analysis(&input, options, &mut warnings)
+        })
+        .transpose()?;
 
     // 4.-6. Per mode and SSI-cov side by side, then one estimate per mode.
     let modal_input = ModalStageInput {
@@ -445,6 +461,7 @@ pub fn identify(
         reference: plan.reference,
         layout,
         options,
+        hammer: hammer.as_ref(),
     };
     let ssi_run = options.ssi.as_ref().map(|ssi_options| {
         let ssi_plan: SsiPlan = ssi_plan(fs, stage.band, &stage.peaks, chans.len(), ssi_options);
@@ -476,5 +493,6 @@ pub fn identify(
         excitation,
         options: options.clone(),
         streaming: None,
+        hammer,
     }))
 }

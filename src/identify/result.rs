@@ -8,12 +8,13 @@ use realfft::num_complex::Complex64;
 use serde::Serialize;
 
 use crate::ingest::Unit;
-use crate::signal::{FrfEstimate, SpectralMatrix};
+use crate::signal::SpectralMatrix;
 
 use super::checks::InputReport;
 use super::efdd::DampingEstimate;
 use super::fdd::SingularValueSpectrum;
 use super::flags::ModeFlag;
+use super::hammer::HammerAnalysis;
 use super::nodal::NodalClassification;
 use super::options::{Excitation, IdentifyOptions};
 use super::peaks::Peak;
@@ -125,8 +126,8 @@ pub struct FrfAtMode {
     pub h1_phase_deg: f64,
     /// |H2| at the line.
     pub h2_magnitude: f64,
-    /// Coherence at the line.
-    pub coherence: f64,
+    /// Coherence at the line; `null` with a single hit (see `hammer.coherence_note`).
+    pub coherence: Option<f64>,
 }
 
 /// The FDD view of a mode: the picked peak, enhanced-FDD frequency and damping, the
@@ -299,8 +300,9 @@ pub struct IdentifyResult {
     pub ssi_unmatched: Vec<SsiMode>,
     /// FDD peaks without SSI support that fail the FDD-only rule (not reported as modes).
     pub fdd_candidates: Vec<FddCandidate>,
-    /// H1 / H2 / coherence with a measured force.
-    pub frf: Option<FrfEstimate>,
+    /// The hammer test with a measured force: hits, H1 / H2 / coherence, modes from the
+    /// FRF.
+    pub hammer: Option<HammerAnalysis>,
     /// Warnings from ingest and from the analysis.
     pub warnings: Vec<String>,
     /// The excitation the analysis assumed (never `Auto`).

@@ -1,5 +1,5 @@
 //! Steps 2-3 of the identification: the Welch spectral matrix (segment length chosen from
-//! the record), FRFs with a force, the band of interest, FDD singular values and peak picking.
+//! the record), the band of interest, FDD singular values and peak picking.
 //!
 //! # The default Welch segment
 //!
@@ -23,7 +23,7 @@
 use std::path::Path;
 
 use crate::error::{Error, Result};
-use crate::signal::{FrfEstimate, SpectralMatrix, WelchOptions, frf_estimates};
+use crate::signal::{SpectralMatrix, WelchOptions};
 
 use super::fdd::{SingularValueSpectrum, singular_value_spectrum};
 use super::options::IdentifyOptions;
@@ -125,11 +125,10 @@ pub(crate) fn segment_rule_text(
     }
 }
 
-/// Steps 2-3 from the Welch matrix: FRFs, band, FDD singular values and peaks.
+/// Steps 2-3 from the Welch matrix: band, FDD singular values and peaks.
 #[derive(Debug, Clone)]
 pub(crate) struct SpectralStage {
     pub(crate) spectra: SpectralMatrix,
-    pub(crate) frf: Option<FrfEstimate>,
     pub(crate) band: (f64, f64),
     pub(crate) lo_line: usize,
     pub(crate) hi_line: usize,
@@ -189,7 +188,7 @@ fn normalised(g: &SpectralMatrix, scales: &[f64]) -> SpectralMatrix {
     out
 }
 
-/// FRFs (with a force, channel 0 of `full`), band, FDD and peak picking on the Welch matrix
+/// The responses' spectra (with a force, channel 0 of `full` is left out), band, FDD and peak picking on the Welch matrix
 /// of `n` samples at `fs` Hz; the SVD runs on channels divided by `scales` if given.
 pub(crate) fn spectral_stage(
     full: SpectralMatrix,
@@ -200,12 +199,12 @@ pub(crate) fn spectral_stage(
     warnings: &mut Vec<String>,
 ) -> Result<SpectralStage> {
     let fs = full.sample_rate_hz;
-    let (spectra, frf) = if has_force {
+    // The force's own spectra are not used: the FRFs come from the hits (super::hammer).
+    let spectra = if has_force {
         let responses: Vec<usize> = (1..full.channels).collect();
-        let frf = frf_estimates(&full, 0, &responses)?;
-        (submatrix(&full, &responses), Some(frf))
+        submatrix(&full, &responses)
     } else {
-        (full, None)
+        full
     };
     let df = spectra.resolution_hz();
     let band = band_of_interest(options, fs / 2.0, df, warnings)?;
@@ -247,7 +246,6 @@ pub(crate) fn spectral_stage(
     }
     Ok(SpectralStage {
         spectra,
-        frf,
         band,
         lo_line,
         hi_line,

@@ -46,6 +46,7 @@ use crate::signal::{
 use super::checks::{InputReport, OffsetDrift, check_sample_rate, check_values};
 use super::energy_profile::EnergyProfile;
 use super::fdd_stage::ModalStageInput;
+use super::hammer::{HammerInput, hammer_analysis};
 use super::options::{Excitation, IdentifyOptions};
 use super::pipeline::{
     ChannelPlan, ResultParts, assemble, modal_and_ssi, plan_channels, preprocess_design,
@@ -529,6 +530,28 @@ pub fn identify_stream<R: Read, F: FnMut() -> Result<CsvStream<R>>>(
             || options.preprocess.highpass_hz.is_some(),
     ));
     let chans: Vec<&[f64]> = kept.iter().map(|c| c.as_slice()).collect();
+    let hammer = match force_samples.as_deref() {
+        Some(force) => {
+            if !buffer.whole {
+                warnings.push(format!(
+                    "hammer: the FRFs use the hits in the shape buffer only ({:.1} s from \
+                     {:.1} s); analyse the record in memory (--no-stream) for all of them",
+                    buffer.len as f64 / buffer.fs,
+                    buffer.start as f64 / buffer.fs
+                ));
+            }
+            let input = HammerInput {
+                force,
+                responses: &chans,
+                names: &p1.plan.names,
+                unit: &p1.all_units[p1.plan.outputs[0]],
+                fs: buffer.fs,
+                band: stage.band,
+            };
+            Some(hammer_analysis(&input, options, &mut warnings)?)
+        }
+        None => None,
+    };
     let modal_input = ModalStageInput {
         stage: &stage,
         chans: &chans,
@@ -538,6 +561,7 @@ pub fn identify_stream<R: Read, F: FnMut() -> Result<CsvStream<R>>>(
         reference: p1.plan.reference,
         layout,
         options,
+        hammer: hammer.as_ref(),
     };
     let ssi_run = match (&options.ssi, estimate) {
         (Some(o), Some(est)) => {
@@ -587,6 +611,7 @@ pub fn identify_stream<R: Read, F: FnMut() -> Result<CsvStream<R>>>(
         excitation,
         options: options.clone(),
         streaming: Some(report),
+        hammer,
     }))
 }
 

@@ -63,6 +63,86 @@ pub struct ModesDocument {
     pub flag_meanings: std::collections::BTreeMap<&'static str, &'static str>,
     /// Warnings from ingest and the analysis.
     pub warnings: Vec<String>,
+    /// The hammer test, with a force channel (absent otherwise).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hammer: Option<HammerSection>,
+}
+
+/// The `hammer` section: hits, block, windows, coherence and the modes from the FRF.
+#[derive(Debug, Clone, Serialize)]
+pub struct HammerSection {
+    /// Hits averaged.
+    pub hits_averaged: usize,
+    /// Each hit (trigger time, peak force, pulse length, baseline, double hit).
+    pub hits: Vec<crate::identify::HitReport>,
+    /// Hits dropped because their block runs past the record.
+    pub hits_dropped: usize,
+    /// Block length, s (the FRF's line spacing is `1 / block_s`).
+    pub block_s: f64,
+    /// Block length, samples.
+    pub block_samples: usize,
+    /// How the block length was chosen.
+    pub block_rule: String,
+    /// Line spacing of the FRFs, Hz.
+    pub resolution_hz: f64,
+    /// Trigger level, fraction of the largest force.
+    pub trigger_fraction: f64,
+    /// Block start before the trigger, s.
+    pub pre_trigger_s: f64,
+    /// The windows applied.
+    pub windows: HammerWindows,
+    /// Receptance, mobility or accelerance.
+    pub frf_kind: crate::identify::FrfKind,
+    /// Whether the kind was assumed (responses without a unit).
+    pub frf_kind_assumed: bool,
+    /// Whether the coherence is computed (two hits or more).
+    pub coherence_defined: bool,
+    /// Why it is not, with one hit.
+    pub coherence_note: Option<String>,
+    /// Natural frequencies and damping from the FRF (SDOF fit of H1 per peak).
+    pub modes: Vec<crate::identify::FrfMode>,
+}
+
+/// The windows of the hammer test.
+#[derive(Debug, Clone, Serialize)]
+pub struct HammerWindows {
+    /// The force window.
+    pub force: &'static str,
+    /// Time constant of the exponential window on force and responses, s (`null`: none).
+    pub exponential_tau_s: Option<f64>,
+    /// How the exponential window's added damping is removed (`null` without one).
+    pub exponential_correction: Option<&'static str>,
+}
+
+fn hammer_section(h: &crate::identify::HammerAnalysis) -> HammerSection {
+    let tau = h.options.exponential_tau_s;
+    HammerSection {
+        hits_averaged: h.hits.hits.len(),
+        hits: h.hit_reports.clone(),
+        hits_dropped: h.hits.dropped,
+        block_s: h.block_s(),
+        block_samples: h.hits.block_len,
+        block_rule: h.block_rule.clone(),
+        resolution_hz: 1.0 / h.block_s(),
+        trigger_fraction: h.options.trigger_fraction,
+        pre_trigger_s: h.options.pre_trigger_s,
+        windows: HammerWindows {
+            force: "the pulse kept to twice its length from the trigger (at least 4 samples), \
+                    a half-cosine taper over the last quarter, zero after; each hit's own \
+                    baseline removed",
+            exponential_tau_s: tau,
+            exponential_correction: tau.map(|_| {
+                "every pole's decay rate less 1 / tau: sigma = zeta_m omega_m - 1 / tau, \
+                 omega = hypot(omega_m sqrt(1 - zeta_m^2), sigma), zeta = sigma / omega \
+                 (measured_* are the values through the window)"
+            }),
+        },
+        frf_kind: h.kind,
+        frf_kind_assumed: h.kind_assumed,
+        coherence_defined: h.frf.coherence.is_some(),
+        coherence_note: h.coherence_note.clone(),
+        modes: h.modes.clone(),
+    }
 }
 
 /// The `input` section.
@@ -271,6 +351,7 @@ pub fn modes_document(r: &IdentifyResult) -> ModesDocument {
         fdd_candidates: r.fdd_candidates.clone(),
         flag_meanings,
         warnings: r.warnings.clone(),
+        hammer: r.hammer.as_ref().map(hammer_section),
     }
 }
 
@@ -414,7 +495,7 @@ pub fn write_identify_report(
         write_atomic(&path, svg.as_bytes())?;
         written.push(path);
     }
-    if r.frf.is_some() {
+    if r.hammer.is_some() {
         let path = out_dir.join("frf.svg");
         write_atomic(&path, frf_svg(r)?.as_bytes())?;
         written.push(path);
@@ -450,15 +531,20 @@ pub fn spectra_table(r: &IdentifyResult) -> Result<CsvTable> {
     Ok(t)
 }
 
-/// `frf.csv` with a force channel: |H1|, phase of H1, |H2| and coherence per response.
+/// `frf.csv` with a force channel: |H1|, phase of H1, |H2| and, with two hits or more,
+/// coherence per response.
 pub fn frf_table(r: &IdentifyResult) -> Result<Option<CsvTable>> {
-    let Some(f) = &r.frf else { return Ok(None) };
+    let Some(h) = &r.hammer else { return Ok(None) };
+    let f = &h.frf;
     let mut header = vec!["frequency_hz".to_string()];
-    for n in &r.signals.names {
-        header.push(format!("h1_mag_{n}"));
+    for (n, u) in r.signals.names.iter().zip(&r.signals.units) {
+        let u = unit_label(u);
+        header.push(format!("h1_mag_{n}_({u}/N)"));
         header.push(format!("h1_phase_deg_{n}"));
-        header.push(format!("h2_mag_{n}"));
-        header.push(format!("coherence_{n}"));
+        header.push(format!("h2_mag_{n}_({u}/N)"));
+        if f.coherence.is_some() {
+            header.push(format!("coherence_{n}"));
+        }
     }
     let mut t = CsvTable::new(header);
     for k in 0..f.frequencies_hz.len() {
@@ -467,7 +553,9 @@ pub fn frf_table(r: &IdentifyResult) -> Result<Option<CsvTable>> {
             row.push(f.h1[i][k].norm());
             row.push(f.h1[i][k].arg().to_degrees());
             row.push(f.h2[i][k].norm());
-            row.push(f.coherence[i][k]);
+            if let Some(c) = &f.coherence {
+                row.push(c[i][k]);
+            }
         }
         t.push_row(row)?;
     }
@@ -1090,16 +1178,26 @@ fn wrap_words(text: &str, width: usize) -> Vec<String> {
 }
 
 fn frf_svg(r: &IdentifyResult) -> Result<String> {
-    let Some(f) = &r.frf else {
+    let Some(h) = &r.hammer else {
         return Chart::new("no force channel", "frequency (Hz)", "")
             .with_series(Series::points("", vec![]))
             .to_svg(600, 300);
     };
+    let f = &h.frf;
     let range = shown_range(r);
+    let hits = match h.hits.hits.len() {
+        1 => "1 hit".to_string(),
+        n => format!("{n} hits averaged"),
+    };
+    let unit = r
+        .signals
+        .units
+        .first()
+        .map_or("unit".to_string(), unit_label);
     let mut mag = Chart::new(
-        "FRF magnitude (response per force)",
+        format!("FRF magnitude ({hits}, block {:.3} s)", h.block_s()),
         "frequency (Hz)",
-        "|H| (response unit / N)",
+        format!("|H| ({unit} / N)"),
     )
     .with_log_y()
     .with_legend_outside()
@@ -1108,7 +1206,12 @@ fn frf_svg(r: &IdentifyResult) -> Result<String> {
         .with_legend_outside()
         .with_x_range(range.0, range.1)
         .with_y_range(-180.0, 180.0);
-    let mut coh = Chart::new("coherence", "frequency (Hz)", "coherence (-)")
+    let coh_title = match &f.coherence {
+        Some(_) => format!("coherence ({hits})"),
+        None => "coherence not shown: it needs at least 2 hits (1 by construction with 1 hit)"
+            .to_string(),
+    };
+    let mut coh = Chart::new(coh_title, "frequency (Hz)", "coherence (-)")
         .with_legend_outside()
         .with_x_range(range.0, range.1)
         .with_y_range(0.0, 1.0);
@@ -1143,15 +1246,18 @@ fn frf_svg(r: &IdentifyResult) -> Result<String> {
         coh = coh.with_series(
             Series::line(
                 n.clone(),
-                line_points(&f.frequencies_hz, &f.coherence[i], range),
+                f.coherence
+                    .as_ref()
+                    .map_or_else(Vec::new, |c| line_points(&f.frequencies_hz, &c[i], range)),
             )
             .with_color(2 * i),
         );
     }
-    for m in &r.modes {
-        mag = mag.with_marker(m.frequency_hz, format!("{:.2}", m.frequency_hz));
-        phase = phase.with_marker(m.frequency_hz, format!("{:.2}", m.frequency_hz));
-        coh = coh.with_marker(m.frequency_hz, format!("{:.2}", m.frequency_hz));
+    for m in &h.modes {
+        let label = format!("{:.2}", m.frequency_hz);
+        mag = mag.with_marker(m.frequency_hz, label.clone());
+        phase = phase.with_marker(m.frequency_hz, label.clone());
+        coh = coh.with_marker(m.frequency_hz, label);
     }
     render_grid(&[mag, phase, coh], 1, 1200, 1100)
 }
