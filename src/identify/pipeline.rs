@@ -88,7 +88,7 @@ pub(crate) fn plan_channels(
     let force_index = match &options.force {
         Some(name) => Some(index_of(name).ok_or_else(|| {
             Error::parameter(
-                "--force",
+                "force",
                 format!(
                     "no channel `{name}`; channels are: {}",
                     channel_names.join(", ")
@@ -102,7 +102,7 @@ pub(crate) fn plan_channels(
         .collect();
     if outputs.is_empty() {
         return Err(Error::parameter(
-            "--force",
+            "force",
             "the force channel is the only channel; need at least one response",
         ));
     }
@@ -110,7 +110,7 @@ pub(crate) fn plan_channels(
     let reference = match &options.reference {
         Some(r) => names.iter().position(|n| n == r).ok_or_else(|| {
             Error::parameter(
-                "--reference",
+                "reference",
                 format!(
                     "no response channel `{r}`; response channels are: {}",
                     names.join(", ")
@@ -162,7 +162,7 @@ fn check_quantities(outputs: &[usize], names: &[String], units: &[Unit]) -> Resu
             .map(|(u, c)| format!("{u}: {}", c.join(", ")))
             .collect();
         return Err(Error::parameter(
-            "--channel-units",
+            "channel_units",
             format!(
                 "the response channels measure different quantities or units ({}); identify \
                  does not mix them. Give every channel's unit (--channel-units \
@@ -183,14 +183,14 @@ pub(crate) fn preprocess_design(
     let highpass = match pre.highpass_hz {
         Some(f) => Some(
             butterworth(4, FilterBand::HighPass { cutoff_hz: f }, sample_rate_hz)
-                .map_err(|e| Error::parameter("--highpass-hz", e.to_string()))?,
+                .map_err(|e| Error::parameter("preprocess.highpass_hz", e.to_string()))?,
         ),
         None => None,
     };
     let factor = pre.decimate.unwrap_or(1);
     if factor == 0 {
         return Err(Error::parameter(
-            "--decimate",
+            "preprocess.decimate",
             "the factor must be at least 1",
         ));
     }
@@ -353,7 +353,8 @@ fn preprocess_channels(
         if let Some(h) = &highpass {
             y = h.filtfilt(&y);
         }
-        decimate(&y, factor, fs0).map_err(|e| Error::parameter("--decimate", e.to_string()))
+        decimate(&y, factor, fs0)
+            .map_err(|e| Error::parameter("preprocess.decimate", e.to_string()))
     };
     let samples: Vec<Vec<f64>> = plan
         .outputs

@@ -89,7 +89,7 @@ pub fn run_identify(request: &IdentifyRequest) -> Result<IdentifyOutcome> {
     if streamed {
         if !units.is_empty() {
             return Err(Error::parameter(
-                "--channel-units",
+                "channel_units",
                 "per-channel units are applied to records held in memory; use --no-stream \
                  (or give the units in the CSV header)",
             ));
@@ -146,7 +146,7 @@ fn merged_units(
         match out.iter().find(|(n, _)| *n == s.channel) {
             Some((_, v)) if v != u => {
                 return Err(Error::parameter(
-                    "--channel-units",
+                    "channel_units",
                     format!(
                         "channel `{}`: --channel-units says {v}, the sensor layout says {u}",
                         s.channel

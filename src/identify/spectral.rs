@@ -62,13 +62,13 @@ pub(crate) fn welch_options_for(
             let len = (s * fs).round();
             if !(s.is_finite() && len >= 8.0) {
                 return Err(Error::parameter(
-                    "--segment-s",
+                    "welch.segment_s",
                     format!("must give at least 8 samples at {fs} Hz, got {s} s"),
                 ));
             }
             if len > n as f64 {
                 return Err(Error::parameter(
-                    "--segment-s",
+                    "welch.segment_s",
                     format!(
                         "{s} s is longer than the analysed record ({:.3} s)",
                         n as f64 / fs
@@ -93,7 +93,7 @@ pub(crate) fn welch_options_for(
     };
     if !(0.0..=0.95).contains(&welch.overlap) {
         return Err(Error::parameter(
-            "--overlap",
+            "welch.overlap",
             format!(
                 "must be a fraction between 0 and 0.95, got {}",
                 welch.overlap
@@ -153,13 +153,13 @@ fn band_of_interest(
         Some((lo, hi)) => {
             if !(lo.is_finite() && hi.is_finite() && lo >= 0.0 && hi > lo) {
                 return Err(Error::parameter(
-                    "--band",
+                    "band_hz",
                     format!("expected LO:HI in Hz with 0 <= LO < HI, got {lo}:{hi}"),
                 ));
             }
             if lo >= nyquist {
                 return Err(Error::parameter(
-                    "--band",
+                    "band_hz",
                     format!(
                         "the band {lo}:{hi} Hz lies above the Nyquist frequency {nyquist} Hz \
                          of the analysed signals"
@@ -212,7 +212,7 @@ pub(crate) fn spectral_stage(
     let hi_line = ((band.1 / df).floor() as usize).min(spectra.lines() - 2);
     if hi_line < lo_line + 4 {
         return Err(Error::parameter(
-            "--band",
+            "band_hz",
             format!(
                 "the band {}:{} Hz holds fewer than 5 spectral lines of {df:.4} Hz; widen it or \
                  use longer segments (--segment-s)",

@@ -166,7 +166,7 @@ impl Preprocessor {
         Ok(Self {
             highpass: highpass.map(|h| CausalFilter::twice(h, l)),
             decimator: CausalDecimator::new(factor, fs0, l)
-                .map_err(|e| Error::parameter("--decimate", e.to_string()))?,
+                .map_err(|e| Error::parameter("preprocess.decimate", e.to_string()))?,
             work: vec![Vec::with_capacity(BLOCK_ROWS); l],
             select,
         })
