@@ -58,14 +58,26 @@ const fn keyed(option: &'static str, flag: &'static str) -> Flag {
     }
 }
 
-/// `identify`: the options of the recording reader ([`enterprise_modal::ingest::IngestOptions`]).
+/// `identify`: the options of the recording reader ([`enterprise_modal::ingest::IngestOptions`])
+/// and of the analysis ([`enterprise_modal::identify::IdentifyOptions`]).
 const IDENTIFY: &[Flag] = &[
     flag("sample_rate_hz", "--sample-rate"),
     flag("units_override", "--units"),
     flag("max_abs", "--max-abs"),
     flag("spikes", "--spikes"),
     switch("resample", "--resample"),
+    flag("force", "--force"),
+    flag("reference", "--reference"),
     flag("channel_units", "--channel-units"),
+    flag("band_hz", "--band"),
+    flag("preprocess.highpass_hz", "--highpass-hz"),
+    flag("preprocess.decimate", "--decimate"),
+    flag("welch.segment_s", "--segment-s"),
+    flag("welch.overlap", "--overlap"),
+    flag("hammer.block_s", "--block-s"),
+    flag("hammer.trigger_fraction", "--trigger-fraction"),
+    flag("hammer.pre_trigger_s", "--pre-trigger-s"),
+    flag("hammer.exponential_tau_s", "--exp-window-tau-s"),
     flag("out", "--out"),
 ];
 

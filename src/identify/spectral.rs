@@ -1,5 +1,5 @@
 //! Steps 2-3 of the identification: the Welch spectral matrix (segment length chosen from
-//! the record), FRFs with a force, the band of interest, FDD singular values and peak picking.
+//! the record), the band of interest, FDD singular values and peak picking.
 //!
 //! # The default Welch segment
 //!
@@ -23,7 +23,7 @@
 use std::path::Path;
 
 use crate::error::{Error, Result};
-use crate::signal::{FrfEstimate, SpectralMatrix, WelchOptions, frf_estimates};
+use crate::signal::{SpectralMatrix, WelchOptions};
 
 use super::fdd::{SingularValueSpectrum, singular_value_spectrum};
 use super::options::IdentifyOptions;
@@ -62,13 +62,13 @@ pub(crate) fn welch_options_for(
             let len = (s * fs).round();
             if !(s.is_finite() && len >= 8.0) {
                 return Err(Error::parameter(
-                    "--segment-s",
+                    "welch.segment_s",
                     format!("must give at least 8 samples at {fs} Hz, got {s} s"),
                 ));
             }
             if len > n as f64 {
                 return Err(Error::parameter(
-                    "--segment-s",
+                    "welch.segment_s",
                     format!(
                         "{s} s is longer than the analysed record ({:.3} s)",
                         n as f64 / fs
@@ -93,7 +93,7 @@ pub(crate) fn welch_options_for(
     };
     if !(0.0..=0.95).contains(&welch.overlap) {
         return Err(Error::parameter(
-            "--overlap",
+            "welch.overlap",
             format!(
                 "must be a fraction between 0 and 0.95, got {}",
                 welch.overlap
@@ -125,11 +125,10 @@ pub(crate) fn segment_rule_text(
     }
 }
 
-/// Steps 2-3 from the Welch matrix: FRFs, band, FDD singular values and peaks.
+/// Steps 2-3 from the Welch matrix: band, FDD singular values and peaks.
 #[derive(Debug, Clone)]
 pub(crate) struct SpectralStage {
     pub(crate) spectra: SpectralMatrix,
-    pub(crate) frf: Option<FrfEstimate>,
     pub(crate) band: (f64, f64),
     pub(crate) lo_line: usize,
     pub(crate) hi_line: usize,
@@ -154,13 +153,13 @@ fn band_of_interest(
         Some((lo, hi)) => {
             if !(lo.is_finite() && hi.is_finite() && lo >= 0.0 && hi > lo) {
                 return Err(Error::parameter(
-                    "--band",
+                    "band_hz",
                     format!("expected LO:HI in Hz with 0 <= LO < HI, got {lo}:{hi}"),
                 ));
             }
             if lo >= nyquist {
                 return Err(Error::parameter(
-                    "--band",
+                    "band_hz",
                     format!(
                         "the band {lo}:{hi} Hz lies above the Nyquist frequency {nyquist} Hz \
                          of the analysed signals"
@@ -189,7 +188,7 @@ fn normalised(g: &SpectralMatrix, scales: &[f64]) -> SpectralMatrix {
     out
 }
 
-/// FRFs (with a force, channel 0 of `full`), band, FDD and peak picking on the Welch matrix
+/// The responses' spectra (with a force, channel 0 of `full` is left out), band, FDD and peak picking on the Welch matrix
 /// of `n` samples at `fs` Hz; the SVD runs on channels divided by `scales` if given.
 pub(crate) fn spectral_stage(
     full: SpectralMatrix,
@@ -200,12 +199,12 @@ pub(crate) fn spectral_stage(
     warnings: &mut Vec<String>,
 ) -> Result<SpectralStage> {
     let fs = full.sample_rate_hz;
-    let (spectra, frf) = if has_force {
+    // The force's own spectra are not used: the FRFs come from the hits (super::hammer).
+    let spectra = if has_force {
         let responses: Vec<usize> = (1..full.channels).collect();
-        let frf = frf_estimates(&full, 0, &responses)?;
-        (submatrix(&full, &responses), Some(frf))
+        submatrix(&full, &responses)
     } else {
-        (full, None)
+        full
     };
     let df = spectra.resolution_hz();
     let band = band_of_interest(options, fs / 2.0, df, warnings)?;
@@ -213,7 +212,7 @@ pub(crate) fn spectral_stage(
     let hi_line = ((band.1 / df).floor() as usize).min(spectra.lines() - 2);
     if hi_line < lo_line + 4 {
         return Err(Error::parameter(
-            "--band",
+            "band_hz",
             format!(
                 "the band {}:{} Hz holds fewer than 5 spectral lines of {df:.4} Hz; widen it or \
                  use longer segments (--segment-s)",
@@ -247,7 +246,6 @@ pub(crate) fn spectral_stage(
     }
     Ok(SpectralStage {
         spectra,
-        frf,
         band,
         lo_line,
         hi_line,
