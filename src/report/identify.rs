@@ -1202,6 +1202,19 @@ fn frf_svg(r: &IdentifyResult) -> Result<String> {
     .with_log_y()
     .with_legend_outside()
     .with_x_range(range.0, range.1);
+    // Six decades below the highest peak (120 dB, as an analyser shows an FRF): the 0 Hz line
+    // of a force-windowed block is near zero and would otherwise stretch the axis by decades.
+    let peak =
+        f.h1.iter()
+            .chain(&f.h2)
+            .flat_map(|h| h.iter().zip(&f.frequencies_hz))
+            .filter(|&(_, &fr)| fr > 0.0 && fr >= range.0 && fr <= range.1)
+            .map(|(z, _)| z.norm())
+            .filter(|v| v.is_finite())
+            .fold(0.0, f64::max);
+    if peak > 0.0 {
+        mag = mag.with_y_range(peak * 1e-6, peak * 2.0);
+    }
     let mut phase = Chart::new("FRF phase (H1)", "frequency (Hz)", "phase (deg)")
         .with_legend_outside()
         .with_x_range(range.0, range.1)
@@ -1243,15 +1256,16 @@ fn frf_svg(r: &IdentifyResult) -> Result<String> {
             .with_color(2 * i)
             .with_size(1),
         );
-        coh = coh.with_series(
-            Series::line(
-                n.clone(),
-                f.coherence
-                    .as_ref()
-                    .map_or_else(Vec::new, |c| line_points(&f.frequencies_hz, &c[i], range)),
-            )
-            .with_color(2 * i),
-        );
+        if let Some(c) = &f.coherence {
+            coh = coh.with_series(
+                Series::line(n.clone(), line_points(&f.frequencies_hz, &c[i], range))
+                    .with_color(2 * i),
+            );
+        }
+    }
+    if f.coherence.is_none() {
+        // A legend entry keeps the plot area as wide as the two panels above it.
+        coh = coh.with_series(Series::points("not defined (1 hit)", vec![]).with_color(7));
     }
     for m in &h.modes {
         let label = format!("{:.2}", m.frequency_hz);
