@@ -370,14 +370,16 @@ fn preprocess_channels(
     })
 }
 
-/// Runs the whole identification on a recording held in memory (see
-/// [`super::streaming::identify_stream`] for records too large for that).
-pub fn identify(
-    recording: &Recording,
-    layout: Option<&SensorLayout>,
-    options: &IdentifyOptions,
-) -> Result<IdentifyResult> {
-    let mut warnings = recording.warnings.clone();
+/// A recording's channels as `identify` reads them.
+struct CheckedChannels<'a> {
+    names: Vec<String>,
+    samples: Vec<&'a [f64]>,
+    units: Vec<Unit>,
+}
+
+/// The recording's channel names, samples and units, after the checks of its sample rate
+/// and values.
+fn checked_channels(recording: &Recording) -> Result<CheckedChannels<'_>> {
     let source = &recording.source;
     if recording.channels.is_empty() || recording.is_empty() {
         return Err(Error::input(
@@ -395,6 +397,28 @@ pub fn identify(
         .collect();
     check_values(&all_names, &raw, fs0, source)?;
     let all_units: Vec<Unit> = recording.channels.iter().map(|c| c.unit.clone()).collect();
+    Ok(CheckedChannels {
+        names: all_names,
+        samples: raw,
+        units: all_units,
+    })
+}
+
+/// Runs the whole identification on a recording held in memory (see
+/// [`super::streaming::identify_stream`] for records too large for that).
+pub fn identify(
+    recording: &Recording,
+    layout: Option<&SensorLayout>,
+    options: &IdentifyOptions,
+) -> Result<IdentifyResult> {
+    let mut warnings = recording.warnings.clone();
+    let source = &recording.source;
+    let fs0 = recording.sample_rate_hz;
+    let CheckedChannels {
+        names: all_names,
+        samples: raw,
+        units: all_units,
+    } = checked_channels(recording)?;
     let plan = plan_channels(&all_names, &all_units, layout, options, &mut warnings)?;
 
     // 1. Preprocessing (after the raw checks, which need the offsets).

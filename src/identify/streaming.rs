@@ -481,23 +481,7 @@ pub fn identify_stream<R: Read, F: FnMut() -> Result<CsvStream<R>>>(
     let mut warnings = p1.warnings.clone();
     let fs = p1.fs0 / p1.factor as f64;
     let has_force = p1.plan.force_index.is_some();
-    let mut input = InputReport {
-        channel_rms: p1.rms.clone(),
-        offsets: p1.offsets.clone(),
-        ..InputReport::default()
-    };
-    let scales = input.set_scale_disparity();
-    let segment_rule =
-        segment_rule_text(options, &p1.full.options, fs, lowest_of_interest(options));
-    let stage = spectral_stage(
-        p1.full.clone(),
-        has_force,
-        p1.n,
-        scales.clone(),
-        options,
-        &mut warnings,
-    )?;
-    input.duplicate_channels = super::checks::spectral_duplicates(&p1.plan.names, &stage.spectra);
+    let (mut input, scales, segment_rule, stage) = pass_one_spectra(&p1, options, &mut warnings)?;
     let excitation = options.excitation.resolve(p1.free_decay);
     let default_ssi = SsiOptions::default();
     let ssi_options = options.ssi.as_ref().unwrap_or(&default_ssi);
@@ -530,28 +514,15 @@ pub fn identify_stream<R: Read, F: FnMut() -> Result<CsvStream<R>>>(
             || options.preprocess.highpass_hz.is_some(),
     ));
     let chans: Vec<&[f64]> = kept.iter().map(|c| c.as_slice()).collect();
-    let hammer = match force_samples.as_deref() {
-        Some(force) => {
-            if !buffer.whole {
-                warnings.push(format!(
-                    "hammer: the FRFs use the hits in the shape buffer only ({:.1} s from \
-                     {:.1} s); analyse the record in memory (--no-stream) for all of them",
-                    buffer.len as f64 / buffer.fs,
-                    buffer.start as f64 / buffer.fs
-                ));
-            }
-            let input = HammerInput {
-                force,
-                responses: &chans,
-                names: &p1.plan.names,
-                unit: &p1.all_units[p1.plan.outputs[0]],
-                fs: buffer.fs,
-                band: stage.band,
-            };
-            Some(hammer_analysis(&input, options, &mut warnings)?)
-        }
-        None => None,
-    };
+    let hammer = buffer_hammer(
+        force_samples.as_deref(),
+        &chans,
+        &p1,
+        &buffer,
+        stage.band,
+        options,
+        &mut warnings,
+    )?;
     let modal_input = ModalStageInput {
         stage: &stage,
         chans: &chans,
@@ -613,6 +584,71 @@ pub fn identify_stream<R: Read, F: FnMut() -> Result<CsvStream<R>>>(
         streaming: Some(report),
         hammer,
     }))
+}
+
+/// The input report, channel scales, segment rule and spectral stage of the first pass.
+fn pass_one_spectra(
+    p1: &PassOne,
+    options: &IdentifyOptions,
+    warnings: &mut Vec<String>,
+) -> Result<(
+    InputReport,
+    Option<Vec<f64>>,
+    String,
+    super::spectral::SpectralStage,
+)> {
+    let fs = p1.fs0 / p1.factor as f64;
+    let mut input = InputReport {
+        channel_rms: p1.rms.clone(),
+        offsets: p1.offsets.clone(),
+        ..InputReport::default()
+    };
+    let scales = input.set_scale_disparity();
+    let segment_rule =
+        segment_rule_text(options, &p1.full.options, fs, lowest_of_interest(options));
+    let stage = spectral_stage(
+        p1.full.clone(),
+        p1.plan.force_index.is_some(),
+        p1.n,
+        scales.clone(),
+        options,
+        warnings,
+    )?;
+    input.duplicate_channels = super::checks::spectral_duplicates(&p1.plan.names, &stage.spectra);
+    Ok((input, scales, segment_rule, stage))
+}
+
+/// The hammer analysis of the buffer's force (`None` without a force channel), with a
+/// warning when the buffer holds only part of the record (and so of its hits).
+fn buffer_hammer(
+    force: Option<&[f64]>,
+    chans: &[&[f64]],
+    p1: &PassOne,
+    buffer: &BufferPlan,
+    band: (f64, f64),
+    options: &IdentifyOptions,
+    warnings: &mut Vec<String>,
+) -> Result<Option<super::hammer::HammerAnalysis>> {
+    let Some(force) = force else {
+        return Ok(None);
+    };
+    if !buffer.whole {
+        warnings.push(format!(
+            "hammer: the FRFs use the hits in the shape buffer only ({:.1} s from \
+             {:.1} s); analyse the record in memory (--no-stream) for all of them",
+            buffer.len as f64 / buffer.fs,
+            buffer.start as f64 / buffer.fs
+        ));
+    }
+    let input = HammerInput {
+        force,
+        responses: chans,
+        names: &p1.plan.names,
+        unit: &p1.all_units[p1.plan.outputs[0]],
+        fs: buffer.fs,
+        band,
+    };
+    hammer_analysis(&input, options, warnings).map(Some)
 }
 
 /// The buffer's channels detrended like the in-memory record (the shapes and damping come
