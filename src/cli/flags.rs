@@ -69,6 +69,8 @@ const IDENTIFY: &[Flag] = &[
     flag("force", "--force"),
     flag("reference", "--reference"),
     flag("channel_units", "--channel-units"),
+    switch("stream", "--no-stream"),
+    flag("preprocess.detrend", "--detrend"),
     flag("band_hz", "--band"),
     flag("preprocess.highpass_hz", "--highpass-hz"),
     flag("preprocess.decimate", "--decimate"),

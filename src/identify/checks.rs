@@ -104,7 +104,7 @@ pub fn check_sample_rate(fs: f64, source: &std::path::Path) -> Result<()> {
             Location::file(source),
             format!(
                 "sample rate {fs:e} Hz is outside the range identify analyses ({lo:e} to {hi:e} \
-                 Hz); check --sample-rate or the time column's unit"
+                 Hz); check `sample_rate_hz` or the time column's unit"
             ),
         ));
     }
@@ -140,7 +140,7 @@ pub fn check_values_from(
                 format!(
                     "sample {} (t = {:.6} s from the first sample) is {v:e}: beyond +-{MAX_ANALYSABLE_ABS:e}, \
                      its square overflows the spectra; a logger overload value? Remove or mask it \
-                     (the ingest options --max-abs / --spikes mask, where available)",
+                     (the ingest options `max_abs` / `spikes = mask`, where available)",
                     first + k + 1,
                     (first + k) as f64 / fs
                 ),
@@ -327,8 +327,8 @@ pub fn warnings(report: &InputReport, detrend_linear: bool) -> Vec<String> {
         if !detrend_linear && d.drift_per_s.abs() > 0.0 {
             w.push(format!(
                 "channel `{}` drifts by {:.3e} per s; after mean removal the drift is comparable \
-                 to the vibration (RMS {:.3e}) and hides the lowest modes: use --detrend linear \
-                 or --highpass-hz",
+                 to the vibration (RMS {:.3e}) and hides the lowest modes: use `preprocess.detrend = linear` \
+                 or `preprocess.highpass_hz`",
                 d.channel, d.drift_per_s, d.vibration_rms
             ));
         }
@@ -370,7 +370,7 @@ mod tests {
         assert!(check_values(&names, &[&a, &c], 10.0, src).is_err());
         assert!(check_values(&names, &[&a, &a], 10.0, src).is_ok());
         let e = check_sample_rate(1e300, src).unwrap_err().to_string();
-        assert!(e.contains("1e300") && e.contains("--sample-rate"), "{e}");
+        assert!(e.contains("1e300") && e.contains("`sample_rate_hz`"), "{e}");
         assert!(check_sample_rate(128.0, src).is_ok());
     }
 

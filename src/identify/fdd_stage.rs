@@ -285,7 +285,7 @@ fn shape_flags(
         warnings.push(format!(
             "mode at {frequency:.3} Hz: the reference channel `{}` moves {:.0} times less \
              than the largest channel; relative amplitudes are uncertain (choose another \
-             --reference)",
+             `reference`)",
             input.names[input.reference], max_amp
         ));
     }

@@ -165,8 +165,7 @@ fn check_quantities(outputs: &[usize], names: &[String], units: &[Unit]) -> Resu
             "channel_units",
             format!(
                 "the response channels measure different quantities or units ({}); identify \
-                 does not mix them. Give every channel's unit (--channel-units \
-                 NAME=m/s2,NAME=m/s,... or `unit` in the sensors file): velocities and \
+                 does not mix them. Give every channel's unit (`channel_units = NAME=m/s2,NAME=m/s,...` or `unit` in the sensors file): velocities and \
                  displacements are then converted to acceleration",
                 groups.join("; ")
             ),

@@ -90,7 +90,7 @@ pub fn run_identify(request: &IdentifyRequest) -> Result<IdentifyOutcome> {
         if !units.is_empty() {
             return Err(Error::parameter(
                 "channel_units",
-                "per-channel units are applied to records held in memory; use --no-stream \
+                "per-channel units are applied to records held in memory; use `stream = in_memory` \
                  (or give the units in the CSV header)",
             ));
         }
@@ -148,7 +148,7 @@ fn merged_units(
                 return Err(Error::parameter(
                     "channel_units",
                     format!(
-                        "channel `{}`: --channel-units says {v}, the sensor layout says {u}",
+                        "channel `{}`: `channel_units` says {v}, the sensor layout says {u}",
                         s.channel
                     ),
                 ));

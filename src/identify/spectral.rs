@@ -117,7 +117,7 @@ pub(crate) fn segment_rule_text(
 ) -> String {
     let seg = welch.segment_len as f64 / fs;
     match (options.welch.segment_s, lowest_hz) {
-        (Some(_), _) => format!("--segment-s: {seg:.4} s"),
+        (Some(_), _) => format!("`welch.segment_s`: {seg:.4} s"),
         (None, Some(f)) => format!(
             "power of two nearest min(record / 4, max(16 s, 200 / f_low)) with f_low = {f:.4} Hz: {seg:.4} s"
         ),
@@ -215,7 +215,7 @@ pub(crate) fn spectral_stage(
             "band_hz",
             format!(
                 "the band {}:{} Hz holds fewer than 5 spectral lines of {df:.4} Hz; widen it or \
-                 use longer segments (--segment-s)",
+                 use longer segments (`welch.segment_s`)",
                 band.0, band.1
             ),
         ));

@@ -635,7 +635,7 @@ fn buffer_hammer(
     if !buffer.whole {
         warnings.push(format!(
             "hammer: the FRFs use the hits in the shape buffer only ({:.1} s from \
-             {:.1} s); analyse the record in memory (--no-stream) for all of them",
+             {:.1} s); analyse the record in memory (`stream = in_memory`) for all of them",
             buffer.len as f64 / buffer.fs,
             buffer.start as f64 / buffer.fs
         ));
@@ -726,7 +726,7 @@ fn streaming_report(
     if options.welch.segment_s.is_none() && lowest_of_interest(options).is_none() {
         differences.push(
             "default Welch segment from the 16 s first pass (no second pass over the file); \
-             give --band or --segment-s for long segments"
+             give `band_hz` or `welch.segment_s` for long segments"
                 .to_string(),
         );
     }
