@@ -273,3 +273,59 @@ fn identify_names_the_channel_units_flag() {
         )
     );
 }
+
+/// A unit that contradicts the header: the library quotes its option, the CLI its flag, and
+/// units from the sensor layout alone are reported against the layout, not the flag.
+#[test]
+fn identify_names_where_a_contradicting_unit_came_from() {
+    use enterprise_modal::ingest::units::{UnitsSource, apply_channel_units};
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let mut csv = String::from("t,s1 (g),s2 (g)\n");
+    for k in 0..2048 {
+        let x = k as f64 * 0.3;
+        csv.push_str(&format!("{},{},{}\n", k as f64 / 128.0, x.sin(), x.cos()));
+    }
+    std::fs::write(d.join("r.csv"), &csv).unwrap();
+    let recording = enterprise_modal::ingest::parse_recording(
+        &csv,
+        Path::new("r.csv"),
+        &enterprise_modal::ingest::IngestOptions::default(),
+    )
+    .unwrap();
+    let units = [("s1".to_string(), "m/s".to_string())];
+    let message = |source| {
+        apply_channel_units(&mut recording.clone(), &units, source)
+            .unwrap_err()
+            .to_string()
+    };
+    assert_eq!(
+        message(UnitsSource::Option),
+        "invalid parameter `channel_units`: channel `s1`: the header gives m/s^2, \
+         `channel_units` says m/s; give the unit in one place only"
+    );
+    assert_eq!(
+        message(UnitsSource::SensorLayout),
+        "invalid parameter `sensors.unit`: channel `s1`: the header gives m/s^2, the sensor \
+         layout says m/s; give the unit in one place only"
+    );
+    assert_eq!(
+        cli_error(
+            &[
+                "identify",
+                "r.csv",
+                "--channel-units",
+                "s1=m/s",
+                "--out",
+                "o"
+            ],
+            d
+        ),
+        (
+            Some(2),
+            "invalid parameter `--channel-units`: channel `s1`: the header gives m/s^2, \
+             `--channel-units` says m/s; give the unit in one place only"
+                .into()
+        )
+    );
+}

@@ -68,6 +68,7 @@ const IDENTIFY: &[Flag] = &[
     switch("resample", "--resample"),
     flag("force", "--force"),
     flag("reference", "--reference"),
+    flag("guide", "--modes N / --freqs"),
     flag("channel_units", "--channel-units"),
     switch("stream", "--no-stream"),
     flag("preprocess.detrend", "--detrend"),

@@ -30,7 +30,8 @@ pub enum ModeFlag {
     HalfPowerDamping,
     /// The enhanced-FDD frequency left the peak by more than two lines.
     EfddFrequencyOffPeak,
-    /// A `--modes`/`--freqs` pick that fails the automatic peak rule.
+    /// A pick asked for by the mode guide (a count or frequencies) that fails the automatic
+    /// peak rule.
     WeakPeak,
     /// A harmonic (forced) component rather than a free mode.
     Harmonic,
@@ -100,8 +101,8 @@ impl ModeFlag {
                  and damping come from (enhanced) FDD and are less certain. Reported only when \
                  the peak passes the FDD-only rule (prominence at least 0.5 decade, s1 at \
                  least 1.5 decades above s2, the same singular vector one line either side) or \
-                 was asked for with --modes / --freqs; other such peaks are listed in \
-                 fdd_candidates"
+                 was asked for (a mode count or frequencies in `guide`); other such peaks are \
+                 listed in fdd_candidates"
             }
             ModeFlag::SsiFrequencyDisagrees => {
                 "the FDD and SSI frequencies differ by more than 1 %; the reported (SSI) value \
@@ -124,7 +125,7 @@ impl ModeFlag {
             }
             ModeFlag::ReferenceNearNode => {
                 "the reference channel moves more than 5 times less than the largest channel \
-                 in this mode; relative amplitudes are uncertain (choose another --reference)"
+                 in this mode; relative amplitudes are uncertain (choose another `reference`)"
             }
             ModeFlag::NodalFromFddShape => {
                 "the band-passed shape fits no nodal diameter (mixed with a neighbouring mode), \
@@ -140,8 +141,8 @@ impl ModeFlag {
                  the FDD frequency is the peak's"
             }
             ModeFlag::WeakPeak => {
-                "picked because of --modes or --freqs although the peak fails the automatic \
-                 rule (height, prominence); treat with care"
+                "picked because a mode count or frequencies were asked for (`guide`) although \
+                 the peak fails the automatic rule (height, prominence); treat with care"
             }
             ModeFlag::Harmonic => {
                 "a harmonic (forced, e.g. machinery) component, not a free vibration mode: the \

@@ -9,7 +9,7 @@ use std::path::PathBuf;
 use crate::error::{Error, Result};
 use crate::ingest::sensors::SensorLayout;
 use crate::ingest::uff::{looks_like_uff, read_uff_recording};
-use crate::ingest::units::apply_channel_units;
+use crate::ingest::units::{UnitsSource, apply_channel_units};
 use crate::ingest::{IngestOptions, Recording, Unit, read_recording};
 use crate::signal::differentiate;
 
@@ -111,12 +111,12 @@ pub fn run_identify(request: &IdentifyRequest) -> Result<IdentifyOutcome> {
     } else {
         read_recording(&request.file, &request.ingest)?
     };
-    let origin = if request.channel_units.is_empty() {
-        "the sensor layout's units"
+    let source = if request.channel_units.is_empty() {
+        UnitsSource::SensorLayout
     } else {
-        "--channel-units"
+        UnitsSource::Option
     };
-    let mut notes = apply_channel_units(&mut recording, &units, origin)?;
+    let mut notes = apply_channel_units(&mut recording, &units, source)?;
     notes.extend(to_one_quantity(
         &mut recording,
         request.options.force.as_deref(),

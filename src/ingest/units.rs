@@ -95,28 +95,57 @@ pub fn parse_channel_units(spec: &str) -> crate::error::Result<Vec<(String, Stri
     Ok(out)
 }
 
+/// Where the per-channel units given to [`apply_channel_units`] came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum UnitsSource {
+    /// The option `channel_units` (possibly merged with the sensor layout's entries).
+    Option,
+    /// Only the `unit` entries of the sensor layout.
+    SensorLayout,
+}
+
+impl UnitsSource {
+    /// The parameter errors are reported against.
+    fn parameter(self) -> &'static str {
+        match self {
+            Self::Option => "channel_units",
+            Self::SensorLayout => "sensors.unit",
+        }
+    }
+
+    /// How messages name the source; the option is quoted so a front end can spell it.
+    fn phrase(self) -> &'static str {
+        match self {
+            Self::Option => "`channel_units`",
+            Self::SensorLayout => "the sensor layout",
+        }
+    }
+}
+
 /// Gives the channels of `recording` the units named in `units` (`(channel, unit text)`):
 /// a channel whose header gave no unit is scaled to SI and takes the unit; one whose header
 /// gave the same quantity in the same unit is left alone; any other disagreement with the
 /// header is an error (the header's unit has already been applied to the samples).
-/// `origin` names where the units came from in messages. Returns notes for the report.
+/// `source` says where the units came from; errors are reported against its parameter.
+/// Returns notes for the report.
 pub fn apply_channel_units(
     recording: &mut super::Recording,
     units: &[(String, String)],
-    origin: &str,
+    source: UnitsSource,
 ) -> crate::error::Result<Vec<String>> {
+    let (parameter, origin) = (source.parameter(), source.phrase());
     let mut notes = Vec::new();
     for (name, text) in units {
         let names = recording.channel_names();
         let Some(ch) = recording.channels.iter_mut().find(|c| &c.name == name) else {
             return Err(crate::error::Error::parameter(
-                origin,
+                parameter,
                 format!("no channel `{name}`; channels are: {}", names.join(", ")),
             ));
         };
         let Some((unit, to_si)) = channel_unit(text) else {
             return Err(crate::error::Error::parameter(
-                origin,
+                parameter,
                 format!("channel `{name}`: unit `{text}` is not one identify converts"),
             ));
         };
@@ -131,7 +160,7 @@ pub fn apply_channel_units(
             header if *header == unit && to_si == 1.0 => {}
             header => {
                 return Err(crate::error::Error::parameter(
-                    origin,
+                    parameter,
                     format!(
                         "channel `{name}`: the header gives {header}, {origin} says {text}; give \
                          the unit in one place only"
@@ -287,16 +316,16 @@ mod tests {
             &crate::ingest::IngestOptions::default(),
         )
         .unwrap();
-        let notes = apply_channel_units(&mut r, &u[..0], "channel_units").unwrap();
+        let notes = apply_channel_units(&mut r, &u[..0], UnitsSource::Option).unwrap();
         assert!(notes.is_empty());
-        apply_channel_units(&mut r, &[("a".into(), "mm/s".into())], "channel_units").unwrap();
+        apply_channel_units(&mut r, &[("a".into(), "mm/s".into())], UnitsSource::Option).unwrap();
         assert_eq!(r.channels[0].unit, Unit::MetersPerSecond);
         assert!((r.channels[0].samples[2] - 0.003).abs() < 1e-15);
-        let e = apply_channel_units(&mut r, &[("b".into(), "m/s".into())], "channel_units")
+        let e = apply_channel_units(&mut r, &[("b".into(), "m/s".into())], UnitsSource::Option)
             .unwrap_err()
             .to_string();
         assert!(e.contains("header gives"), "{e}");
-        let e = apply_channel_units(&mut r, &[("zz".into(), "m/s".into())], "channel_units")
+        let e = apply_channel_units(&mut r, &[("zz".into(), "m/s".into())], UnitsSource::Option)
             .unwrap_err()
             .to_string();
         assert!(e.contains("channels are: a, b"), "{e}");
