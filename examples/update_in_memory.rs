@@ -25,16 +25,7 @@ fn main() -> enterprise_modal::Result<()> {
     let tuned = [names::MAIN_BEAM_TORSION, names::MAIN_BEAM_BENDING].map(String::from);
 
     // The "measurement": the wheel's modes at the true values, seen by five normal sensors.
-    let mut model = generate(&EnterpriseConfig {
-        booms: 8,
-        panels: 2,
-        lower_rings: vec![1, 2],
-        upper_rings: vec![2],
-        lower_bracing_panels: vec![0],
-        upper_bracing_panels: vec![1],
-        mesh: 1,
-        ..EnterpriseConfig::default()
-    })?;
+    let mut model = generate(&EnterpriseConfig::small())?;
     for (name, value) in tuned.iter().zip(TRUE_VALUES) {
         model.set_parameter(name, value)?;
     }

@@ -313,3 +313,13 @@ fn calibrated_default_wheel_hub_fixed() {
         w.iter().cloned().fold(f64::MIN, f64::max) - w.iter().cloned().fold(f64::MAX, f64::min);
     assert!(spread < 1e-9 * w[0], "symmetric load, symmetric deflection");
 }
+
+/// The inline generator table the job-file tests use is the library's small wheel.
+#[test]
+fn the_small_wheel_generator_table_is_the_small_config() {
+    let parsed: EnterpriseConfig =
+        toml::from_str(&format!("g = {}", support::SMALL_WHEEL_GENERATOR))
+            .map(|t: std::collections::BTreeMap<String, EnterpriseConfig>| t["g"].clone())
+            .unwrap();
+    assert_eq!(parsed, EnterpriseConfig::small());
+}

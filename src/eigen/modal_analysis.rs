@@ -257,17 +257,7 @@ pub(crate) mod tests {
 
     /// A small Enterprise-like wheel: 8 booms, 2 panels, coarse mesh, cyclic symmetry.
     pub(crate) fn small_wheel() -> Model {
-        generate(&EnterpriseConfig {
-            mesh: 1,
-            booms: 8,
-            panels: 2,
-            lower_rings: vec![1, 2],
-            upper_rings: vec![2],
-            lower_bracing_panels: vec![0],
-            upper_bracing_panels: vec![1],
-            ..EnterpriseConfig::default()
-        })
-        .unwrap()
+        generate(&EnterpriseConfig::small()).unwrap()
     }
 
     #[test]

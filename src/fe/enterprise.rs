@@ -158,6 +158,25 @@ impl EnterpriseConfig {
     ];
 }
 
+impl EnterpriseConfig {
+    /// A small Enterprise-like wheel for quick studies, examples and tests: 8 booms, 2 panels,
+    /// one ring of each kind kept with its bracing, the coarsest mesh. It keeps the cyclic
+    /// symmetry (n = 1 and n = 2 pairs) and the main-beam parameters of the full wheel and is
+    /// small enough for dense eigen solvers and update runs of a few seconds.
+    pub fn small() -> Self {
+        Self {
+            booms: 8,
+            panels: 2,
+            lower_rings: vec![1, 2],
+            upper_rings: vec![2],
+            lower_bracing_panels: vec![0],
+            upper_bracing_panels: vec![1],
+            mesh: 1,
+            ..Self::default()
+        }
+    }
+}
+
 impl Default for EnterpriseConfig {
     /// The calibrated default (see `models/README.md`): hub-fixed torsion 2.56 Hz, n = 1 pair
     /// 4.44 Hz, n = 2 pair 4.51 Hz, static gravity deflection 11.2 mm at the interface points,

@@ -18,20 +18,9 @@ pub fn coarse_wheel() -> Model {
     generate(&coarse_config()).expect("the coarse wheel generates")
 }
 
-/// The small Enterprise-like wheel: 8 booms, 2 panels, rings and bracing kept, coarse mesh.
-/// Small enough for dense solvers and quick update runs, with the cyclic symmetry (n = 1, 2
-/// pairs) of the full wheel.
+/// The small Enterprise-like wheel ([`EnterpriseConfig::small`]).
 pub fn small_wheel_config() -> EnterpriseConfig {
-    EnterpriseConfig {
-        booms: 8,
-        panels: 2,
-        lower_rings: vec![1, 2],
-        upper_rings: vec![2],
-        lower_bracing_panels: vec![0],
-        upper_bracing_panels: vec![1],
-        mesh: 1,
-        ..EnterpriseConfig::default()
-    }
+    EnterpriseConfig::small()
 }
 
 /// [`small_wheel_config`] as the TOML inline table a job file's `model.generator` takes.
