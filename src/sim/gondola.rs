@@ -18,8 +18,8 @@ use std::path::Path;
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
-use super::params::{RideParameters, parse_checked_toml};
-use crate::error::{Error, Result};
+use super::params::{CheckedToml, RideParameters};
+use crate::error::Result;
 
 /// `models/ride/gondola.toml`, compiled in.
 pub const DEFAULT_GONDOLA_TOML: &str = include_str!("../../models/ride/gondola.toml");
@@ -70,19 +70,17 @@ impl GondolaBody {
 
     /// Parses and validates a gondola from TOML text; `source` names the file in errors.
     pub fn from_toml_str(text: &str, source: &Path) -> Result<Self> {
-        parse_checked_toml(text, source, "gondola", Self::check)
+        Self::parse_checked(text, source)
     }
 
     /// Reads and validates a gondola file.
     pub fn read(path: &Path) -> Result<Self> {
-        let text = crate::files::read_text(path, crate::files::TEXT_LIMIT_BYTES)?;
-        Self::from_toml_str(&text, path)
+        Self::read_checked(path)
     }
 
     /// Checks every value; the error names the key and its allowed range.
     pub fn validate(&self) -> Result<()> {
-        self.check()
-            .map_err(|(key, message)| Error::parameter(key, message))
+        self.validate_checked()
     }
 
     /// The inertia tensor about the centre of mass, body axes.
@@ -114,6 +112,10 @@ impl GondolaBody {
         let r = self.centre_of_mass();
         (self.mass_kg * g_m_s2 * r.x.hypot(r.z) / self.hinge_inertia_kg_m2()).sqrt()
     }
+}
+
+impl CheckedToml for GondolaBody {
+    const WHAT: &'static str = "gondola";
 
     fn check(&self) -> std::result::Result<(), (&'static str, String)> {
         if !(self.mass_kg.is_finite() && self.mass_kg > 0.0 && self.mass_kg <= MAX_GONDOLA_MASS_KG)

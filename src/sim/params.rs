@@ -87,44 +87,59 @@ pub const MAX_RIDE_SIZE_M: f64 = 100.0;
 /// Largest hinge-to-centre-of-mass distance and passenger distance, m.
 pub const MAX_GONDOLA_LENGTH_M: f64 = 10.0;
 
-/// Parses the TOML `text` of the file `source` into a `T` and checks it with `check`: a syntax
-/// or type error names the line and says it is invalid `what`; a value `check` refuses names
-/// the line of its key.
-pub(crate) fn parse_checked_toml<T: serde::de::DeserializeOwned>(
-    text: &str,
-    source: &Path,
-    what: &str,
-    check: impl Fn(&T) -> std::result::Result<(), (&'static str, String)>,
-) -> Result<T> {
-    let value: T = toml::from_str(text).map_err(|e| {
-        let mut loc = Location::file(source);
-        loc.line = e.span().map(|s| line_of_offset(text, s.start));
-        Error::input(loc, format!("invalid {what}: {}", e.message()))
-    })?;
-    check(&value).map_err(|(key, message)| {
-        let mut loc = Location::file(source);
-        loc.line = key_line(text, key);
-        Error::input(loc, message)
-    })?;
-    Ok(value)
+/// A small flat TOML file whose values are checked one by one ([`RideParameters`],
+/// [`super::gondola::GondolaBody`]): how such a file is parsed, read and validated, written
+/// once. A syntax or type error names the line and says the file is not valid `WHAT`; a value
+/// [`CheckedToml::check`] refuses names the line of its key.
+pub(crate) trait CheckedToml: serde::de::DeserializeOwned {
+    /// What the file holds, for messages ("ride parameters").
+    const WHAT: &'static str;
+
+    /// The first value out of its range: its key and why.
+    fn check(&self) -> std::result::Result<(), (&'static str, String)>;
+
+    /// Parses and checks the TOML `text` of the file `source`.
+    fn parse_checked(text: &str, source: &Path) -> Result<Self> {
+        let value: Self = toml::from_str(text).map_err(|e| {
+            let mut loc = Location::file(source);
+            loc.line = e.span().map(|s| line_of_offset(text, s.start));
+            Error::input(loc, format!("invalid {}: {}", Self::WHAT, e.message()))
+        })?;
+        value.check().map_err(|(key, message)| {
+            let mut loc = Location::file(source);
+            loc.line = key_line(text, key);
+            Error::input(loc, message)
+        })?;
+        Ok(value)
+    }
+
+    /// Reads and checks the file `path`.
+    fn read_checked(path: &Path) -> Result<Self> {
+        let text = crate::files::read_text(path, crate::files::TEXT_LIMIT_BYTES)?;
+        Self::parse_checked(&text, path)
+    }
+
+    /// [`CheckedToml::check`] as an error that names the parameter.
+    fn validate_checked(&self) -> Result<()> {
+        self.check()
+            .map_err(|(key, message)| Error::parameter(key, message))
+    }
 }
 
 impl RideParameters {
     /// Parses and validates parameters from TOML text; `source` names the file in errors.
     pub fn from_toml_str(text: &str, source: &Path) -> Result<Self> {
-        parse_checked_toml(text, source, "ride parameters", Self::check)
+        Self::parse_checked(text, source)
     }
 
     /// Reads and validates a parameter file.
     pub fn read(path: &Path) -> Result<Self> {
-        let text = crate::files::read_text(path, crate::files::TEXT_LIMIT_BYTES)?;
-        Self::from_toml_str(&text, path)
+        Self::read_checked(path)
     }
 
     /// Checks every value; the error names the parameter and its allowed range.
     pub fn validate(&self) -> Result<()> {
-        self.check()
-            .map_err(|(key, message)| Error::parameter(key, message))
+        self.validate_checked()
     }
 
     /// Pendulum frequency of the gondola at rest, omega_0 = sqrt(g / L), rad/s (eq. 1).
@@ -146,6 +161,26 @@ impl RideParameters {
     pub fn passenger_at_centre_of_mass(&self) -> bool {
         (self.passenger_from_hinge_m - self.l_m).abs() < 1e-6
     }
+}
+
+/// 1-based line of byte offset `offset` in `text`.
+pub(crate) fn line_of_offset(text: &str, offset: usize) -> usize {
+    crate::error::location::line_column(text.as_bytes(), offset).0
+}
+
+/// 1-based line of the first line that assigns `key` (`key = ...`), if any.
+pub(crate) fn key_line(text: &str, key: &str) -> Option<usize> {
+    text.lines()
+        .position(|line| {
+            let t = line.trim_start();
+            t.strip_prefix(key)
+                .is_some_and(|rest| rest.trim_start().starts_with('='))
+        })
+        .map(|i| i + 1)
+}
+
+impl CheckedToml for RideParameters {
+    const WHAT: &'static str = "ride parameters";
 
     fn check(&self) -> std::result::Result<(), (&'static str, String)> {
         fn positive(key: &'static str, v: f64, what: &str) -> Result<(), (&'static str, String)> {
@@ -237,22 +272,6 @@ impl RideParameters {
         )?;
         Ok(())
     }
-}
-
-/// 1-based line of byte offset `offset` in `text`.
-pub(crate) fn line_of_offset(text: &str, offset: usize) -> usize {
-    crate::error::location::line_column(text.as_bytes(), offset).0
-}
-
-/// 1-based line of the first line that assigns `key` (`key = ...`), if any.
-pub(crate) fn key_line(text: &str, key: &str) -> Option<usize> {
-    text.lines()
-        .position(|line| {
-            let t = line.trim_start();
-            t.strip_prefix(key)
-                .is_some_and(|rest| rest.trim_start().starts_with('='))
-        })
-        .map(|i| i + 1)
 }
 
 #[cfg(test)]
