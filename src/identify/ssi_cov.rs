@@ -40,7 +40,7 @@ use crate::signal::HankelEstimate;
 
 use super::fdd::normalise_phase;
 use super::mac::{mac, mpc};
-use super::ssi_uncertainty::{PoleUncertainty, pole_uncertainty};
+use super::ssi_uncertainty::{PoleUncertainty, UncertaintyWork, pole_uncertainty};
 
 /// Options of SSI-cov.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -336,11 +336,13 @@ fn ssi_from_subspace(
     } else {
         0
     };
+    let mut work =
+        (uncertainty_blocks >= 2).then(|| UncertaintyWork::new(subspace.size(), max_order));
     let mut modes: Vec<SsiMode> = clusters
         .into_iter()
         .map(|members| {
             let mut m = summarise(&poles, &members, orders.len());
-            if uncertainty_blocks >= 2 {
+            if let Some(work) = work.as_mut() {
                 let rep = &poles[representative(&poles, &members, m.frequency_hz)];
                 m.covariance =
                     models
@@ -354,6 +356,7 @@ fn ssi_from_subspace(
                                 rep.eigen_index,
                                 estimate,
                                 sample_rate_hz,
+                                work,
                             )
                         });
             }

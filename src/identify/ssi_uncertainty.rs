@@ -33,8 +33,10 @@
 //!    `d lambda = fs d mu / mu`, `d f = Re(conj(lambda) d lambda) / (2 pi |lambda|)`,
 //!    `d zeta = -Re(d lambda) / |lambda| + Re(lambda) Re(conj(lambda) d lambda) / |lambda|^3`.
 
-use faer::Mat;
+use faer::linalg::matmul::matmul;
 use faer::linalg::solvers::DenseSolveCore;
+use faer::reborrow::{Reborrow, ReborrowMut};
+use faer::{Accum, Mat, MatRef, Par};
 use realfft::num_complex::Complex64;
 use serde::Serialize;
 
@@ -55,6 +57,41 @@ pub struct PoleUncertainty {
     pub blocks: usize,
 }
 
+/// Buffers of the gradient's dense products, allocated once for every pole of one SSI run
+/// (sized for its highest order), so that each pole neither allocates nor zeroes them anew.
+pub(crate) struct UncertaintyWork {
+    /// `X` (real | imaginary), `size x 2 n`.
+    x: Mat<f64>,
+    /// `U_perp^T X`, then `Z` in place, `(size - n) x 2 n`.
+    z: Mat<f64>,
+    /// `W = U_perp Z`, `size x 2 n`.
+    w: Mat<f64>,
+    /// `H^T W`, `size x 2 n`.
+    hw: Mat<f64>,
+    /// Left and right factors of one part of `G = left right^T`, `size x 2 n` each.
+    left: Mat<f64>,
+    right: Mat<f64>,
+    /// One part (real or imaginary) of `G`, `size x size`.
+    g: Mat<f64>,
+}
+
+impl UncertaintyWork {
+    /// Buffers for a Hankel matrix of `size` rows and orders up to `max_order`.
+    pub(crate) fn new(size: usize, max_order: usize) -> Self {
+        let cols = 2 * max_order.min(size);
+        let m = || Mat::<f64>::zeros(size, cols);
+        Self {
+            x: m(),
+            z: m(),
+            w: m(),
+            hw: m(),
+            left: m(),
+            right: m(),
+            g: Mat::zeros(size, size),
+        }
+    }
+}
+
 /// The uncertainty of eigenvalue `index` of `model` (order `n`), or `None` if the blocks
 /// are too few or a matrix is singular.
 pub(crate) fn pole_uncertainty(
@@ -64,32 +101,16 @@ pub(crate) fn pole_uncertainty(
     index: usize,
     estimate: &HankelEstimate,
     fs: f64,
+    work: &mut UncertaintyWork,
 ) -> Option<PoleUncertainty> {
     let nb = estimate.blocks.len();
     if nb < 2 {
         return None;
     }
-    let gradient = eigenvalue_gradient(subspace, n, model, index)?;
-    let (mu, g_re, g_im) = gradient;
-    let l = subspace.channels;
     let i = estimate.hankel.block_rows;
-    let lags = 2 * i; // lags 0..=2i-1; only 1..=2i-1 appear in H
-    // Block diagonal sums g_k, k = i + rr - cc.
-    let size = l * i;
-    let mut gk = vec![Complex64::new(0.0, 0.0); lags * l * l];
-    for rr in 0..i {
-        for cc in 0..i {
-            let k = i + rr - cc;
-            for a in 0..l {
-                for b in 0..l {
-                    let (r, c) = (rr * l + a, cc * l + b);
-                    gk[(k * l + a) * l + b] += Complex64::new(g_re[(r, c)], g_im[(r, c)]);
-                }
-            }
-        }
-    }
-    let _ = size;
-    let per = lags * l * l;
+    let (mu, gk) = block_diagonal_gradient(subspace, n, model, index, i, work)?;
+    let l = subspace.channels;
+    let per = 2 * i * l * l; // lags 0..=2i-1; only 1..=2i-1 appear in H
     let mut mean = vec![0.0; per];
     for blk in &estimate.blocks {
         for (m, v) in mean.iter_mut().zip(&blk.values[..per]) {
@@ -123,13 +144,76 @@ pub(crate) fn pole_uncertainty(
     })
 }
 
-/// `d mu / d H` (step 3) as real and imaginary parts, with `mu`.
-fn eigenvalue_gradient(
+/// `d mu / d H` (step 3) summed over the block diagonals (step 4), `g[(k l + a) l + b]` for
+/// lags `k = i + rr - cc`, with `mu`.
+fn block_diagonal_gradient(
     subspace: &Subspace,
     n: usize,
     model: &OrderModel,
     index: usize,
-) -> Option<(Complex64, Mat<f64>, Mat<f64>)> {
+    i: usize,
+    work: &mut UncertaintyWork,
+) -> Option<(Complex64, Vec<Complex64>)> {
+    let mu = observability_gradient(subspace, n, model, index, work)?;
+    let (size, l) = (subspace.size(), subspace.channels);
+    subspace_gradient(subspace, n, work);
+    let s = &subspace.s;
+    let mut gk = vec![Complex64::new(0.0, 0.0); 2 * i * l * l];
+    // G = (W S_n) V_n^T + U_n (H^T W)^T = left right^T, left = [W S_n | U_n],
+    // right = [V_n | H^T W]: one product per part, real then imaginary.
+    for part in 0..2 {
+        let mut left = work.left.subcols_mut(0, 2 * n);
+        let mut right = work.right.subcols_mut(0, 2 * n);
+        for c in 0..n {
+            for r in 0..size {
+                left[(r, c)] = work.w[(r, part * n + c)] * s[c];
+                left[(r, n + c)] = subspace.u[(r, c)];
+                right[(r, c)] = subspace.v[(r, c)];
+                right[(r, n + c)] = work.hw[(r, part * n + c)];
+            }
+        }
+        matmul(
+            work.g.as_mut(),
+            Accum::Replace,
+            left.rb(),
+            right.rb().transpose(),
+            1.0,
+            Par::Seq,
+        );
+        add_block_diagonals(work.g.as_ref(), i, l, part, &mut gk);
+    }
+    Some((mu, gk))
+}
+
+/// Adds the block-diagonal sums of `g` (real part 0 or imaginary part 1 of `G`) to `gk`.
+fn add_block_diagonals(g: MatRef<'_, f64>, i: usize, l: usize, part: usize, gk: &mut [Complex64]) {
+    for cc in 0..i {
+        for b in 0..l {
+            let col = g.col(cc * l + b);
+            for rr in 0..i {
+                let k = i + rr - cc;
+                for a in 0..l {
+                    let v = col[rr * l + a];
+                    let slot = &mut gk[(k * l + a) * l + b];
+                    if part == 0 {
+                        slot.re += v;
+                    } else {
+                        slot.im += v;
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Step 1: `X = d mu / d O` (real | imaginary) into `work.x`, with `mu`.
+fn observability_gradient(
+    subspace: &Subspace,
+    n: usize,
+    model: &OrderModel,
+    index: usize,
+    work: &mut UncertaintyWork,
+) -> Option<Complex64> {
     let (size, l) = (subspace.size(), subspace.channels);
     let rows = size - l;
     let eig = model.a.eigen().ok()?;
@@ -139,14 +223,14 @@ fn eigenvalue_gradient(
     let phi: Vec<Complex64> = (0..n).map(|r| phi_mat[(r, index)]).collect();
     let c: Vec<Complex64> = (0..n).map(|col| left[(index, col)]).collect();
     let obs = subspace.observability(n);
-    let up = obs.subrows(0, rows).to_owned();
-    let down = obs.subrows(l, rows).to_owned();
-    let gram = up.transpose() * &up;
+    let up = obs.subrows(0, rows);
+    let down = obs.subrows(l, rows);
+    let gram = up.transpose() * up;
     let p = gram.partial_piv_lu().inverse();
     if !(0..n).all(|k| p[(k, k)].is_finite()) {
         return None;
     }
-    let e = &down - &up * &model.a;
+    let e = down - up * &model.a;
     // c P (row), w = O_up (c P)^T, E phi.
     let cp: Vec<Complex64> = (0..n)
         .map(|col| (0..n).map(|k| c[k] * p[(k, col)]).sum())
@@ -157,54 +241,62 @@ fn eigenvalue_gradient(
     let ephi: Vec<Complex64> = (0..rows)
         .map(|r| (0..n).map(|k| phi[k] * e[(r, k)]).sum())
         .collect();
-    let mut x_re = Mat::<f64>::zeros(size, n);
-    let mut x_im = Mat::<f64>::zeros(size, n);
-    for r in 0..rows {
-        for j in 0..n {
+    let mut x = work.x.subcols_mut(0, 2 * n);
+    x.fill(0.0);
+    for j in 0..n {
+        for r in 0..rows {
             let up_term = ephi[r] * cp[j] - mu * w[r] * phi[j];
             let dn_term = w[r] * phi[j];
-            x_re[(r, j)] += up_term.re;
-            x_im[(r, j)] += up_term.im;
-            x_re[(r + l, j)] += dn_term.re;
-            x_im[(r + l, j)] += dn_term.im;
+            x[(r, j)] += up_term.re;
+            x[(r, j + n)] += up_term.im;
+            x[(r + l, j)] += dn_term.re;
+            x[(r + l, j + n)] += dn_term.im;
         }
     }
+    Some(mu)
+}
+
+/// Steps 2-3 up to the factors of `G`: `Z` (from `U_perp^T X`), `W = U_perp Z` into
+/// `work.w` and `H^T W` into `work.hw` (since `H^T u_k = s_k v_k`, the right singular
+/// vectors beyond `n` are never needed).
+fn subspace_gradient(subspace: &Subspace, n: usize, work: &mut UncertaintyWork) {
+    let size = subspace.size();
+    let m = size - n;
     let s = &subspace.s;
-    let u_perp = subspace.u.subcols(n, size - n);
-    let u_n = subspace.u.subcols(0, n);
-    let v_n = subspace.v.subcols(0, n);
-    // Real and imaginary parts side by side: one product each instead of two.
-    let x = Mat::<f64>::from_fn(size, 2 * n, |r, c| {
-        if c < n {
-            x_re[(r, c)]
-        } else {
-            x_im[(r, c - n)]
-        }
-    });
-    let y = u_perp.transpose() * &x;
-    // Z (real | imaginary).
-    let mut z = Mat::<f64>::zeros(size - n, 2 * n);
-    for kk in 0..size - n {
-        let sk = s[n + kk];
-        for j in 0..n {
-            let sj = s[j];
+    let u_perp = subspace.u.subcols(n, m);
+    let mut z = work.z.submatrix_mut(0, 0, m, 2 * n);
+    matmul(
+        z.rb_mut(),
+        Accum::Replace,
+        u_perp.transpose(),
+        work.x.subcols(0, 2 * n),
+        1.0,
+        Par::Seq,
+    );
+    for j in 0..n {
+        let sj = s[j];
+        for kk in 0..m {
+            let sk = s[n + kk];
             let den = sj * sj - sk * sk;
-            if den.abs() <= 1e-14 * sj * sj {
-                continue;
-            }
-            let f = sj.max(0.0).sqrt() / den;
-            z[(kk, j)] = y[(kk, j)] * f;
-            z[(kk, j + n)] = y[(kk, j + n)] * f;
+            let f = if den.abs() <= 1e-14 * sj * sj {
+                0.0
+            } else {
+                sj.max(0.0).sqrt() / den
+            };
+            z[(kk, j)] *= f;
+            z[(kk, j + n)] *= f;
         }
     }
-    // W = U_perp Z; then U_perp (Z S_n) = W S_n and V_perp (S_perp Z) = H^T W, since
-    // H^T u_k = s_k v_k: the right singular vectors beyond n are never needed.
-    let w = u_perp * &z;
-    let r2 = subspace.hankel.transpose() * &w;
-    let l1 = Mat::<f64>::from_fn(size, 2 * n, |r, c| w[(r, c)] * s[c % n]);
-    let g_re = l1.subcols(0, n) * v_n.transpose() + u_n * r2.subcols(0, n).transpose();
-    let g_im = l1.subcols(n, n) * v_n.transpose() + u_n * r2.subcols(n, n).transpose();
-    Some((mu, g_re, g_im))
+    let mut w = work.w.subcols_mut(0, 2 * n);
+    matmul(w.rb_mut(), Accum::Replace, u_perp, z.rb(), 1.0, Par::Seq);
+    matmul(
+        work.hw.subcols_mut(0, 2 * n),
+        Accum::Replace,
+        subspace.hankel.transpose(),
+        w.rb(),
+        1.0,
+        Par::Seq,
+    );
 }
 
 #[cfg(test)]
@@ -252,7 +344,8 @@ mod tests {
                 .find(|&k| eig.S().column_vector()[k].im > 0.0)
                 .unwrap();
             let (_, f, z) = continuous(eig.S().column_vector()[k], fs);
-            let u = pole_uncertainty(&subspace, 2, model, k, &est, fs).unwrap();
+            let mut work = UncertaintyWork::new(subspace.size(), 2);
+            let u = pole_uncertainty(&subspace, 2, model, k, &est, fs, &mut work).unwrap();
             fs_.push(f);
             zs_.push(z);
             sf.push(u.frequency_std_hz);
