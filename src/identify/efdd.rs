@@ -20,7 +20,6 @@
 //! half-power bandwidth of `s1`, `zeta = (f2 - f1) / (2 f0)`, which the window's main lobe
 //! biases upwards when the bandwidth is only a few lines.
 
-use realfft::RealFftPlanner;
 use realfft::num_complex::Complex64;
 use serde::Serialize;
 
@@ -148,7 +147,7 @@ fn correlation_fit(
     }
     spectrum[0].im = 0.0;
     spectrum[lines - 1].im = 0.0;
-    let ifft = RealFftPlanner::<f64>::new().plan_fft_inverse(segment_len);
+    let ifft = crate::signal::fft_plans::real_inverse(segment_len);
     let mut r = ifft.make_output_vec();
     ifft.process(&mut spectrum, &mut r).ok()?;
     let r0 = r[0];

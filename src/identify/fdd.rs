@@ -76,7 +76,7 @@ pub fn rank_one_spectrum(
 ) -> (SingularValueSpectrum, usize) {
     let n = channels.first().map_or(0, |c| c.len()).max(1);
     let nfft = (2 * n).next_power_of_two();
-    let fft = realfft::RealFftPlanner::<f64>::new().plan_fft_forward(nfft);
+    let fft = crate::signal::fft_plans::real_forward(nfft);
     let lines = nfft / 2 + 1;
     let l = channels.len();
     let mut spectra = Vec::with_capacity(l);

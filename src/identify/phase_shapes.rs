@@ -28,9 +28,7 @@
 //! damping the phase is off by about 3 deg (see the unit test). SSI's shapes do not have this
 //! bias, and the MAC between the two is reported.
 
-use realfft::RealFftPlanner;
 use realfft::num_complex::Complex64;
-use rustfft::FftPlanner;
 use serde::Serialize;
 
 use crate::error::Result;
@@ -145,8 +143,8 @@ pub fn analytic_signals(channels: &[&[f64]]) -> Vec<Vec<Complex64>> {
     if n == 0 {
         return channels.iter().map(|_| Vec::new()).collect();
     }
-    let r2c = RealFftPlanner::<f64>::new().plan_fft_forward(n);
-    let c2c = FftPlanner::<f64>::new().plan_fft_inverse(n);
+    let r2c = crate::signal::fft_plans::real_forward(n);
+    let c2c = crate::signal::fft_plans::complex_inverse(n);
     channels
         .iter()
         .map(|x| analytic_with(x, r2c.as_ref(), c2c.as_ref()))

@@ -12,6 +12,7 @@ pub mod correlation;
 pub mod decimate;
 pub mod detrend;
 pub mod differentiate;
+pub mod fft_plans;
 pub mod frf;
 pub mod hammer;
 pub mod hankel;

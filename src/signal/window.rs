@@ -66,9 +66,8 @@ impl Window {
         }
         let w = self.coefficients(n);
         let w0: f64 = w.iter().map(|v| v * v).sum();
-        let mut planner = realfft::RealFftPlanner::<f64>::new();
-        let forward = planner.plan_fft_forward(2 * n);
-        let inverse = planner.plan_fft_inverse(2 * n);
+        let forward = super::fft_plans::real_forward(2 * n);
+        let inverse = super::fft_plans::real_inverse(2 * n);
         let mut padded = w;
         padded.resize(2 * n, 0.0);
         let mut spectrum = forward.make_output_vec();
