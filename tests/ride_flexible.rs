@@ -19,8 +19,8 @@ use enterprise_modal::sim::ride::{sample_times, simulate};
 use enterprise_modal::sim::sequence::{AccelerationStep, AxisSpec, SequenceSpec};
 use enterprise_modal::sim::supported_frame::SupportedFrame;
 use enterprise_modal::sim::{
-    Drive, EquationForm, FrameRequest, GondolaOutput, HingeLoads, IntegratorChoice, ModelKind,
-    RideModel, RideOutcome, RideParameters, RideRequest, RideSequence, simulate_ride,
+    AdaptiveMethod, Drive, EquationForm, FrameRequest, GondolaOutput, HingeLoads, IntegratorChoice,
+    ModelKind, RideModel, RideOutcome, RideParameters, RideRequest, RideSequence, simulate_ride,
 };
 
 const FILE: &str = "coarse.json";
@@ -128,13 +128,24 @@ fn ride(
     tolerance: f64,
     cutoff_hz: f64,
 ) -> RideOutcome {
+    let integrator = IntegratorChoice::Adaptive { tolerance };
+    ride_with(red, models, sequence, integrator, cutoff_hz)
+}
+
+fn ride_with(
+    red: &ReducedModel,
+    models: Vec<ModelKind>,
+    sequence: RideSequence,
+    integrator: IntegratorChoice,
+    cutoff_hz: f64,
+) -> RideOutcome {
     simulate_ride(&RideRequest {
         sequence,
         params: RideParameters::default(),
         gondola: GondolaBody::default(),
         models,
         equation: EquationForm::ClosedForm,
-        integrator: IntegratorChoice::Adaptive { tolerance },
+        integrator,
         output_rate_hz: 20.0,
         frame: Some(FrameRequest {
             reduced: red.clone(),
@@ -347,6 +358,57 @@ fn flexible_ride_converges_with_the_tolerance() {
         t8 < t6 / 20.0 && f8 < f6 / 20.0,
         "{t6:e} {t8:e} {f6:e} {f8:e}"
     );
+}
+
+#[test]
+fn dop853_and_dormand_prince_agree_on_the_flexible_ride() {
+    // The flexible ride's default pair (DOP853, order 8) against Dormand-Prince 5(4), an
+    // independent method and implementation: at a tight tolerance both converge to the same
+    // ride, and at the default tolerance DOP853's differs from it at the tolerance's level.
+    let red = coarse_reduced();
+    let run = |method: AdaptiveMethod, tolerance: f64| {
+        let integrator = IntegratorChoice::AdaptiveWith { method, tolerance };
+        ride_with(
+            &red,
+            vec![ModelKind::Flexible],
+            short_ride(),
+            integrator,
+            15.0,
+        )
+    };
+    let reference = run(AdaptiveMethod::DormandPrince54, 1e-11);
+    let tight = run(AdaptiveMethod::Dop853, 1e-11);
+    let default = ride(&red, vec![ModelKind::Flexible], short_ride(), 1e-8, 15.0);
+    let dopri5 = run(AdaptiveMethod::DormandPrince54, 1e-8);
+    let method = |o: &RideOutcome| o.runs[0].solver.method.clone();
+    assert!(
+        method(&default).starts_with("dop853"),
+        "{}",
+        method(&default)
+    );
+    assert!(method(&reference).starts_with("dormand-prince-5(4)"));
+    let evaluations = |o: &RideOutcome| o.runs[0].solver.stats.rhs_evaluations;
+    let rows = [
+        ("DOP853 1e-11", &tight),
+        ("DOP853 1e-8", &default),
+        ("DOPRI5 1e-8", &dopri5),
+    ]
+    .map(|(name, o)| {
+        let (t, f) = (
+            theta_difference(o, &reference),
+            frame_difference(o, &reference),
+        );
+        println!(
+            "{name}: {} evaluations, against Dormand-Prince 5(4) at 1e-11 ({} evaluations): \
+                 theta {t:.2e} rad, frame {f:.2e} m",
+            evaluations(o),
+            evaluations(&reference)
+        );
+        (t, f)
+    });
+    assert!(rows[0].0 < 1e-8 && rows[0].1 < 1e-10, "{rows:?}");
+    assert!(rows[1].0 < 1e-5 && rows[1].1 < 1e-7, "{rows:?}");
+    assert!(evaluations(&default) < evaluations(&dopri5));
 }
 
 /// Largest frame and swing differences of the flexible ride at each of `cutoffs` from the ride

@@ -9,13 +9,11 @@
 //!
 //! The local error of the 4th-order embedded solution is kept below
 //! `atol + rtol max(|y0|, |y1|)` per component in the RMS norm; the 5th-order solution is
-//! propagated (local extrapolation). The last step of an interval is shortened to end exactly
-//! on `t1`: integrate piecewise between discontinuities and the method never steps over one.
+//! propagated (local extrapolation). The step-size loop is [`super::embedded`]'s.
 
-use super::ode::{
-    IntegrationRun, IntegrationStats, Integrator, OdeSystem, Trajectory, check_interval,
-};
-use crate::error::{Error, Result};
+use super::embedded::{Controller, EmbeddedPair, Tolerances, integrate_pair};
+use super::ode::{IntegrationRun, Integrator, OdeSystem, Trajectory, check_interval};
+use crate::error::Result;
 
 /// Nodes `c_2..c_5` of the stages (`c_6 = c_7 = 1`).
 const C: [f64; 4] = [1.0 / 5.0, 3.0 / 10.0, 4.0 / 5.0, 8.0 / 9.0];
@@ -63,117 +61,53 @@ const D: [f64; 6] = [
     69997945.0 / 29380423.0,
 ];
 
-/// Safety factor, step-ratio limits and PI exponent of Hairer's controller.
-const SAFE: f64 = 0.9;
-const FAC_MIN: f64 = 0.2;
-const FAC_MAX: f64 = 10.0;
-const BETA: f64 = 0.04;
+/// Hairer's controller of `DOPRI5`: safety 0.9, steps between 0.2 and 10 times the last one,
+/// PI exponents `1/5 - 0.75 beta` and `beta = 0.04`.
+const CONTROLLER: Controller = Controller {
+    order: 5,
+    expo: 0.2 - 0.04 * 0.75,
+    beta: 0.04,
+    safe: 0.9,
+    max_shrink: 0.2,
+    max_growth: 10.0,
+};
 
 /// The Dormand-Prince 5(4) integrator.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Dopri5 {
-    rtol: f64,
-    atol: f64,
-    max_step_s: f64,
-    max_steps: usize,
+    tol: Tolerances,
 }
 
 impl Dopri5 {
     /// A solver with relative tolerance `rtol` and absolute tolerance `atol`.
     pub fn new(rtol: f64, atol: f64) -> Result<Self> {
-        if !(rtol.is_finite() && (1e-14..=1e-1).contains(&rtol)) {
-            return Err(Error::parameter(
-                "rtol",
-                format!("relative tolerance must be in [1e-14, 0.1], got {rtol}"),
-            ));
-        }
-        if !(atol.is_finite() && atol > 0.0) {
-            return Err(Error::parameter(
-                "atol",
-                format!("absolute tolerance must be positive, got {atol}"),
-            ));
-        }
         Ok(Self {
-            rtol,
-            atol,
-            max_step_s: f64::INFINITY,
-            max_steps: 10_000_000,
+            tol: Tolerances::new(rtol, atol)?,
         })
     }
 
     /// Limits the step size, s.
-    pub fn with_max_step(mut self, max_step_s: f64) -> Result<Self> {
-        if max_step_s.is_nan() || max_step_s <= 0.0 {
-            return Err(Error::parameter(
-                "max_step_s",
-                format!("maximum step must be positive, got {max_step_s}"),
-            ));
-        }
-        self.max_step_s = max_step_s;
-        Ok(self)
+    pub fn with_max_step(self, max_step_s: f64) -> Result<Self> {
+        Ok(Self {
+            tol: self.tol.with_max_step(max_step_s)?,
+        })
     }
 
     /// Limits the number of steps per call (a guard against endless runs).
-    pub fn with_max_steps(mut self, max_steps: usize) -> Self {
-        self.max_steps = max_steps.max(1);
-        self
+    pub fn with_max_steps(self, max_steps: usize) -> Self {
+        Self {
+            tol: self.tol.with_max_steps(max_steps),
+        }
     }
 
     /// Relative tolerance.
     pub fn rtol(&self) -> f64 {
-        self.rtol
+        self.tol.rtol
     }
 
     /// Absolute tolerance.
     pub fn atol(&self) -> f64 {
-        self.atol
-    }
-
-    fn scale(&self, a: f64, b: f64) -> f64 {
-        self.atol + self.rtol * a.abs().max(b.abs())
-    }
-
-    /// Hairer's initial step guess (`HINIT`): one explicit Euler step and a second-derivative
-    /// estimate so that h^5 max(|f'|, |f''|) ~ tol. Uses one extra evaluation.
-    fn initial_step(
-        &self,
-        sys: &dyn OdeSystem,
-        t0: f64,
-        y0: &[f64],
-        f0: &[f64],
-        span: f64,
-        stats: &mut IntegrationStats,
-    ) -> f64 {
-        let n = y0.len();
-        let (mut dnf, mut dny) = (0.0, 0.0);
-        for i in 0..n {
-            let sk = self.scale(y0[i], y0[i]);
-            dnf += (f0[i] / sk).powi(2);
-            dny += (y0[i] / sk).powi(2);
-        }
-        let mut h = if dnf <= 1e-10 || dny <= 1e-10 {
-            1e-6
-        } else {
-            0.01 * (dny / dnf).sqrt()
-        };
-        h = h.min(self.max_step_s).min(span);
-        let y1: Vec<f64> = (0..n).map(|i| y0[i] + h * f0[i]).collect();
-        let mut f1 = vec![0.0; n];
-        sys.rhs(t0 + h, &y1, &mut f1);
-        stats.rhs_evaluations += 1;
-        let mut der2 = 0.0;
-        for i in 0..n {
-            let sk = self.scale(y0[i], y0[i]);
-            der2 += ((f1[i] - f0[i]) / sk).powi(2);
-        }
-        let der2 = (der2 / n as f64).sqrt() / h;
-        let der12 = der2.max((dnf / n as f64).sqrt());
-        let h1 = if der12 <= 1e-15 {
-            (h * 1e-3).max(1e-6)
-        } else {
-            (0.01 / der12).powf(0.2)
-        };
-        (100.0 * h).min(h1).min(self.max_step_s).min(span)
+        self.tol.atol
     }
 }
 
@@ -184,82 +118,62 @@ impl Integrator for Dopri5 {
 
     fn integrate(&self, run: IntegrationRun<'_>) -> Result<Vec<f64>> {
         let n = check_interval(&run)?;
-        let (sys, t0, t1) = (run.system, run.t0, run.t1);
-        let mut w = Workspace::new(run.y0, n);
-        sys.rhs(t0, &w.y, &mut w.k[0]);
-        run.stats.rhs_evaluations += 1;
-        let mut h = self.initial_step(sys, t0, &w.y, &w.k[0], t1 - t0, run.stats);
-        let mut t = t0;
-        let mut fac_old: f64 = 1e-4;
-        let mut rejected_last = false;
-        let expo1 = 0.2 - BETA * 0.75;
-        let span = t1 - t0;
-        let mut steps = 0usize;
-        loop {
-            steps += 1;
-            if steps > self.max_steps {
-                return Err(Error::analysis(format!(
-                    "Dormand-Prince: more than {} steps between t = {t0} s and {t1} s (stopped at {t} s)",
-                    self.max_steps
-                )));
-            }
-            // End exactly on t1 (Hairer: if x + 1.01 h > xend, h = xend - x).
-            let last = t + 1.01 * h >= t1;
-            if last {
-                h = t1 - t;
-            }
-            if h < 1e-14 * span.max(t.abs()) {
-                return Err(Error::analysis(format!(
-                    "Dormand-Prince: step size underflow at t = {t} s (h = {h:e} s)"
-                )));
-            }
-            let t_new = if last { t1 } else { t + h };
-            w.stages(sys, t, h, t_new);
-            run.stats.rhs_evaluations += 6;
-            let err = self.error_norm(&w, h);
-            if !err.is_finite() {
-                return Err(Error::analysis(format!(
-                    "Dormand-Prince: the solution is not finite at t = {t} s"
-                )));
-            }
-            let fac11 = err.powf(expo1);
-            if err <= 1.0 {
-                run.trajectory.check_room(t)?;
-                // Accepted: dense output, then the PI controller (Lund stabilisation).
-                w.push_dense_output(run.trajectory, t, h);
-                run.stats.accepted_steps += 1;
-                let fac = (fac11 / fac_old.powf(BETA) / SAFE).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
-                let mut h_new = h / fac;
-                fac_old = err.max(1e-4);
-                std::mem::swap(&mut w.y, &mut w.y1);
-                w.k.swap(0, 6); // FSAL
-                t = t_new;
-                if last {
-                    return Ok(w.y);
-                }
-                h_new = h_new.min(self.max_step_s);
-                if rejected_last {
-                    h_new = h_new.min(h);
-                }
-                rejected_last = false;
-                h = h_new;
-            } else {
-                run.stats.rejected_steps += 1;
-                rejected_last = true;
-                h /= (fac11 / SAFE).min(1.0 / FAC_MIN);
-            }
-        }
+        integrate_pair(Workspace::new(run.y0, n), &self.tol, run)
     }
 }
 
-impl Dopri5 {
-    /// The RMS norm of the local error estimate of the step of size `h` in `w`, scaled by the
+impl EmbeddedPair for Workspace {
+    const NAME: &'static str = "Dormand-Prince";
+    const CONTROLLER: Controller = CONTROLLER;
+    const ATTEMPT_EVALUATIONS: usize = 6;
+    const ACCEPT_EVALUATIONS: usize = 0;
+
+    fn state(&self) -> &[f64] {
+        &self.y
+    }
+
+    fn slope(&self) -> &[f64] {
+        &self.k[0]
+    }
+
+    fn start(&mut self) -> (&[f64], &mut [f64]) {
+        (&self.y, &mut self.k[0])
+    }
+
+    fn attempt(
+        &mut self,
+        sys: &dyn OdeSystem,
+        t: f64,
+        h: f64,
+        t_new: f64,
+        tol: &Tolerances,
+    ) -> f64 {
+        self.stages(sys, t, h, t_new);
+        self.error_norm(tol, h)
+    }
+
+    fn accept(
+        &mut self,
+        _sys: &dyn OdeSystem,
+        trajectory: &mut Trajectory,
+        t: f64,
+        h: f64,
+        _t_new: f64,
+    ) {
+        self.push_dense_output(trajectory, t, h);
+        std::mem::swap(&mut self.y, &mut self.y1);
+        self.k.swap(0, 6); // FSAL
+    }
+}
+
+impl Workspace {
+    /// The RMS norm of the local error estimate of the step of size `h`, scaled by the
     /// tolerances.
-    fn error_norm(&self, w: &Workspace, h: f64) -> f64 {
-        let k = &w.k;
-        let n = w.y.len();
+    fn error_norm(&self, tol: &Tolerances, h: f64) -> f64 {
+        let k = &self.k;
+        let n = self.y.len();
         let mut err = 0.0;
-        for (i, (&y0, &y1)) in w.y.iter().zip(&w.y1).enumerate() {
+        for (i, (&y0, &y1)) in self.y.iter().zip(&self.y1).enumerate() {
             let e = h
                 * (E[0] * k[0][i]
                     + E[1] * k[2][i]
@@ -267,7 +181,7 @@ impl Dopri5 {
                     + E[3] * k[4][i]
                     + E[4] * k[5][i]
                     + E[5] * k[6][i]);
-            let sk = self.scale(y0, y1);
+            let sk = tol.scale(y0, y1);
             err += (e / sk).powi(2);
         }
         (err / n as f64).sqrt()
@@ -356,13 +270,14 @@ impl Workspace {
                     + D[4] * k[5][i]
                     + D[5] * k[6][i]);
         }
-        trajectory.push_step(t, h, [y, r2, r3, r4, r5]);
+        trajectory.push_step(t, h, &[y, r2, r3, r4, r5]);
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sim::ode::IntegrationStats;
 
     /// Harmonic oscillator x'' = -w^2 x.
     struct Oscillator(f64);

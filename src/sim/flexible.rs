@@ -24,6 +24,8 @@
 //! State layout: `[theta_0, thetadot_0, ..., theta_{n-1}, thetadot_{n-1}, q_0..q_{m-1},
 //! qdot_0..qdot_{m-1}]`, `q` in metres (mass-weighted RMS displacement of each mode).
 
+use std::cell::RefCell;
+
 use nalgebra::{Matrix3, Vector3};
 
 use super::frame_interface::field_parameters;
@@ -50,17 +52,45 @@ pub struct FlexibleRide {
     points_w: Vec<Vector3<f64>>,
     damping_n_m_s_per_rad: f64,
     description: String,
+    /// The `(i, j)`, `i <= j`, of the modal mass's upper triangle, row by row.
+    pairs: Vec<(usize, usize)>,
 }
 
-/// Everything one evaluation solves; `D` is what is kept of each gondola's dynamics (all of
-/// [`HingeDynamics`] for the outputs, its [`SwingLaw`] for the right-hand side).
-struct Solved<D> {
+/// Everything one evaluation solves, for the outputs.
+struct Solved {
     wheel: WheelState,
-    dynamics: Vec<D>,
+    dynamics: Vec<HingeDynamics>,
     /// Tip accelerations (W axes) of every interface point.
     tip_acceleration: Vec<Vector3<f64>>,
-    /// `q''`.
-    q_ddot: Vec<f64>,
+}
+
+/// The vectors one evaluation works in. Kept between evaluations, one set per thread (the
+/// sampling threads share the model), so that the right-hand side, evaluated some 50,000
+/// times in a ride, allocates nothing once they have grown to size.
+#[derive(Default)]
+struct Buffers {
+    /// Positions, relative velocities and accelerations of the interface points, W axes.
+    positions: Vec<Vector3<f64>>,
+    velocities: Vec<Vector3<f64>>,
+    accelerations: Vec<Vector3<f64>>,
+    /// The tips' translations as `3 n_points` values.
+    flat: Vec<f64>,
+    loads: TipLoads,
+    /// `H psi_j` of [`TipLoads::modal_mass_into`].
+    products: Vec<f64>,
+    mass: Vec<f64>,
+    /// The modal right-hand side, then `q''`.
+    rhs: Vec<f64>,
+    swing: Vec<SwingLaw>,
+}
+
+thread_local! {
+    static BUFFERS: RefCell<Buffers> = RefCell::new(Buffers::default());
+}
+
+/// The `(i, j)`, `i <= j < m`, row by row.
+fn upper_pairs(m: usize) -> Vec<(usize, usize)> {
+    (0..m).flat_map(|i| (i..m).map(move |j| (i, j))).collect()
 }
 
 impl FlexibleRide {
@@ -104,6 +134,7 @@ impl FlexibleRide {
             params: params.clone(),
             chain: EnterpriseChain::new(params),
             rigid,
+            pairs: upper_pairs(frame.modes()),
             frame,
             points_w,
             damping_n_m_s_per_rad: params.hinge_damping_n_m_s_per_rad(),
@@ -139,6 +170,25 @@ impl FlexibleRide {
         (positions, self.frame.tips_w(q_dot))
     }
 
+    /// [`Self::tip_states`] into `b.positions` and `b.velocities`.
+    fn tip_states_into(&self, q: &[f64], q_dot: &[f64], b: &mut Buffers) {
+        self.frame.tips_w_into(q, &mut b.flat);
+        b.positions.clear();
+        b.positions.extend(
+            b.flat
+                .chunks_exact(3)
+                .zip(&self.points_w)
+                .map(|(c, w)| w + Vector3::new(c[0], c[1], c[2])),
+        );
+        self.frame.tips_w_into(q_dot, &mut b.flat);
+        b.velocities.clear();
+        b.velocities.extend(
+            b.flat
+                .chunks_exact(3)
+                .map(|c| Vector3::new(c[0], c[1], c[2])),
+        );
+    }
+
     /// The tips of gondola `k`.
     fn tips(&self, k: usize, positions: &[Vector3<f64>], velocities: &[Vector3<f64>]) -> TipMotion {
         let [a, b] = self.frame.interface().hangs_from(k);
@@ -167,17 +217,20 @@ impl FlexibleRide {
         p
     }
 
-    /// The modal right-hand side without the gondolas: modal stiffness and damping, the
-    /// coupling of the elastic motion, the field loads.
-    fn frame_rhs(&self, wheel: &WheelState, q: &[f64], q_dot: &[f64]) -> Vec<f64> {
-        let m = q.len();
+    /// The modal right-hand side without the gondolas, into `rhs`: modal stiffness and
+    /// damping, the coupling of the elastic motion, the field loads.
+    fn frame_rhs_into(&self, wheel: &WheelState, q: &[f64], q_dot: &[f64], rhs: &mut Vec<f64>) {
         let field = self.field(wheel);
-        let mut rhs = vec![0.0; m];
         let mu = self.frame.modal_mass_kg();
         let zeta = self.frame.damping_ratio();
-        for (k, w) in self.frame.omega_rad_s().iter().enumerate() {
-            rhs[k] = -mu * (2.0 * zeta * w * q_dot[k] + w * w * q[k]);
-        }
+        rhs.clear();
+        rhs.extend(
+            self.frame
+                .omega_rad_s()
+                .iter()
+                .enumerate()
+                .map(|(k, w)| -mu * (2.0 * zeta * w * q_dot[k] + w * w * q[k])),
+        );
         let r = self.frame.wheel_to_model();
         self.frame.subtract_coupling(
             &(r * wheel.omega),
@@ -185,62 +238,74 @@ impl FlexibleRide {
             &field[6..],
             q,
             q_dot,
-            &mut rhs,
+            rhs,
         );
-        self.frame.add_field_loads(&field, &mut rhs);
-        rhs
+        self.frame.add_field_loads(&field, rhs);
     }
 
-    /// Solves the frame's and the gondolas' accelerations together, keeping `keep(d)` of each
-    /// gondola's dynamics `d`.
-    fn solve<D>(
+    /// Solves the frame's and the gondolas' accelerations together into `b` (`q''` in
+    /// `b.rhs`, the tips' accelerations in `b.accelerations`), keeping `keep(d)` of each
+    /// gondola's dynamics `d` in `dynamics`; returns the wheel's state.
+    fn solve_into<D>(
         &self,
-        drive: &Drive,
-        state: &[f64],
+        (drive, state): (&Drive, &[f64]),
         keep: impl Fn(&HingeDynamics) -> D,
-    ) -> Solved<D> {
+        dynamics: &mut Vec<D>,
+        b: &mut Buffers,
+    ) -> WheelState {
         let wheel = self.wheel_state(drive);
         let (q, q_dot) = self.modal(state);
         let m = q.len();
         let np = self.points_w.len();
-        let mut rhs = self.frame_rhs(&wheel, q, q_dot);
-        let (positions, velocities) = self.tip_states(q, q_dot);
-        let mut loads = TipLoads::new(np);
-        let mut dynamics = Vec::with_capacity(self.gondolas());
+        self.frame_rhs_into(&wheel, q, q_dot, &mut b.rhs);
+        self.tip_states_into(q, q_dot, b);
+        b.loads.reset(np);
+        dynamics.clear();
         for k in 0..self.gondolas() {
             let d = HingeDynamics::new(
                 self.suspension(k),
                 &wheel,
-                &self.tips(k, &positions, &velocities),
+                &self.tips(k, &b.positions, &b.velocities),
                 state[2 * k],
                 state[2 * k + 1],
                 self.damping_n_m_s_per_rad,
             );
-            loads.add(self.frame.interface().hangs_from(k), &d);
+            b.loads.add(self.frame.interface().hangs_from(k), &d);
             dynamics.push(keep(&d));
         }
-        let q_ddot = if m > 0 {
-            loads.project(&self.frame, &mut rhs);
-            let mut mass =
-                loads.modal_mass(self.frame.tip_shapes_by_mode(), self.frame.modal_mass_kg());
-            solve_dense(&mut mass, rhs, m)
-        } else {
-            Vec::new()
-        };
-        let tip_acceleration = if m > 0 {
-            self.frame.tips_w(&q_ddot)
-        } else {
-            vec![Vector3::zeros(); np]
-        };
-        Solved {
-            wheel,
-            dynamics,
-            tip_acceleration,
-            q_ddot,
+        b.accelerations.clear();
+        if m == 0 {
+            b.accelerations.resize(np, Vector3::zeros());
+            return wheel;
         }
+        b.loads.project(&self.frame, &mut b.rhs);
+        let shapes = self.frame.tip_shapes_by_mode();
+        let mu = self.frame.modal_mass_kg();
+        let (pairs, products) = (&self.pairs, &mut b.products);
+        b.loads
+            .modal_mass_into((shapes, mu), pairs, products, &mut b.mass);
+        solve_dense_in_place(&mut b.mass, &mut b.rhs, m);
+        self.frame.tips_w_into(&b.rhs, &mut b.flat);
+        let tips = b.flat.chunks_exact(3);
+        b.accelerations
+            .extend(tips.map(|c| Vector3::new(c[0], c[1], c[2])));
+        wheel
     }
 
-    fn gondola_tip_accelerations<D>(&self, solved: &Solved<D>, k: usize) -> [Vector3<f64>; 2] {
+    /// [`Self::solve_into`] keeping every gondola's dynamics, for the outputs.
+    fn solve(&self, drive: &Drive, state: &[f64]) -> Solved {
+        BUFFERS.with_borrow_mut(|b| {
+            let mut dynamics = Vec::with_capacity(self.gondolas());
+            let wheel = self.solve_into((drive, state), |d| *d, &mut dynamics, b);
+            Solved {
+                wheel,
+                dynamics,
+                tip_acceleration: b.accelerations.clone(),
+            }
+        })
+    }
+
+    fn gondola_tip_accelerations(&self, solved: &Solved, k: usize) -> [Vector3<f64>; 2] {
         let [a, b] = self.frame.interface().hangs_from(k);
         [solved.tip_acceleration[a], solved.tip_acceleration[b]]
     }
@@ -332,12 +397,7 @@ impl FlexibleRide {
         gondolas + self.frame.jacobi_energy(&self.field(&wheel), q, q_dot)
     }
 
-    fn hinge_loads_of(
-        &self,
-        solved: &Solved<HingeDynamics>,
-        state: &[f64],
-        out: &mut [HingeLoads],
-    ) {
+    fn hinge_loads_of(&self, solved: &Solved, state: &[f64], out: &mut [HingeLoads]) {
         for (k, o) in out.iter_mut().enumerate().take(self.gondolas()) {
             let _ = state;
             let d = &solved.dynamics[k];
@@ -353,7 +413,7 @@ impl FlexibleRide {
 }
 
 impl FlexibleRide {
-    fn outputs_of(&self, solved: &Solved<HingeDynamics>, state: &[f64], out: &mut [GondolaOutput]) {
+    fn outputs_of(&self, solved: &Solved, state: &[f64], out: &mut [GondolaOutput]) {
         for (k, o) in out.iter_mut().enumerate().take(self.gondolas()) {
             let d = &solved.dynamics[k];
             let [ua, ub] = self.gondola_tip_accelerations(solved, k);
@@ -368,7 +428,7 @@ impl FlexibleRide {
         }
     }
 
-    fn frame_of(&self, solved: &Solved<HingeDynamics>, state: &[f64]) -> FrameSample {
+    fn frame_of(&self, solved: &Solved, state: &[f64]) -> FrameSample {
         let mut hinges = vec![HingeLoads::default(); self.gondolas()];
         self.hinge_loads_of(solved, state, &mut hinges);
         let loads = self.frame.interface().loads(&solved.wheel, &hinges);
@@ -407,6 +467,7 @@ impl SwingLaw {
 /// The gondolas' loads gathered at the interface points: forces and damper moments (W axes),
 /// and the load maps as blocks of the tips' `3 x 3` couplings (a gondola couples its tip A with
 /// the next point, its tip B).
+#[derive(Default)]
 struct TipLoads {
     forces: Vec<f64>,
     moments: Vec<f64>,
@@ -417,11 +478,20 @@ struct TipLoads {
 
 impl TipLoads {
     fn new(points: usize) -> Self {
-        Self {
-            forces: vec![0.0; 3 * points],
-            moments: vec![0.0; 3 * points],
-            diagonal: vec![Matrix3::zeros(); points],
-            next: vec![Matrix3::zeros(); points],
+        let mut loads = Self::default();
+        loads.reset(points);
+        loads
+    }
+
+    /// No loads on `points` points (keeping the vectors' memory).
+    fn reset(&mut self, points: usize) {
+        for v in [&mut self.forces, &mut self.moments] {
+            v.clear();
+            v.resize(3 * points, 0.0);
+        }
+        for v in [&mut self.diagonal, &mut self.next] {
+            v.clear();
+            v.resize(points, Matrix3::zeros());
         }
     }
 
@@ -467,15 +537,25 @@ impl TipLoads {
     /// upper triangle's entries `-psi_i . x_j`, four (i, j) pairs at a time so that four
     /// independent sums hide the adds' latency. Each entry is still summed in the order of
     /// the row-by-row form, so the result is bit-identical to it (see the test).
-    fn modal_mass(&self, shapes_by_mode: &[f64], modal_mass_kg: f64) -> Vec<f64> {
+    ///
+    /// Into `mass` (resized), with `pairs` the upper triangle's `(i, j)` row by row
+    /// ([`upper_pairs`]) and `x` the products `H psi_j`.
+    fn modal_mass_into(
+        &self,
+        (shapes_by_mode, modal_mass_kg): (&[f64], f64),
+        pairs: &[(usize, usize)],
+        x: &mut Vec<f64>,
+        mass: &mut Vec<f64>,
+    ) {
         let np = self.diagonal.len();
         let n = 3 * np;
         let m = shapes_by_mode.len().checked_div(n).unwrap_or(0);
-        let mut mass = vec![0.0; m * m];
+        mass.clear();
+        mass.resize(m * m, 0.0);
         if m == 0 {
-            return mass;
+            return;
         }
-        let mut x = vec![0.0; m * n];
+        x.resize(m * n, 0.0);
         for (psi, x_j) in shapes_by_mode.chunks_exact(n).zip(x.chunks_exact_mut(n)) {
             let tip = |p: usize| [psi[3 * p], psi[3 * p + 1], psi[3 * p + 2]];
             for (p, out) in x_j.chunks_exact_mut(3).enumerate() {
@@ -496,7 +576,7 @@ impl TipLoads {
                 }
             }
         }
-        let pairs: Vec<(usize, usize)> = (0..m).flat_map(|i| (i..m).map(move |j| (i, j))).collect();
+        debug_assert_eq!(pairs.len(), m * (m + 1) / 2);
         let shape = |i: usize| &shapes_by_mode[i * n..(i + 1) * n];
         let column = |j: usize| &x[j * n..(j + 1) * n];
         let mut groups = pairs.chunks_exact(4);
@@ -532,6 +612,20 @@ impl TipLoads {
                 mass[i * m + j] = mass[j * m + i];
             }
         }
+    }
+
+    /// [`Self::modal_mass_into`] into a new matrix.
+    #[cfg(test)]
+    fn modal_mass(&self, shapes_by_mode: &[f64], modal_mass_kg: f64) -> Vec<f64> {
+        let m = shapes_by_mode.len() / (3 * self.diagonal.len()).max(1);
+        let mut mass = Vec::new();
+        let pairs = upper_pairs(m);
+        self.modal_mass_into(
+            (shapes_by_mode, modal_mass_kg),
+            &pairs,
+            &mut Vec::new(),
+            &mut mass,
+        );
         mass
     }
 }
@@ -539,6 +633,12 @@ impl TipLoads {
 /// Solves `a x = b` (`a` row-major `m x m`, overwritten) by Gaussian elimination with partial
 /// pivoting.
 pub(crate) fn solve_dense(a: &mut [f64], mut b: Vec<f64>, m: usize) -> Vec<f64> {
+    solve_dense_in_place(a, &mut b, m);
+    b
+}
+
+/// [`solve_dense`] with the solution written over `b`.
+fn solve_dense_in_place(a: &mut [f64], b: &mut [f64], m: usize) {
     for col in 0..m {
         let pivot = (col..m)
             .max_by(|&i, &j| a[i * m + col].abs().total_cmp(&a[j * m + col].abs()))
@@ -567,7 +667,6 @@ pub(crate) fn solve_dense(a: &mut [f64], mut b: Vec<f64>, m: usize) -> Vec<f64> 
         }
         b[i] = s / a[i * m + i];
     }
-    b
 }
 
 impl RideModel for FlexibleRide {
@@ -605,30 +704,34 @@ impl RideModel for FlexibleRide {
     }
 
     fn derivative(&self, drive: &Drive, state: &[f64], out: &mut [f64]) {
-        let solved = self.solve(drive, state, SwingLaw::of);
-        for k in 0..self.gondolas() {
-            let [ua, ub] = self.gondola_tip_accelerations(&solved, k);
-            out[2 * k] = state[2 * k + 1];
-            out[2 * k + 1] = solved.dynamics[k].theta_ddot(&ua, &ub);
-        }
-        let n = 2 * self.gondolas();
-        let m = self.frame.modes();
-        out[n..n + m].copy_from_slice(&state[n + m..n + 2 * m]);
-        out[n + m..n + 2 * m].copy_from_slice(&solved.q_ddot);
+        BUFFERS.with_borrow_mut(|b| {
+            let mut swing = std::mem::take(&mut b.swing);
+            self.solve_into((drive, state), SwingLaw::of, &mut swing, b);
+            for (k, law) in swing.iter().enumerate() {
+                let [ta, tb] = self.frame.interface().hangs_from(k);
+                out[2 * k] = state[2 * k + 1];
+                out[2 * k + 1] = law.theta_ddot(&b.accelerations[ta], &b.accelerations[tb]);
+            }
+            let n = 2 * self.gondolas();
+            let m = self.frame.modes();
+            out[n..n + m].copy_from_slice(&state[n + m..n + 2 * m]);
+            out[n + m..n + 2 * m].copy_from_slice(&b.rhs);
+            b.swing = swing;
+        });
     }
 
     fn outputs(&self, drive: &Drive, state: &[f64], out: &mut [GondolaOutput]) {
-        let solved = self.solve(drive, state, |d| *d);
+        let solved = self.solve(drive, state);
         self.outputs_of(&solved, state, out);
     }
 
     fn hinge_loads(&self, drive: &Drive, state: &[f64], out: &mut [HingeLoads]) {
-        let solved = self.solve(drive, state, |d| *d);
+        let solved = self.solve(drive, state);
         self.hinge_loads_of(&solved, state, out);
     }
 
     fn frame_output(&self, drive: &Drive, state: &[f64]) -> Option<FrameSample> {
-        let solved = self.solve(drive, state, |d| *d);
+        let solved = self.solve(drive, state);
         Some(self.frame_of(&solved, state))
     }
 
@@ -638,7 +741,7 @@ impl RideModel for FlexibleRide {
         state: &[f64],
         out: &mut [GondolaOutput],
     ) -> Option<FrameSample> {
-        let solved = self.solve(drive, state, |d| *d);
+        let solved = self.solve(drive, state);
         self.outputs_of(&solved, state, out);
         Some(self.frame_of(&solved, state))
     }

@@ -264,14 +264,22 @@ impl ModalFrame {
 
     /// Every tip's translation for the modal coordinates `q`, W axes (the same values as
     /// [`Self::tip_w`] point by point, bit for bit).
-    ///
-    /// Summed mode by mode along the tips' rows (`sum_j q_j psi_j`), which vectorises; each
-    /// entry still adds its terms in the order of the dot product.
     pub fn tips_w(&self, q: &[f64]) -> Vec<Vector3<f64>> {
-        let flat = combine_rows(&self.tip_shapes_by_mode_w, q);
+        let mut flat = Vec::new();
+        self.tips_w_into(q, &mut flat);
         flat.chunks_exact(3)
             .map(|c| Vector3::new(c[0], c[1], c[2]))
             .collect()
+    }
+
+    /// [`Self::tips_w`] as `3 n_points` values (x, y, z of each point) into `out`, without
+    /// allocating once `out` is large enough.
+    ///
+    /// Summed mode by mode along the tips' rows (`sum_j q_j psi_j`), which vectorises; each
+    /// entry still adds its terms in the order of the dot product.
+    pub fn tips_w_into(&self, q: &[f64], out: &mut Vec<f64>) {
+        out.resize(3 * self.interface.points().len(), 0.0);
+        combine_rows_into(&self.tip_shapes_by_mode_w, q, out);
     }
 
     /// The tips' translation shapes, W axes, row-major `3 n_points x m`.
@@ -292,15 +300,8 @@ impl ModalFrame {
 
     /// Modal loads of the field parameters `field` (12 values, model axes), added to `out`.
     pub fn add_field_loads(&self, field: &[f64], out: &mut [f64]) {
-        let mut loads = vec![0.0; out.len()];
-        matvec(
-            &self.field_loads[..out.len() * field.len()],
-            field,
-            &mut loads,
-        );
-        for (o, l) in out.iter_mut().zip(&loads) {
-            *o += l;
-        }
+        let rows = &self.field_loads[..out.len() * field.len()];
+        add_scaled_product(rows, 1.0, field, out);
     }
 
     /// The coupling forces of the elastic motion, `2 Gamma(omega) q' + (C(S) + Gamma(alpha)) q`,
@@ -315,13 +316,9 @@ impl ModalFrame {
         q_dot: &[f64],
         rhs: &mut [f64],
     ) {
-        let mut product = vec![0.0; rhs.len()];
         let mut apply = |matrix: &[f64], weight: f64, x: &[f64]| {
             if weight != 0.0 {
-                matvec(matrix, x, &mut product);
-                for (r, p) in rhs.iter_mut().zip(&product) {
-                    *r -= weight * p;
-                }
+                add_scaled_product(matrix, -weight, x, rhs);
             }
         };
         for k in 0..3 {
@@ -450,22 +447,25 @@ pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
-/// `out[i] = dot(row i, x)` for the row-major matrix `a` of `out.len()` rows of `x.len()`
-/// columns. Four rows at a time: each row is still summed in order, so the values are those of
-/// [`dot`], but four independent sums are in flight instead of one chain of additions.
 /// `sum_j x_j a_j` over the rows `a_j` of `a` (row-major `x.len() x n`): `a^T x`, summed
 /// row after row so that it vectorises along the rows, each entry in the order of the dot
 /// product (bit-identical to [`matvec`] on the transpose).
+#[cfg(test)]
 pub(crate) fn combine_rows(a: &[f64], x: &[f64]) -> Vec<f64> {
-    let n = a.len().checked_div(x.len()).unwrap_or(0);
+    let mut out = vec![0.0; a.len().checked_div(x.len()).unwrap_or(0)];
+    combine_rows_into(a, x, &mut out);
+    out
+}
+
+/// [`combine_rows`] into `out` (of the rows' length).
+pub(crate) fn combine_rows_into(a: &[f64], x: &[f64], out: &mut [f64]) {
     // -0.0: the neutral element `dot` starts from, so that even the sign of a zero matches.
-    let mut out = vec![-0.0; n];
-    for (row, &xj) in a.chunks_exact(n.max(1)).zip(x) {
+    out.fill(-0.0);
+    for (row, &xj) in a.chunks_exact(out.len().max(1)).zip(x) {
         for (o, r) in out.iter_mut().zip(row) {
             *o += r * xj;
         }
     }
-    out
 }
 
 /// `a` (row-major, `rows x cols`) transposed (row-major `cols x rows`).
@@ -480,6 +480,24 @@ pub(crate) fn transposed(a: &[f64], cols: usize) -> Vec<f64> {
     t
 }
 
+/// `out += weight a x` for the row-major matrix `a` of `out.len()` rows of `x.len()` columns,
+/// without allocating: [`matvec`] four rows at a time into a small array (each entry is
+/// `out_i + weight dot(row i, x)`, bit for bit: `out_i - w p` and `out_i + (-w) p` round alike).
+pub(crate) fn add_scaled_product(a: &[f64], weight: f64, x: &[f64], out: &mut [f64]) {
+    let rows = a.chunks(4 * x.len().max(1));
+    for (block, rows) in out.chunks_mut(4).zip(rows) {
+        let mut products = [0.0; 4];
+        let products = &mut products[..block.len()];
+        matvec(rows, x, products);
+        for (o, p) in block.iter_mut().zip(products.iter()) {
+            *o += weight * p;
+        }
+    }
+}
+
+/// `out[i] = dot(row i, x)` for the row-major matrix `a` of `out.len()` rows of `x.len()`
+/// columns. Four rows at a time: each row is still summed in order, so the values are those of
+/// [`dot`], but four independent sums are in flight instead of one chain of additions.
 pub(crate) fn matvec(a: &[f64], x: &[f64], out: &mut [f64]) {
     let m = x.len();
     debug_assert_eq!(a.len(), out.len() * m);

@@ -13,14 +13,17 @@
 //! - [`equilibrium`]: instantaneous equilibrium (eq. 9), natural frequency (eq. 11) and
 //!   equilibrium g-force (eq. 13), with robust root isolation ([`roots`]);
 //! - [`model`]: the [`RideModel`] seam; [`point_mass`]: the analytical model behind it;
-//! - [`ode`], [`dopri5`], [`rk4`]: the integrators and dense output;
+//! - [`ode`], [`embedded`], [`dopri5`], [`dop853`], [`rk4`]: the integrators and dense output;
 //! - [`frame_deflection`]: quasi-static frame deflection from a reduced model of the frame;
 //! - [`ride`]: integration through the sequence (restarting at every discontinuity) and
 //!   sampling; [`extremes`]: extremes over the ride and over the upright phase.
 
 pub mod closed_form;
 pub mod compare;
+pub mod dop853;
+mod dop853_tableau;
 pub mod dopri5;
+pub mod embedded;
 pub mod equilibrium;
 pub mod extremes;
 pub mod flexible;
@@ -49,5 +52,8 @@ pub use equilibrium::{EquilibriumModel, EquilibriumState};
 pub use model::{FrameSample, GondolaOutput, HingeLoads, ModelKind, RideModel};
 pub use params::RideParameters;
 pub use point_mass::{EquationForm, PointMassGondolas};
-pub use run::{FrameRequest, IntegratorChoice, ModelRun, RideOutcome, RideRequest, simulate_ride};
+pub use run::{
+    AdaptiveMethod, FrameRequest, IntegratorChoice, ModelRun, RideOutcome, RideRequest,
+    simulate_ride,
+};
 pub use sequence::{Drive, RideSequence};

@@ -1,17 +1,18 @@
 //! Ordinary differential equations: the system trait, the integrator trait, and the dense
 //! trajectory (continuous output) that integrators fill.
 //!
-//! Each accepted step stores the five vectors of Hairer's continuous extension of
-//! Dormand-Prince 5(4) (Hairer, Norsett & Wanner, *Solving Ordinary Differential Equations I*,
-//! 2nd ed., sec. II.6, routine `CONTD5`):
+//! Each accepted step stores the coefficient vectors of Hairer's continuous extensions
+//! (Hairer, Norsett & Wanner, *Solving Ordinary Differential Equations I*, 2nd ed., sec. II.6,
+//! routines `CONTD5` of Dormand-Prince 5(4) and `CONTD8` of DOP853), one nested form for all:
 //!
 //! ```text
-//! y(t0 + s h) = r1 + s (r2 + (1 - s) (r3 + s (r4 + (1 - s) r5))),   s in [0, 1],
+//! y(t0 + s h) = r1 + s (r2 + (1 - s) (r3 + s (r4 + (1 - s) (r5 + s (r6 + (1 - s) (r7 + s r8)))))),
 //! ```
 //!
-//! with r1 = y0, r2 = y1 - y0, r3 = h f0 - r2, r4 = r2 - h f1 - r3. With r5 = 0 this is the
-//! cubic Hermite interpolant through (y0, f0) and (y1, f1), which the fixed-step RK4 uses. One
-//! storage format thus serves both methods.
+//! `s in [0, 1]`, with r1 = y0, r2 = y1 - y0, r3 = h f0 - r2, r4 = r2 - h f1 - r3: five terms
+//! (r1..r5) for Dormand-Prince 5(4), eight for DOP853's 7th-order extension. With r5 = 0 this
+//! is the cubic Hermite interpolant through (y0, f0) and (y1, f1), which the fixed-step RK4
+//! uses. A trajectory holds one number of terms, [`Integrator::dense_output_terms`].
 
 use crate::error::{Error, Result};
 
@@ -46,6 +47,11 @@ impl std::ops::AddAssign for IntegrationStats {
 pub trait Integrator {
     /// Short name for reports.
     fn name(&self) -> String;
+    /// Coefficient vectors per step of its dense output (see the module docs): the
+    /// trajectory it fills must be made with this many ([`Trajectory::with_terms`]).
+    fn dense_output_terms(&self) -> usize {
+        DEFAULT_TERMS
+    }
     /// Integrates `system` from `(t0, y0)` to `t1 > t0`, appending every step to
     /// `trajectory`, and returns the state at `t1`. The right-hand side must be smooth on
     /// `[t0, t1]`: callers restart at discontinuities.
@@ -69,36 +75,55 @@ pub struct IntegrationRun<'a> {
     pub stats: &'a mut IntegrationStats,
 }
 
+/// Terms of a trajectory made by [`Trajectory::new`]: Dormand-Prince 5(4)'s and RK4's.
+pub const DEFAULT_TERMS: usize = 5;
+/// Most terms a step may have (DOP853's).
+pub const MAX_TERMS: usize = 8;
+
 /// Continuous output: a sequence of steps, each with its interpolation coefficients.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Trajectory {
     dim: usize,
+    /// Coefficient vectors per step.
+    terms: usize,
     t0: Vec<f64>,
     h: Vec<f64>,
-    /// Five coefficient vectors of length `dim` per step.
+    /// `terms` coefficient vectors of length `dim` per step.
     coeffs: Vec<f64>,
     /// Most steps it may hold (`None`: no limit).
     max_steps: Option<usize>,
 }
 
-/// Bytes a stored step of a system of dimension `dim` takes.
-pub fn step_bytes(dim: usize) -> usize {
-    8 * (5 * dim + 2)
+/// Bytes a stored step of a system of dimension `dim` with `terms` coefficient vectors takes.
+pub fn step_bytes(dim: usize, terms: usize) -> usize {
+    8 * (terms * dim + 2)
 }
 
 impl Trajectory {
-    /// An empty trajectory of a system of dimension `dim`.
+    /// An empty trajectory of a system of dimension `dim`, five terms per step.
     pub fn new(dim: usize) -> Self {
+        Self::with_terms(dim, DEFAULT_TERMS)
+    }
+
+    /// An empty trajectory of a system of dimension `dim` with `terms` coefficient vectors
+    /// per step (clamped to 4..=[`MAX_TERMS`]).
+    pub fn with_terms(dim: usize, terms: usize) -> Self {
         Self {
             dim,
+            terms: terms.clamp(4, MAX_TERMS),
             ..Self::default()
         }
+    }
+
+    /// Coefficient vectors per step.
+    pub fn terms(&self) -> usize {
+        self.terms
     }
 
     /// Limits the trajectory to `bytes` of memory: an integrator that needs more steps stops
     /// with an error instead of growing without bound.
     pub fn with_memory_limit(mut self, bytes: usize) -> Self {
-        self.max_steps = Some((bytes / step_bytes(self.dim)).max(1));
+        self.max_steps = Some((bytes / step_bytes(self.dim, self.terms)).max(1));
         self
     }
 
@@ -115,7 +140,7 @@ impl Trajectory {
                  dense output): the equations are too stiff for the explicit integrator or the \
                  tolerance too tight; check the damping, the sequence's accelerations and \
                  `integrator.tolerance`",
-                (max * step_bytes(self.dim)) >> 20
+                (max * step_bytes(self.dim, self.terms)) >> 20
             ))),
             _ => Ok(()),
         }
@@ -126,7 +151,7 @@ impl Trajectory {
     pub fn reserve_steps(&mut self, steps: usize) {
         self.t0.reserve(steps);
         self.h.reserve(steps);
-        self.coeffs.reserve(5 * self.dim * steps);
+        self.coeffs.reserve(self.terms * self.dim * steps);
     }
 
     /// Steps that fit without re-allocating.
@@ -155,8 +180,10 @@ impl Trajectory {
         (n > 0).then(|| (self.t0[0], self.t0[n - 1] + self.h[n - 1]))
     }
 
-    /// Appends a step from `t0` of size `h`: coefficient vectors r1..r5 (see module docs).
-    pub fn push_step(&mut self, t0: f64, h: f64, r: [&[f64]; 5]) {
+    /// Appends a step from `t0` of size `h`: coefficient vectors r1, r2, ... (see module docs),
+    /// as many as the trajectory's terms.
+    pub fn push_step(&mut self, t0: f64, h: f64, r: &[&[f64]]) {
+        assert_eq!(r.len(), self.terms, "dense output terms of the step");
         self.t0.push(t0);
         self.h.push(h);
         for v in r {
@@ -179,7 +206,7 @@ impl Trajectory {
         self.t0.push(t0);
         self.h.push(h);
         let base = self.coeffs.len();
-        self.coeffs.resize(base + 5 * n, 0.0);
+        self.coeffs.resize(base + self.terms * n, 0.0);
         let c = &mut self.coeffs[base..];
         for i in 0..n {
             let r2 = y1[i] - y0[i];
@@ -208,10 +235,25 @@ impl Trajectory {
         let n = self.dim;
         let s = (t - self.t0[i]) / self.h[i];
         let s1 = 1.0 - s;
-        let c = &self.coeffs[5 * n * i..5 * n * (i + 1)];
+        let size = self.terms * n;
+        let c = &self.coeffs[size * i..size * (i + 1)];
+        if self.terms == DEFAULT_TERMS {
+            // The same operations as the loop below, unrolled (the common case).
+            for (k, o) in out.iter_mut().enumerate().take(n) {
+                *o = c[k]
+                    + s * (c[n + k] + s1 * (c[2 * n + k] + s * (c[3 * n + k] + s1 * c[4 * n + k])));
+            }
+            return;
+        }
+        // Inside out: the factor in front of the bracket that starts with r_(j+1) is s for
+        // odd j and 1 - s for even j (1-based).
         for (k, o) in out.iter_mut().enumerate().take(n) {
-            *o = c[k]
-                + s * (c[n + k] + s1 * (c[2 * n + k] + s * (c[3 * n + k] + s1 * c[4 * n + k])));
+            let mut acc = c[(self.terms - 1) * n + k];
+            for j in (1..self.terms).rev() {
+                let factor = if j % 2 == 1 { s } else { s1 };
+                acc = c[(j - 1) * n + k] + factor * acc;
+            }
+            *o = acc;
         }
     }
 }

@@ -60,7 +60,8 @@ pub fn simulate(
     integrator: &dyn Integrator,
 ) -> Result<RideSolution> {
     let n = model.state_len();
-    let mut trajectory = Trajectory::new(n).with_memory_limit(MAX_TRAJECTORY_BYTES);
+    let mut trajectory = Trajectory::with_terms(n, integrator.dense_output_terms())
+        .with_memory_limit(MAX_TRAJECTORY_BYTES);
     let limit = trajectory.step_limit().unwrap_or(usize::MAX) as f64;
     // Reserved up front at a generous step rate: memory that is reserved but never written
     // costs nothing, while growing a trajectory of megabytes by re-allocation copies it and

@@ -15,6 +15,7 @@ use std::time::Instant;
 use serde::Serialize;
 
 use super::compare::{ModelDifference, difference};
+use super::dop853::Dop853;
 use super::dopri5::Dopri5;
 use super::equilibrium::EquilibriumState;
 use super::extremes::{WindowExtremes, window_extremes};
@@ -47,11 +48,41 @@ pub const MAX_STEP_PHASE: f64 = 0.5;
 /// Default interface point of the single-point frame figures (the first, `interface_01`).
 pub const REPORTED_POINT: usize = 0;
 
+/// An adaptive embedded Runge-Kutta pair.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AdaptiveMethod {
+    /// Dormand-Prince 5(4) ([`Dopri5`]).
+    DormandPrince54,
+    /// DOP853, order 8 with a 7th-order dense output ([`Dop853`]).
+    Dop853,
+}
+
+impl AdaptiveMethod {
+    /// The method [`IntegratorChoice::Adaptive`] uses for a model of kind `kind`: DOP853 for
+    /// the flexible model (at the default tolerance 1e-8 it needs about half the evaluations
+    /// of Dormand-Prince 5(4), the frame's modes keeping the steps short), Dormand-Prince 5(4)
+    /// for the others.
+    pub fn for_model(kind: ModelKind) -> Self {
+        match kind {
+            ModelKind::Flexible => Self::Dop853,
+            _ => Self::DormandPrince54,
+        }
+    }
+}
+
 /// How the ride is integrated.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum IntegratorChoice {
-    /// Adaptive Dormand-Prince 5(4) with this relative and absolute tolerance.
+    /// Adaptive, with this relative and absolute tolerance, by the model's method
+    /// ([`AdaptiveMethod::for_model`]).
     Adaptive {
+        /// Tolerance (rad, rad/s, m, m/s).
+        tolerance: f64,
+    },
+    /// Adaptive by `method` with this relative and absolute tolerance.
+    AdaptiveWith {
+        /// The pair.
+        method: AdaptiveMethod,
         /// Tolerance (rad, rad/s, m, m/s).
         tolerance: f64,
     },
@@ -297,7 +328,8 @@ fn check_request(request: &RideRequest) -> Result<()> {
         ));
     }
     match request.integrator {
-        IntegratorChoice::Adaptive { tolerance } => {
+        IntegratorChoice::Adaptive { tolerance }
+        | IntegratorChoice::AdaptiveWith { tolerance, .. } => {
             let (lo, hi) = TOLERANCE_RANGE;
             if !(tolerance.is_finite() && (lo..=hi).contains(&tolerance)) {
                 return Err(Error::parameter(
@@ -483,17 +515,24 @@ fn integrator_for(
         fastest_rate_rad_s: fastest,
         solve_time_s: 0.0,
     };
+    let adaptive = |method: AdaptiveMethod, tolerance: f64| -> Result<_> {
+        let pair: Box<dyn Integrator> = match method {
+            AdaptiveMethod::DormandPrince54 => Box::new(Dopri5::new(tolerance, tolerance)?),
+            AdaptiveMethod::Dop853 => Box::new(Dop853::new(tolerance, tolerance)?),
+        };
+        let info = SolverInfo {
+            method: pair.name(),
+            rtol: Some(tolerance),
+            atol: Some(tolerance),
+            ..base.clone()
+        };
+        Ok((pair, info))
+    };
     Ok(match request.integrator {
         IntegratorChoice::Adaptive { tolerance } => {
-            let dp = Dopri5::new(tolerance, tolerance)?;
-            let info = SolverInfo {
-                method: dp.name(),
-                rtol: Some(tolerance),
-                atol: Some(tolerance),
-                ..base
-            };
-            (Box::new(dp), info)
+            adaptive(AdaptiveMethod::for_model(model.kind()), tolerance)?
         }
+        IntegratorChoice::AdaptiveWith { method, tolerance } => adaptive(method, tolerance)?,
         IntegratorChoice::FixedStep { step_s } => {
             if step_s * fastest > MAX_STEP_PHASE {
                 return Err(Error::parameter(
