@@ -406,8 +406,10 @@ fn dop853_and_dormand_prince_agree_on_the_flexible_ride() {
         );
         (t, f)
     });
-    assert!(rows[0].0 < 1e-8 && rows[0].1 < 1e-10, "{rows:?}");
-    assert!(rows[1].0 < 1e-5 && rows[1].1 < 1e-7, "{rows:?}");
+    // Measured: 2.4e-11 rad and 5.3e-11 m at 1e-11; 1.1e-8 rad and 1.5e-8 m at 1e-8
+    // (Dormand-Prince 5(4) at 1e-8: 4.7e-9 rad, 4.0e-8 m).
+    assert!(rows[0].0 < 1e-9 && rows[0].1 < 3e-10, "{rows:?}");
+    assert!(rows[1].0 < 1e-7 && rows[1].1 < 1e-7, "{rows:?}");
     assert!(evaluations(&default) < evaluations(&dopri5));
 }
 
