@@ -60,28 +60,14 @@ impl Dop853 {
         })
     }
 
-    /// Limits the step size, s.
-    pub fn with_max_step(self, max_step_s: f64) -> Result<Self> {
-        Ok(Self {
-            tol: self.tol.with_max_step(max_step_s)?,
-        })
+    /// A solver with the tolerances and limits `tol`.
+    pub fn with_tolerances(tol: Tolerances) -> Self {
+        Self { tol }
     }
 
-    /// Limits the number of steps per call (a guard against endless runs).
-    pub fn with_max_steps(self, max_steps: usize) -> Self {
-        Self {
-            tol: self.tol.with_max_steps(max_steps),
-        }
-    }
-
-    /// Relative tolerance.
-    pub fn rtol(&self) -> f64 {
-        self.tol.rtol
-    }
-
-    /// Absolute tolerance.
-    pub fn atol(&self) -> f64 {
-        self.tol.atol
+    /// Its tolerances and limits.
+    pub fn tolerances(&self) -> &Tolerances {
+        &self.tol
     }
 }
 

@@ -86,28 +86,14 @@ impl Dopri5 {
         })
     }
 
-    /// Limits the step size, s.
-    pub fn with_max_step(self, max_step_s: f64) -> Result<Self> {
-        Ok(Self {
-            tol: self.tol.with_max_step(max_step_s)?,
-        })
+    /// A solver with the tolerances and limits `tol`.
+    pub fn with_tolerances(tol: Tolerances) -> Self {
+        Self { tol }
     }
 
-    /// Limits the number of steps per call (a guard against endless runs).
-    pub fn with_max_steps(self, max_steps: usize) -> Self {
-        Self {
-            tol: self.tol.with_max_steps(max_steps),
-        }
-    }
-
-    /// Relative tolerance.
-    pub fn rtol(&self) -> f64 {
-        self.tol.rtol
-    }
-
-    /// Absolute tolerance.
-    pub fn atol(&self) -> f64 {
-        self.tol.atol
+    /// Its tolerances and limits.
+    pub fn tolerances(&self) -> &Tolerances {
+        &self.tol
     }
 }
 
@@ -357,6 +343,11 @@ mod tests {
     fn bad_tolerances_are_rejected() {
         assert!(Dopri5::new(0.0, 1e-8).is_err());
         assert!(Dopri5::new(1e-8, -1.0).is_err());
-        assert!(Dopri5::new(1e-8, 1e-8).unwrap().with_max_step(0.0).is_err());
+        assert!(
+            Tolerances::new(1e-8, 1e-8)
+                .unwrap()
+                .with_max_step(0.0)
+                .is_err()
+        );
     }
 }
