@@ -112,7 +112,7 @@ pub struct Args {
     pub output_rate_hz: f64,
 
     /// Relative and absolute error tolerance of the adaptive integrator: Dormand-Prince 5(4)
-    /// for the analytical and rigid models, DOP853 for the flexible one (rad, rad/s; m, m/s
+    /// for the analytical model, DOP853 for the rigid and flexible ones (rad, rad/s; m, m/s
     /// for the frame's modal coordinates).
     #[arg(
         allow_negative_numbers = true,

@@ -59,12 +59,15 @@ pub enum AdaptiveMethod {
 
 impl AdaptiveMethod {
     /// The method [`IntegratorChoice::Adaptive`] uses for a model of kind `kind`: DOP853 for
-    /// the flexible model (at the default tolerance 1e-8 it needs about half the evaluations
-    /// of Dormand-Prince 5(4), the frame's modes keeping the steps short), Dormand-Prince 5(4)
-    /// for the others.
+    /// the rigid and flexible models, Dormand-Prince 5(4) for the analytical one. On the
+    /// paper's ride at the default tolerance 1e-8, DOP853 needs 17,723 evaluations of the rigid
+    /// model instead of 36,534, with a tenth of the swing-angle error (1.0e-5 against 9.8e-5
+    /// deg, against Dormand-Prince 5(4) at 1e-11), and 47,475 of the flexible model instead of
+    /// 60,978 (there at a larger error per tolerance: its steps no longer resolve the highest
+    /// frame mode's free motion; see docs/performance.md).
     pub fn for_model(kind: ModelKind) -> Self {
         match kind {
-            ModelKind::Flexible => Self::Dop853,
+            ModelKind::Flexible | ModelKind::Rigid => Self::Dop853,
             _ => Self::DormandPrince54,
         }
     }
