@@ -15,11 +15,13 @@ use enterprise_modal::fe::enterprise::{EnterpriseConfig, generate};
 use enterprise_modal::reduce::{Frame, FrameOptions, Method, ReducedModel};
 use enterprise_modal::report::reduce::{read_reduced_model, write_reduced_model};
 use enterprise_modal::report::ride::{ride_csv, write_ride_report};
+use enterprise_modal::sim::dop853::Dop853;
 use enterprise_modal::sim::dopri5::Dopri5;
 use enterprise_modal::sim::equilibrium::equilibrium_sweep;
 use enterprise_modal::sim::flexible::FlexibleRide;
 use enterprise_modal::sim::frame_modes::{ModalFrame, ModalOptions};
 use enterprise_modal::sim::gondola::GondolaBody;
+use enterprise_modal::sim::ode::Integrator;
 use enterprise_modal::sim::ride::{sample_times, simulate};
 use enterprise_modal::sim::rigid::{HingeGeometry, RigidGondolas};
 use enterprise_modal::sim::supported_frame::SupportedFrame;
@@ -177,24 +179,33 @@ fn main() {
     rhs("rigid", &rigid, &sequence);
     rhs("flexible (per gondola)", &flexible, &sequence);
 
-    let dp = Dopri5::new(1e-8, 1e-8).expect("tolerance");
+    // Both pairs on every model: `simulate` uses Dormand-Prince 5(4) for the analytical
+    // model and DOP853 for the rigid and flexible ones (`AdaptiveMethod::for_model`).
+    let dopri5 = Dopri5::new(1e-8, 1e-8).expect("tolerance");
+    let dop853 = Dop853::new(1e-8, 1e-8).expect("tolerance");
+    let pairs: [(&str, &dyn Integrator); 2] = [("dopri5", &dopri5), ("dop853", &dop853)];
     let times = sample_times(180.0, 20.0, 1_000_000).expect("times");
     for (name, m) in [
         ("analytical", &closed as &(dyn RideModel + Sync)),
         ("rigid", &rigid),
         ("flexible", &flexible),
     ] {
-        let mut steps = 0;
         let reps = if name == "flexible" { 3 } else { 5 };
-        let t = measure(reps, || {
-            let s = simulate(m, &sequence, &dp).expect("ride");
-            steps = s.stats.accepted_steps;
-            s
-        });
-        println!("integrate {name:<10} tol 1e-8 ({steps} steps): {t}");
-        let sol = simulate(m, &sequence, &dp).expect("ride");
-        let t = measure(reps, || sol.sample(m, &sequence, &times));
-        println!("  sample 20 Hz, one thread ({} samples): {t}", times.len());
+        for (pair, integrator) in pairs {
+            let mut stats = (0, 0);
+            let t = measure(reps, || {
+                let s = simulate(m, &sequence, integrator).expect("ride");
+                stats = (s.stats.accepted_steps, s.stats.rhs_evaluations);
+                s
+            });
+            println!(
+                "integrate {name:<10} {pair:<6} tol 1e-8 ({} steps, {} evaluations): {t}",
+                stats.0, stats.1
+            );
+            let sol = simulate(m, &sequence, integrator).expect("ride");
+            let t = measure(reps, || sol.sample(m, &sequence, &times));
+            println!("  sample 20 Hz, one thread ({} samples): {t}", times.len());
+        }
     }
 
     let frame_request = || FrameRequest {

@@ -560,6 +560,74 @@ fn cli_simulate_writes_the_report() {
     );
 }
 
+/// `--integrator` picks the pair for every model: the rigid model (DOP853 on its own) runs
+/// with Dormand-Prince 5(4) when asked, and both agree on the swing to far better than the
+/// CSV's 1e-6 deg resolution allows them to differ by much.
+#[test]
+fn cli_integrator_flag_chooses_the_pair() {
+    let ride = |integrator: &str| {
+        let dir = tempfile::tempdir().unwrap();
+        let out = bin()
+            .args([
+                "simulate",
+                "--model",
+                "rigid",
+                "--sequence",
+                "consistent",
+                "--output-rate-hz",
+                "2",
+                "--integrator",
+                integrator,
+                "--out",
+            ])
+            .arg(dir.path())
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let j = read_json(&dir.path().join("ride.json"));
+        let solver = j["models"][0]["solver"].clone();
+        let csv = std::fs::read_to_string(dir.path().join("ride.csv")).unwrap();
+        let theta0: Vec<f64> = csv
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').nth(3).unwrap().parse().unwrap())
+            .collect();
+        (solver, theta0)
+    };
+    let (auto, theta_auto) = ride("auto");
+    let (dopri, theta_dopri) = ride("dopri5");
+    let (dop853, _) = ride("dop853");
+    let method = |s: &serde_json::Value| s["method"].as_str().unwrap().to_string();
+    assert!(method(&auto).starts_with("dop853"), "{auto}");
+    assert!(method(&dop853).starts_with("dop853"), "{dop853}");
+    assert!(method(&dopri).starts_with("dormand-prince-5"), "{dopri}");
+    let evaluations = |s: &serde_json::Value| s["rhs_evaluations"].as_u64().unwrap();
+    assert!(evaluations(&dopri) > evaluations(&auto), "{dopri} {auto}");
+    assert_eq!(theta_auto.len(), theta_dopri.len());
+    let largest = theta_auto
+        .iter()
+        .zip(&theta_dopri)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(largest < 1e-3, "swing differs by {largest} deg");
+    let refused = bin()
+        .args([
+            "simulate",
+            "--integrator",
+            "dop853",
+            "--fixed-step-s",
+            "0.01",
+        ])
+        .args(["--out", "/nonexistent-never-written"])
+        .output()
+        .unwrap();
+    assert_eq!(refused.status.code(), Some(2));
+}
+
 #[test]
 fn cli_equilibrium_writes_its_report() {
     let dir = tempfile::tempdir().unwrap();

@@ -12,8 +12,8 @@ use enterprise_modal::sim::extremes::WindowExtremes;
 use enterprise_modal::sim::gondola::GondolaBody;
 use enterprise_modal::sim::run::ModelRun;
 use enterprise_modal::sim::{
-    EquationForm, FrameRequest, IntegratorChoice, ModelKind, RideOutcome, RideParameters,
-    RideRequest, RideSequence, simulate_ride,
+    AdaptiveMethod, EquationForm, FrameRequest, IntegratorChoice, ModelKind, RideOutcome,
+    RideParameters, RideRequest, RideSequence, simulate_ride,
 };
 use enterprise_modal::{Error, Result};
 
@@ -27,6 +27,19 @@ pub enum Equation {
     ClosedForm,
     /// Derived from the kinematic chain by d'Alembert's principle (same result, slower).
     Kinematic,
+}
+
+/// Which embedded Runge-Kutta pair integrates the ride.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum IntegratorArg {
+    /// The model's own choice: Dormand-Prince 5(4) for the analytical model, DOP853 for the
+    /// rigid and flexible ones (fewest evaluations at the default tolerance).
+    Auto,
+    /// Dormand-Prince 5(4) with its 4th-order dense output, for every model.
+    #[value(name = "dopri5")]
+    DormandPrince54,
+    /// DOP853 (order 8, 7th-order dense output), for every model.
+    Dop853,
 }
 
 /// Which model of the paper.
@@ -121,6 +134,17 @@ pub struct Args {
         value_name = "TOL"
     )]
     pub tolerance: f64,
+
+    /// The adaptive pair: `auto` (the model's own), `dopri5` or `dop853` for every model.
+    /// At the same tolerance DOP853 takes fewer evaluations; on the flexible ride
+    /// Dormand-Prince 5(4) is the more accurate per tolerance (docs/performance.md).
+    #[arg(
+        long,
+        value_enum,
+        default_value_t = IntegratorArg::Auto,
+        conflicts_with = "fixed_step_s"
+    )]
+    pub integrator: IntegratorArg,
 
     /// Use fixed-step RK4 with this step in s instead of the adaptive integrator.
     #[arg(allow_negative_numbers = true, long, value_name = "S")]
@@ -235,10 +259,17 @@ fn request(args: &Args) -> Result<(RideRequest, String)> {
         }),
         None => None,
     };
-    let integrator = match args.fixed_step_s {
-        Some(step_s) => IntegratorChoice::FixedStep { step_s },
-        None => IntegratorChoice::Adaptive {
-            tolerance: args.tolerance,
+    let tolerance = args.tolerance;
+    let integrator = match (args.fixed_step_s, args.integrator) {
+        (Some(step_s), _) => IntegratorChoice::FixedStep { step_s },
+        (None, IntegratorArg::Auto) => IntegratorChoice::Adaptive { tolerance },
+        (None, IntegratorArg::DormandPrince54) => IntegratorChoice::AdaptiveWith {
+            method: AdaptiveMethod::DormandPrince54,
+            tolerance,
+        },
+        (None, IntegratorArg::Dop853) => IntegratorChoice::AdaptiveWith {
+            method: AdaptiveMethod::Dop853,
+            tolerance,
         },
     };
     let request = RideRequest {
