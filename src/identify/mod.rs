@@ -34,6 +34,7 @@ pub mod spectral;
 pub mod ssi_cov;
 pub mod ssi_stage;
 pub mod ssi_uncertainty;
+pub mod state_eigen;
 pub mod streaming;
 
 pub use checks::InputReport;

@@ -41,6 +41,7 @@ use crate::signal::HankelEstimate;
 use super::fdd::normalise_phase;
 use super::mac::{mac, mpc};
 use super::ssi_uncertainty::{PoleUncertainty, UncertaintyWork, pole_uncertainty};
+use super::state_eigen::RealEigen;
 
 /// Options of SSI-cov.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -436,15 +437,13 @@ fn order_poles(
     previous: &[Pole],
     options: &SsiOptions,
 ) -> Vec<Pole> {
-    let Ok(eig) = model.a.eigen() else {
+    // Eigenvalues of every pole, eigenvectors only of those in the band (most are not).
+    let Ok(eig) = RealEigen::new(model.a.as_ref()) else {
         return Vec::new();
     };
-    let vals = eig.S().column_vector();
-    let vecs = eig.U();
     let l = model.c.nrows();
     let mut current = Vec::new();
-    for k in 0..n {
-        let mu = vals[k];
+    for (k, &mu) in eig.values().iter().enumerate() {
         if mu.im <= 0.0 || mu.norm() == 0.0 || !mu.re.is_finite() {
             continue;
         }
@@ -452,8 +451,11 @@ fn order_poles(
         if !(f >= band_hz.0 && f <= band_hz.1) {
             continue;
         }
+        let Ok(psi) = eig.right_vector(k) else {
+            continue;
+        };
         let shape: Vec<Complex64> = (0..l)
-            .map(|row| (0..n).map(|c| vecs[(c, k)] * model.c[(row, c)]).sum())
+            .map(|row| (0..n).map(|c| psi[c] * model.c[(row, c)]).sum())
             .collect();
         let norm = shape.iter().map(|z| z.norm_sqr()).sum::<f64>().sqrt();
         let shape = if norm > 0.0 {

@@ -43,6 +43,7 @@ use serde::Serialize;
 use crate::signal::HankelEstimate;
 
 use super::ssi_cov::{OrderModel, Subspace, continuous};
+use super::state_eigen::RealEigen;
 
 /// First-order standard deviations of one pole.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -216,12 +217,17 @@ fn observability_gradient(
 ) -> Option<Complex64> {
     let (size, l) = (subspace.size(), subspace.channels);
     let rows = size - l;
-    let eig = model.a.eigen().ok()?;
-    let mu = eig.S().column_vector()[index];
-    let phi_mat = eig.U();
-    let left = phi_mat.partial_piv_lu().inverse();
-    let phi: Vec<Complex64> = (0..n).map(|r| phi_mat[(r, index)]).collect();
-    let c: Vec<Complex64> = (0..n).map(|col| left[(index, col)]).collect();
+    // The same eigenvalues in the same order as `order_poles` found them; the left
+    // eigenvector `c` (a row of the inverse eigenvector matrix) by inverse iteration on
+    // `A^T` rather than by inverting every eigenvector, normalised so that `c phi = 1`.
+    let eig = RealEigen::new(model.a.as_ref()).ok()?;
+    let mu = *eig.values().get(index)?;
+    let (phi, left) = eig.right_and_left_vectors(index).ok()?;
+    let overlap: Complex64 = left.iter().zip(&phi).map(|(y, x)| y * x).sum();
+    if overlap.norm() == 0.0 {
+        return None;
+    }
+    let c: Vec<Complex64> = left.iter().map(|y| y / overlap).collect();
     let obs = subspace.observability(n);
     let up = obs.subrows(0, rows);
     let down = obs.subrows(l, rows);
@@ -339,11 +345,9 @@ mod tests {
             let subspace = Subspace::from_gram(hm, 2, 2).unwrap();
             let models = order_models(&subspace, 2);
             let (_, model) = &models[0];
-            let eig = model.a.eigen().unwrap();
-            let k = (0..2)
-                .find(|&k| eig.S().column_vector()[k].im > 0.0)
-                .unwrap();
-            let (_, f, z) = continuous(eig.S().column_vector()[k], fs);
+            let eig = RealEigen::new(model.a.as_ref()).unwrap();
+            let k = (0..2).find(|&k| eig.values()[k].im > 0.0).unwrap();
+            let (_, f, z) = continuous(eig.values()[k], fs);
             let mut work = UncertaintyWork::new(subspace.size(), 2);
             let u = pole_uncertainty(&subspace, 2, model, k, &est, fs, &mut work).unwrap();
             fs_.push(f);
