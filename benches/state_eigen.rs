@@ -48,7 +48,7 @@ fn main() {
             let eig = RealEigen::new(a.as_ref()).unwrap();
             for (k, mu) in eig.values().iter().enumerate() {
                 if mu.im > 0.0 {
-                    std::hint::black_box(eig.right_vector(k).unwrap());
+                    std::hint::black_box(eig.hessenberg_right_vector(k).unwrap());
                     vectors_per_sweep += 1;
                 }
             }
@@ -61,7 +61,7 @@ fn main() {
     });
     println!(
         "state matrices of orders 2..60 (30 matrices): eigenvalues {:.2} ms, with the \
-         {vectors_per_sweep} eigenvectors of positive imaginary part {:.2} ms; faer eigen() \
+         {vectors_per_sweep} (Hessenberg) eigenvectors of positive imaginary part {:.2} ms; faer eigen() \
          (all vectors) {:.2} ms (wall, medians of 41; minima {:.2}, {:.2}, {:.2})",
         values.0, with_vectors.0, faer.0, values.1, with_vectors.1, faer.1
     );

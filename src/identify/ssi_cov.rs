@@ -438,7 +438,10 @@ fn order_poles(
     options: &SsiOptions,
 ) -> Vec<Pole> {
     // Eigenvalues of every pole, eigenvectors only of those in the band (most are not).
-    let Ok(eig) = RealEigen::new(model.a.as_ref()) else {
+    // The shapes C x = (C Q) y from the Hessenberg form's eigenvectors y (H = Q^T A Q).
+    let Ok((eig, cq)) = RealEigen::new(model.a.as_ref())
+        .and_then(|eig| eig.rows_times_q(model.c.as_ref()).map(|cq| (eig, cq)))
+    else {
         return Vec::new();
     };
     let l = model.c.nrows();
@@ -451,11 +454,11 @@ fn order_poles(
         if !(f >= band_hz.0 && f <= band_hz.1) {
             continue;
         }
-        let Ok(psi) = eig.right_vector(k) else {
+        let Ok(y) = eig.hessenberg_right_vector(k) else {
             continue;
         };
         let shape: Vec<Complex64> = (0..l)
-            .map(|row| (0..n).map(|c| psi[c] * model.c[(row, c)]).sum())
+            .map(|row| (0..n).map(|c| y[c] * cq[(row, c)]).sum())
             .collect();
         let norm = shape.iter().map(|z| z.norm_sqr()).sum::<f64>().sqrt();
         let shape = if norm > 0.0 {

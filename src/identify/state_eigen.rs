@@ -30,7 +30,7 @@
 
 use std::fmt;
 
-use faer::MatRef;
+use faer::{Mat, MatRef};
 use realfft::num_complex::Complex64;
 
 /// Why the eigenvalues or an eigenvector could not be computed.
@@ -59,6 +59,13 @@ pub enum StateEigenError {
         /// The matrix size.
         size: usize,
     },
+    /// A matrix multiplied with `Q` has the wrong number of columns.
+    ColumnMismatch {
+        /// Its columns.
+        columns: usize,
+        /// The matrix size.
+        size: usize,
+    },
     /// Inverse iteration did not reach a small residual (the eigenvalue is not an accurate
     /// eigenvalue of the matrix).
     NoEigenvector {
@@ -84,6 +91,12 @@ impl fmt::Display for StateEigenError {
             ),
             Self::IndexOutOfRange { index, size } => {
                 write!(f, "eigenvalue {index} of a {size} x {size} matrix")
+            }
+            Self::ColumnMismatch { columns, size } => {
+                write!(
+                    f,
+                    "{columns} columns multiplied with a {size} x {size} matrix"
+                )
             }
             Self::NoEigenvector { index } => {
                 write!(
@@ -115,6 +128,8 @@ pub struct RealEigen {
     packed: Vec<f64>,
     /// Householder coefficients, reflector `k` being `I - tau_k v_k v_k^T` on rows `k + 1..`.
     taus: Vec<f64>,
+    /// The Hessenberg form alone, row-major (what inverse iteration factors).
+    hessenberg_rows: Vec<f64>,
     /// Frobenius norm of `A / scale` (the same as of the Hessenberg form).
     norm: f64,
     /// Eigenvalues of `A`; a complex pair is adjacent, positive imaginary part first.
@@ -160,19 +175,21 @@ impl RealEigen {
                 packed[r + c * n] = matrix[(r, c)] / scale;
             }
         }
-        let taus = reduce_to_hessenberg(&mut packed, n);
+        let taus = dispatch_reduce_to_hessenberg(&mut packed, n);
         let mut work = vec![0.0; n * n];
+        let mut hessenberg_rows = vec![0.0; n * n];
         let mut norm_sq = 0.0;
         for c in 0..n {
             for r in 0..n.min(c + 2) {
                 let v = packed[r + c * n];
                 work[r + c * n] = v;
+                hessenberg_rows[r * n + c] = v;
                 norm_sq += v * v;
             }
         }
         let mut values = vec![Complex64::new(0.0, 0.0); n];
         let limit = limit.unwrap_or(30 * n.max(10));
-        hessenberg_eigenvalues(&mut work, n, limit, &mut values)?;
+        dispatch_hessenberg_eigenvalues(&mut work, n, limit, &mut values)?;
         for v in &mut values {
             *v *= scale;
         }
@@ -181,6 +198,7 @@ impl RealEigen {
             scale,
             packed,
             taus,
+            hessenberg_rows,
             norm: norm_sq.sqrt(),
             values,
         })
@@ -204,6 +222,53 @@ impl RealEigen {
         Ok(self.back_transform(x))
     }
 
+    /// The right eigenvector `y` of the Hessenberg form `H = Q^T A Q` (unit 2-norm) of
+    /// eigenvalue `index`: `A`'s is `Q y`, and `M Q y` for a few rows `M` is cheapest as
+    /// [`Self::rows_times_q`]`(M) y` (SSI's mode shapes `C x`).
+    pub fn hessenberg_right_vector(&self, index: usize) -> Result<Vec<Complex64>, StateEigenError> {
+        self.shifted_lu(index)?.inverse_iteration(index, false)
+    }
+
+    /// `M Q` for a matrix `M` of `n` columns (`Q` the orthogonal factor of the Hessenberg
+    /// reduction), one reflector at a time on each row.
+    pub fn rows_times_q(&self, rows: MatRef<'_, f64>) -> Result<Mat<f64>, StateEigenError> {
+        let n = self.n;
+        if rows.ncols() != n {
+            return Err(StateEigenError::ColumnMismatch {
+                columns: rows.ncols(),
+                size: n,
+            });
+        }
+        let mut out = rows.to_owned();
+        let mut row = vec![0.0; n];
+        for r in 0..out.nrows() {
+            for (c, x) in row.iter_mut().enumerate() {
+                *x = out[(r, c)];
+            }
+            // M Q = ((M P_0) P_1) ..: the reflectors in order, each from the right.
+            for (k, &tau) in self.taus.iter().enumerate() {
+                if tau == 0.0 {
+                    continue;
+                }
+                let v = &self.packed[k * n + k + 2..(k + 1) * n];
+                let tail = &mut row[k + 1..];
+                let mut s = tail[0];
+                for (x, vr) in tail[1..].iter().zip(v) {
+                    s += x * vr;
+                }
+                s *= tau;
+                tail[0] -= s;
+                for (x, vr) in tail[1..].iter_mut().zip(v) {
+                    *x -= s * vr;
+                }
+            }
+            for (c, x) in row.iter().enumerate() {
+                out[(r, c)] = *x;
+            }
+        }
+        Ok(out)
+    }
+
     /// The right eigenvector `x` (`A x = mu x`) and the left eigenvector `y` (`y^T A = mu y^T`,
     /// a plain transpose), each of unit 2-norm, of eigenvalue `index`, from one factorisation.
     pub fn right_and_left_vectors(
@@ -223,7 +288,12 @@ impl RealEigen {
             return Err(StateEigenError::IndexOutOfRange { index, size: n });
         }
         let mu = self.values[index] / self.scale;
-        Ok(ShiftedHessenbergLu::new(&self.packed, n, mu, self.norm))
+        Ok(ShiftedHessenbergLu::new(
+            &self.hessenberg_rows,
+            n,
+            mu,
+            self.norm,
+        ))
     }
 
     /// `Q y`: a vector of the Hessenberg form to one of `A` (the reflectors are symmetric, so
@@ -255,6 +325,7 @@ impl RealEigen {
 /// `(I - tau v v^T) x = beta e_1`, `v = (1, x[1..])` after `x[1..]` is overwritten.
 /// The entries are at most about 1 (the matrix is scaled), so the plain sum of squares can
 /// neither overflow nor lose more than harmless underflow.
+#[inline(always)]
 fn householder(x: &mut [f64]) -> (f64, f64) {
     let alpha = x[0];
     let tail_sq: f64 = x[1..].iter().map(|v| v * v).sum();
@@ -274,6 +345,7 @@ fn householder(x: &mut [f64]) -> (f64, f64) {
 /// Reduces the column-major `n x n` matrix `a` in place to upper Hessenberg form by
 /// Householder similarity transforms, keeping reflector `k` below the subdiagonal of column
 /// `k`; returns the coefficients `tau_k`.
+#[inline(always)]
 fn reduce_to_hessenberg(a: &mut [f64], n: usize) -> Vec<f64> {
     let mut taus = Vec::with_capacity(n.saturating_sub(2));
     let mut w = vec![0.0; n];
@@ -324,6 +396,7 @@ fn reduce_to_hessenberg(a: &mut [f64], n: usize) -> Vec<f64> {
 /// eigenvalues when the block is (numerically) reducible to triangular form, else an exactly
 /// conjugate pair `(p + i q, p - i q)` with `q > 0` computed from the rotated block with
 /// equal diagonal, where `q = sqrt|b'| sqrt|c'|` is accurate.
+#[inline(always)]
 fn block_eigenvalues(a: f64, b: f64, c: f64, d: f64) -> (Complex64, Complex64) {
     let real = |x: f64, y: f64| (Complex64::new(x, 0.0), Complex64::new(y, 0.0));
     if c == 0.0 || b == 0.0 {
@@ -368,6 +441,7 @@ fn block_eigenvalues(a: f64, b: f64, c: f64, d: f64) -> (Complex64, Complex64) {
 /// Whether subdiagonal `h[k][k-1]` is negligible (`dlahqr`'s test): below `smlnum`, or small
 /// against its diagonal neighbours and, by Ahues & Tisseur's refinement, against the
 /// product that bounds its effect on the eigenvalues.
+#[inline(always)]
 fn negligible_subdiagonal(t: &[f64], n: usize, k: usize, hi: usize) -> bool {
     let at = |r: usize, c: usize| t[r + c * n];
     let ulp = f64::EPSILON;
@@ -401,6 +475,7 @@ fn negligible_subdiagonal(t: &[f64], n: usize, k: usize, hi: usize) -> bool {
 /// parts `(s1, s2)`: the eigenvalues of the trailing 2 x 2 block (a real pair is replaced by
 /// twice the one nearer the corner entry, `dlahqr`'s choice), or after `since_deflation`
 /// reaches a multiple of 10 an exceptional pair built from the subdiagonal.
+#[inline(always)]
 fn francis_shifts(
     t: &[f64],
     n: usize,
@@ -453,6 +528,7 @@ fn francis_shifts(
 /// Start row `m` of the bulge and the first column of `(H - s1)(H - s2)` scaled (3 entries)
 /// at that row: the lowest `m >= lo` from which two consecutive small subdiagonals make the
 /// step start there (GvL 7.5.5, `dlahqr`).
+#[inline(always)]
 fn bulge_start(
     t: &[f64],
     n: usize,
@@ -490,6 +566,7 @@ fn bulge_start(
 
 /// One implicit double-shift Francis step on the active block `lo..=hi`, chasing the bulge
 /// from row `m` with the reflectors applied inside the block only.
+#[inline(always)]
 fn francis_step(t: &mut [f64], n: usize, lo: usize, hi: usize, m: usize, first: [f64; 3]) {
     let mut v = first;
     for k in m..hi {
@@ -559,6 +636,7 @@ fn francis_step(t: &mut [f64], n: usize, lo: usize, hi: usize, m: usize, first: 
 
 /// The eigenvalues of the column-major upper Hessenberg matrix `t` (destroyed) into
 /// `values`, at most `limit` iterations per unreduced block.
+#[inline(always)]
 fn hessenberg_eigenvalues(
     t: &mut [f64],
     n: usize,
@@ -611,12 +689,68 @@ fn hessenberg_eigenvalues(
     Ok(())
 }
 
+/// [`reduce_to_hessenberg`] compiled for AVX2 (4 doubles per instruction).
+///
+/// # Safety
+/// The CPU must support AVX2 (checked by the caller at run time).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn reduce_to_hessenberg_avx2(a: &mut [f64], n: usize) -> Vec<f64> {
+    reduce_to_hessenberg(a, n)
+}
+
+/// [`hessenberg_eigenvalues`] compiled for AVX2.
+///
+/// # Safety
+/// The CPU must support AVX2 (checked by the caller at run time).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn hessenberg_eigenvalues_avx2(
+    t: &mut [f64],
+    n: usize,
+    limit: usize,
+    values: &mut [Complex64],
+) -> Result<(), StateEigenError> {
+    hessenberg_eigenvalues(t, n, limit, values)
+}
+
+/// The reduction on the widest kernel the CPU runs. Every kernel performs the same
+/// operations in the same order (no fused multiply-add), so results do not depend on the
+/// CPU.
+fn dispatch_reduce_to_hessenberg(a: &mut [f64], n: usize) -> Vec<f64> {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: AVX2 support was just checked.
+        return unsafe { reduce_to_hessenberg_avx2(a, n) };
+    }
+    reduce_to_hessenberg(a, n)
+}
+
+/// The QR iteration on the widest kernel the CPU runs (the same results on every CPU, as
+/// for the reduction).
+fn dispatch_hessenberg_eigenvalues(
+    t: &mut [f64],
+    n: usize,
+    limit: usize,
+    values: &mut [Complex64],
+) -> Result<(), StateEigenError> {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: AVX2 support was just checked.
+        return unsafe { hessenberg_eigenvalues_avx2(t, n, limit, values) };
+    }
+    hessenberg_eigenvalues(t, n, limit, values)
+}
+
 /// `P (H - mu I) = L U` for an upper Hessenberg `H`: partial pivoting only ever swaps rows
-/// `k` and `k + 1`, so `L` is one multiplier per column and `U` is upper triangular.
+/// `k` and `k + 1`, so `L` is one multiplier per column and `U` is upper triangular. Complex
+/// numbers are held as separate real and imaginary arrays, so that the row operations
+/// vectorise.
 struct ShiftedHessenbergLu {
     n: usize,
-    /// `U`, row-major (the elimination works on rows).
-    u: Vec<Complex64>,
+    /// `U`, row-major (the elimination works on rows), real and imaginary parts.
+    u_re: Vec<f64>,
+    u_im: Vec<f64>,
     /// Multiplier of column `k` and whether rows `k`, `k + 1` were swapped first.
     steps: Vec<(Complex64, bool)>,
     /// Relative residual an eigenvector must reach: `10 sqrt(n) eps`.
@@ -625,43 +759,78 @@ struct ShiftedHessenbergLu {
     norm: f64,
 }
 
+/// `x -= m y` on split complex vectors.
+fn sub_scaled(x_re: &mut [f64], x_im: &mut [f64], m: Complex64, y_re: &[f64], y_im: &[f64]) {
+    for (((xr, xi), yr), yi) in x_re.iter_mut().zip(x_im.iter_mut()).zip(y_re).zip(y_im) {
+        *xr -= m.re * yr - m.im * yi;
+        *xi -= m.re * yi + m.im * yr;
+    }
+}
+
+/// `sum x_k y_k` of split complex vectors, four partial sums for instruction parallelism.
+fn dot(x_re: &[f64], x_im: &[f64], y_re: &[f64], y_im: &[f64]) -> Complex64 {
+    let mut re = [0.0; 4];
+    let mut im = [0.0; 4];
+    let chunks = x_re.len() / 4 * 4;
+    for c in (0..chunks).step_by(4) {
+        for q in 0..4 {
+            let (a, b, e, f) = (x_re[c + q], x_im[c + q], y_re[c + q], y_im[c + q]);
+            re[q] += a * e - b * f;
+            im[q] += a * f + b * e;
+        }
+    }
+    for k in chunks..x_re.len() {
+        let (a, b, e, f) = (x_re[k], x_im[k], y_re[k], y_im[k]);
+        re[0] += a * e - b * f;
+        im[0] += a * f + b * e;
+    }
+    Complex64::new(
+        (re[0] + re[1]) + (re[2] + re[3]),
+        (im[0] + im[1]) + (im[2] + im[3]),
+    )
+}
+
 impl ShiftedHessenbergLu {
-    /// The factorisation of `H - mu I`, `H` read from on and above the subdiagonal of the
-    /// column-major `packed`. A pivot below `eps ||H||` (the shift is an eigenvalue, so one
-    /// is expected) is raised to it, as inverse iteration wants (`dlaein`).
-    fn new(packed: &[f64], n: usize, mu: Complex64, norm: f64) -> Self {
-        let mut u = vec![Complex64::new(0.0, 0.0); n * n];
-        for c in 0..n {
-            for r in 0..n.min(c + 2) {
-                u[r * n + c] = Complex64::new(packed[r + c * n], 0.0);
-            }
-            u[c * n + c] -= mu;
+    /// The factorisation of `H - mu I`, `H` given row-major (`rows`, zero below the
+    /// subdiagonal). A pivot below `eps ||H||` (the shift is an eigenvalue, so one is
+    /// expected) is raised to it, as inverse iteration wants (`dlaein`).
+    fn new(rows: &[f64], n: usize, mu: Complex64, norm: f64) -> Self {
+        let mut u_re = rows.to_vec();
+        let mut u_im = vec![0.0; n * n];
+        for k in 0..n {
+            u_re[k * n + k] -= mu.re;
+            u_im[k * n + k] = -mu.im;
         }
         let floor = (f64::EPSILON * norm).max(f64::MIN_POSITIVE);
         let mut steps = Vec::with_capacity(n.saturating_sub(1));
         for k in 0..n.saturating_sub(1) {
-            let (top, rest) = u.split_at_mut((k + 1) * n);
-            let (row_k, row_next) = (&mut top[k * n..], &mut rest[..n]);
-            let swap = row_next[k].l1_norm() > row_k[k].l1_norm();
+            let (top_re, rest_re) = u_re.split_at_mut((k + 1) * n);
+            let (top_im, rest_im) = u_im.split_at_mut((k + 1) * n);
+            let (kr, ki) = (&mut top_re[k * n + k..], &mut top_im[k * n + k..]);
+            let (nr, ni) = (&mut rest_re[k..n], &mut rest_im[k..n]);
+            let swap = nr[0].abs() + ni[0].abs() > kr[0].abs() + ki[0].abs();
             if swap {
-                row_k[k..].swap_with_slice(&mut row_next[k..]);
+                kr.swap_with_slice(nr);
+                ki.swap_with_slice(ni);
             }
-            if row_k[k].l1_norm() < floor {
-                row_k[k] = Complex64::new(floor, 0.0);
+            if kr[0].abs() + ki[0].abs() < floor {
+                kr[0] = floor;
+                ki[0] = 0.0;
             }
-            let mult = row_next[k] / row_k[k];
-            row_next[k] = Complex64::new(0.0, 0.0);
-            for (x, y) in row_next[k + 1..].iter_mut().zip(&row_k[k + 1..]) {
-                *x -= mult * y;
-            }
+            let mult = Complex64::new(nr[0], ni[0]) / Complex64::new(kr[0], ki[0]);
+            nr[0] = 0.0;
+            ni[0] = 0.0;
+            sub_scaled(&mut nr[1..], &mut ni[1..], mult, &kr[1..], &ki[1..]);
             steps.push((mult, swap));
         }
-        if n > 0 && u[n * n - 1].l1_norm() < floor {
-            u[n * n - 1] = Complex64::new(floor, 0.0);
+        if n > 0 && u_re[n * n - 1].abs() + u_im[n * n - 1].abs() < floor {
+            u_re[n * n - 1] = floor;
+            u_im[n * n - 1] = 0.0;
         }
         Self {
             n,
-            u,
+            u_re,
+            u_im,
             steps,
             tolerance: 10.0 * (n as f64).sqrt() * f64::EPSILON,
             norm,
@@ -669,39 +838,51 @@ impl ShiftedHessenbergLu {
     }
 
     /// Solves `(H - mu I) x = b` (or the transposed system) in place.
-    fn solve(&self, b: &mut [Complex64], transposed: bool) {
-        let (n, u) = (self.n, &self.u);
+    fn solve(&self, b_re: &mut [f64], b_im: &mut [f64], transposed: bool) {
+        let n = self.n;
+        let pivot = |r: usize| Complex64::new(self.u_re[r * n + r], self.u_im[r * n + r]);
         if !transposed {
             for (k, (mult, swap)) in self.steps.iter().enumerate() {
                 if *swap {
-                    b.swap(k, k + 1);
+                    b_re.swap(k, k + 1);
+                    b_im.swap(k, k + 1);
                 }
-                let bk = b[k];
-                b[k + 1] -= mult * bk;
+                let bk = Complex64::new(b_re[k], b_im[k]);
+                let d = mult * bk;
+                b_re[k + 1] -= d.re;
+                b_im[k + 1] -= d.im;
             }
             for r in (0..n).rev() {
-                let row = &u[r * n..(r + 1) * n];
-                let mut s = b[r];
-                for (x, y) in row[r + 1..].iter().zip(&b[r + 1..]) {
-                    s -= x * y;
-                }
-                b[r] = s / row[r];
+                let (ur, ui) = (
+                    &self.u_re[r * n..(r + 1) * n],
+                    &self.u_im[r * n..(r + 1) * n],
+                );
+                let s = Complex64::new(b_re[r], b_im[r])
+                    - dot(&ur[r + 1..], &ui[r + 1..], &b_re[r + 1..], &b_im[r + 1..]);
+                let x = s / pivot(r);
+                b_re[r] = x.re;
+                b_im[r] = x.im;
             }
         } else {
             // U^T z = b by columns of U^T (rows of U), then the steps transposed, reversed.
             for r in 0..n {
-                let row = &u[r * n..(r + 1) * n];
-                let zr = b[r] / row[r];
-                b[r] = zr;
-                for (x, y) in b[r + 1..].iter_mut().zip(&row[r + 1..]) {
-                    *x -= zr * y;
-                }
+                let z = Complex64::new(b_re[r], b_im[r]) / pivot(r);
+                b_re[r] = z.re;
+                b_im[r] = z.im;
+                let (ur, ui) = (
+                    &self.u_re[r * n..(r + 1) * n],
+                    &self.u_im[r * n..(r + 1) * n],
+                );
+                let (tr, ti) = (&mut b_re[r + 1..], &mut b_im[r + 1..]);
+                sub_scaled(tr, ti, z, &ur[r + 1..], &ui[r + 1..]);
             }
             for (k, (mult, swap)) in self.steps.iter().enumerate().rev() {
-                let next = b[k + 1];
-                b[k] -= mult * next;
+                let d = mult * Complex64::new(b_re[k + 1], b_im[k + 1]);
+                b_re[k] -= d.re;
+                b_im[k] -= d.im;
                 if *swap {
-                    b.swap(k, k + 1);
+                    b_re.swap(k, k + 1);
+                    b_im.swap(k, k + 1);
                 }
             }
         }
@@ -718,28 +899,41 @@ impl ShiftedHessenbergLu {
         transposed: bool,
     ) -> Result<Vec<Complex64>, StateEigenError> {
         let n = self.n;
-        let mut x: Vec<Complex64> = (0..n)
-            .map(|r| Complex64::new(0.5 + (0.754_877_666_246_692_7 * r as f64).fract(), 0.0))
+        let mut x_re: Vec<f64> = (0..n)
+            .map(|r| 0.5 + (0.754_877_666_246_692_7 * r as f64).fract())
             .collect();
-        let start_norm = x.iter().map(|z| z.norm_sqr()).sum::<f64>().sqrt();
-        for z in &mut x {
-            *z /= start_norm;
+        let mut x_im = vec![0.0; n];
+        let start_norm = x_re.iter().map(|v| v * v).sum::<f64>().sqrt();
+        for v in &mut x_re {
+            *v /= start_norm;
         }
+        let joined = |re: &[f64], im: &[f64]| {
+            re.iter()
+                .zip(im)
+                .map(|(a, b)| Complex64::new(*a, *b))
+                .collect::<Vec<_>>()
+        };
         if self.norm == 0.0 {
             // The zero matrix: every vector is an eigenvector.
-            return Ok(x);
+            return Ok(joined(&x_re, &x_im));
         }
         for _ in 0..INVERSE_ITERATIONS {
-            self.solve(&mut x, transposed);
-            let norm = x.iter().map(|z| z.norm_sqr()).sum::<f64>().sqrt();
+            self.solve(&mut x_re, &mut x_im, transposed);
+            let norm = x_re
+                .iter()
+                .zip(&x_im)
+                .map(|(a, b)| a * a + b * b)
+                .sum::<f64>()
+                .sqrt();
             if !norm.is_finite() || norm == 0.0 {
                 break;
             }
-            for z in &mut x {
-                *z /= norm;
+            for (a, b) in x_re.iter_mut().zip(&mut x_im) {
+                *a /= norm;
+                *b /= norm;
             }
             if 1.0 <= self.tolerance * self.norm * norm {
-                return Ok(x);
+                return Ok(joined(&x_re, &x_im));
             }
         }
         Err(StateEigenError::NoEigenvector { index })
@@ -750,7 +944,6 @@ impl ShiftedHessenbergLu {
 mod tests {
     use super::*;
     use crate::synth::prng::Xoshiro256PlusPlus;
-    use faer::Mat;
     use faer::linalg::solvers::DenseSolveCore;
 
     fn random_matrix(n: usize, seed: u64) -> Mat<f64> {
@@ -1217,6 +1410,33 @@ mod tests {
         assert!(worst_values < 1e-12, "{worst_values}");
         assert!(worst_mac > 1.0 - 1e-10, "{worst_mac}");
         assert!(worst_left < 1e-10, "{worst_left}");
+    }
+
+    /// `(M Q) y` with the Hessenberg form's eigenvector `y` is `M x` with `A`'s (the route of
+    /// SSI's mode shapes); a matrix of the wrong width is an error.
+    #[test]
+    fn projected_hessenberg_vectors_are_the_projected_eigenvectors() {
+        let a = random_matrix(20, 4);
+        let m = Mat::from_fn(3, 20, |r, c| ((r * 20 + c) as f64 * 0.37).sin());
+        let eig = RealEigen::new(a.as_ref()).unwrap();
+        let mq = eig.rows_times_q(m.as_ref()).unwrap();
+        for k in 0..20 {
+            let x = eig.right_vector(k).unwrap();
+            let y = eig.hessenberg_right_vector(k).unwrap();
+            for r in 0..3 {
+                let direct: Complex64 = (0..20).map(|c| x[c] * m[(r, c)]).sum();
+                let projected: Complex64 = (0..20).map(|c| y[c] * mq[(r, c)]).sum();
+                assert!((direct - projected).norm() < 1e-14, "{direct} {projected}");
+            }
+        }
+        let wrong = Mat::<f64>::zeros(3, 19);
+        assert_eq!(
+            eig.rows_times_q(wrong.as_ref()).unwrap_err(),
+            StateEigenError::ColumnMismatch {
+                columns: 19,
+                size: 20
+            }
+        );
     }
 
     /// Bad input and a too small iteration limit are errors, never a panic or a hang.
