@@ -24,10 +24,11 @@
 //!    the others start new clusters. Two clusters within 1 % that never share an order are
 //!    one mode seen in two pieces and are joined. A cluster with poles at a quarter of the
 //!    orders or more (at least 3) is a mode; its frequency and damping are the medians of
-//!    its poles, its shape the shape of the pole nearest the median frequency.
+//!    its poles, its shape the shape of the pole at the median frequency (of an even count,
+//!    the lower of the two middle ones).
 //! 6. Uncertainty ([`super::ssi_uncertainty`]): the spread of the cluster over the orders,
 //!    and the first-order propagation of the Hankel matrix's covariance (estimated from the
-//!    spread of the same lag products over blocks of the record) to the pole nearest the
+//!    spread of the same lag products over blocks of the record) to the pole at the
 //!    median, as in Reynders, Pintelon & De Roeck 2008 (Mech. Syst. Signal Process. 22) and
 //!    Döhler & Mevel 2013 (same journal, 38), which pyOMA2 1.2 implements.
 
@@ -134,7 +135,7 @@ pub struct SsiMode {
     pub frequency_spread_hz: f64,
     /// Standard deviation of the cluster's damping ratios over the orders.
     pub damping_spread: f64,
-    /// First-order standard deviations of the pole nearest the median (`None` when the
+    /// First-order standard deviations of the pole at the median (`None` when the
     /// record was too short for blocks or the propagation failed).
     pub covariance: Option<PoleUncertainty>,
     /// Number of stable poles in the cluster.
@@ -143,11 +144,11 @@ pub struct SsiMode {
     pub orders: usize,
     /// Lowest model order in the cluster.
     pub first_order: usize,
-    /// Order of the pole nearest the median (its shape and uncertainty are reported).
+    /// Order of the pole at the median (its shape and uncertainty are reported).
     pub representative_order: usize,
     /// Modal phase collinearity of the shape.
     pub mpc: f64,
-    /// Shape of the pole nearest the median frequency (unit length, largest component real
+    /// Shape of the pole at the median frequency (unit length, largest component real
     /// positive), in the units of the channels (any normalisation undone).
     #[serde(skip)]
     pub shape: Vec<Complex64>,
@@ -344,7 +345,7 @@ fn ssi_from_subspace(
         .map(|members| {
             let mut m = summarise(&poles, &members, orders.len());
             if let Some(work) = work.as_mut() {
-                let rep = &poles[representative(&poles, &members, m.frequency_hz)];
+                let rep = &poles[median_member(&poles, &members)];
                 m.covariance =
                     models
                         .iter()
@@ -591,17 +592,19 @@ fn cluster(poles: &[Pole], orders: usize, options: &SsiOptions) -> Vec<Vec<usize
     clusters
 }
 
-/// Index (into `poles`) of the member nearest `frequency_hz`.
-fn representative(poles: &[Pole], members: &[usize], frequency_hz: f64) -> usize {
-    members
-        .iter()
-        .copied()
-        .min_by(|&a, &b| {
-            (poles[a].frequency_hz - frequency_hz)
-                .abs()
-                .total_cmp(&(poles[b].frequency_hz - frequency_hz).abs())
-        })
-        .unwrap_or(members[0])
+/// Index (into `poles`) of the member at the median frequency: the middle one by frequency
+/// (ties by order), the lower middle of an even count. Not "the member nearest the median":
+/// with an even count the two middle members are equally near it, and rounding at 1e-15
+/// would decide which shape and uncertainty are reported.
+fn median_member(poles: &[Pole], members: &[usize]) -> usize {
+    let mut sorted = members.to_vec();
+    sorted.sort_by(|&a, &b| {
+        poles[a]
+            .frequency_hz
+            .total_cmp(&poles[b].frequency_hz)
+            .then(poles[a].order.cmp(&poles[b].order))
+    });
+    sorted[(sorted.len().max(1) - 1) / 2]
 }
 
 /// Medians, spreads and the representative shape of a cluster.
@@ -609,7 +612,7 @@ fn summarise(poles: &[Pole], members: &[usize], orders: usize) -> SsiMode {
     let f: Vec<f64> = members.iter().map(|&p| poles[p].frequency_hz).collect();
     let z: Vec<f64> = members.iter().map(|&p| poles[p].damping_ratio).collect();
     let fm = median(&f);
-    let rep = &poles[representative(poles, members, fm)];
+    let rep = &poles[median_member(poles, members)];
     let (fs, zs) = (std_dev(&f), std_dev(&z));
     SsiMode {
         frequency_hz: fm,
