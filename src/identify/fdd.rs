@@ -10,7 +10,7 @@ use realfft::num_complex::Complex64;
 
 use crate::signal::SpectralMatrix;
 
-use super::hermitian::hermitian_eigen;
+use super::hermitian::{FixedEigen, hermitian_eigen};
 
 /// Singular values and first singular vectors of a spectral matrix on every line.
 #[derive(Debug, Clone, PartialEq)]
@@ -51,16 +51,43 @@ pub fn singular_value_spectrum(g: &SpectralMatrix) -> SingularValueSpectrum {
     let lines = g.lines();
     let mut values = Vec::with_capacity(lines * n);
     let mut first_vectors = Vec::with_capacity(lines * n);
-    for k in 0..lines {
-        let e = hermitian_eigen(g.matrix(k), n);
-        values.extend(e.values.iter().map(|v| v.max(0.0)));
-        first_vectors.extend(normalise_phase(&e.vector(0)));
+    macro_rules! fixed {
+        ($($k:literal)*) => {
+            match n {
+                $($k => decompose_lines::<$k>(g, &mut values, &mut first_vectors),)*
+                _ => {
+                    for k in 0..lines {
+                        let e = hermitian_eigen(g.matrix(k), n);
+                        values.extend(e.values.iter().map(|v| v.max(0.0)));
+                        let mut u = e.vector(0);
+                        normalise_phase_in_place(&mut u);
+                        first_vectors.extend(u);
+                    }
+                }
+            }
+        };
     }
+    fixed!(1 2 3 4 5 6 7 8);
     SingularValueSpectrum {
         frequencies_hz: g.frequencies_hz.clone(),
         channels: n,
         values,
         first_vectors,
+    }
+}
+
+/// The line-by-line decomposition for `N` channels, on the stack.
+fn decompose_lines<const N: usize>(
+    g: &SpectralMatrix,
+    values: &mut Vec<f64>,
+    first_vectors: &mut Vec<Complex64>,
+) {
+    for k in 0..g.lines() {
+        let e = FixedEigen::<N>::of(g.matrix(k));
+        values.extend(e.values.iter().map(|v| v.max(0.0)));
+        let mut u = e.vector(0);
+        normalise_phase_in_place(&mut u);
+        first_vectors.extend_from_slice(&u);
     }
 }
 
@@ -101,11 +128,10 @@ pub fn rank_one_spectrum(
         values.extend(std::iter::repeat_n(0.0, l - 1));
         let norm = norm2.sqrt();
         if norm > 0.0 {
-            let unit: Vec<Complex64> = x.iter().map(|z| z / norm).collect();
-            first_vectors.extend(normalise_phase(&unit));
-        } else {
-            first_vectors.extend(x.iter().copied());
+            x.iter_mut().for_each(|z| *z /= norm);
+            normalise_phase_in_place(&mut x);
         }
+        first_vectors.extend_from_slice(&x);
     }
     let sv = SingularValueSpectrum {
         frequencies_hz: (0..lines)
@@ -120,16 +146,23 @@ pub fn rank_one_spectrum(
 
 /// Scales a vector so that its largest component is real and positive (length kept).
 pub fn normalise_phase(v: &[Complex64]) -> Vec<Complex64> {
+    let mut out = v.to_vec();
+    normalise_phase_in_place(&mut out);
+    out
+}
+
+/// [`normalise_phase`] in place.
+pub fn normalise_phase_in_place(v: &mut [Complex64]) {
     let big = v
         .iter()
         .copied()
         .max_by(|a, b| a.norm_sqr().total_cmp(&b.norm_sqr()))
         .unwrap_or(Complex64::new(1.0, 0.0));
     if big.norm() == 0.0 {
-        return v.to_vec();
+        return;
     }
     let rot = big.conj() / big.norm();
-    v.iter().map(|z| z * rot).collect()
+    v.iter_mut().for_each(|z| *z *= rot);
 }
 
 #[cfg(test)]

@@ -220,14 +220,30 @@ pub fn pick_peaks(
 }
 
 /// The running median of `log` over `+-h` lines within `lo..=hi` (NaN outside): the floor
-/// of step 2.
+/// of step 2. The window is kept sorted as it slides (one value leaves, one enters), which
+/// gives the medians of sorting every window afresh.
 fn running_median(log: &[f64], lo: usize, hi: usize, h: usize) -> Vec<f64> {
     let mut floor = vec![f64::NAN; log.len()];
-    let mut window = Vec::with_capacity(2 * h + 1);
+    if hi < lo || hi >= log.len() {
+        return floor;
+    }
+    let mut window: Vec<f64> = log[lo..=(lo + h).min(hi)].to_vec();
+    window.sort_by(f64::total_cmp);
     for k in lo..=hi {
-        window.clear();
-        window.extend_from_slice(&log[k.saturating_sub(h).max(lo)..=(k + h).min(hi)]);
-        window.sort_by(f64::total_cmp);
+        if k > lo {
+            // The window of k is [max(k - h, lo), min(k + h, hi)].
+            if k > lo + h {
+                let leaving = log[k - h - 1];
+                if let Ok(i) = window.binary_search_by(|v| v.total_cmp(&leaving)) {
+                    window.remove(i);
+                }
+            }
+            if k + h <= hi {
+                let entering = log[k + h];
+                let i = window.partition_point(|v| v.total_cmp(&entering).is_lt());
+                window.insert(i, entering);
+            }
+        }
         floor[k] = window[window.len() / 2];
     }
     floor
@@ -341,6 +357,43 @@ mod tests {
             "{:?}",
             guided.warnings
         );
+    }
+
+    #[test]
+    fn the_sliding_median_is_the_median_of_each_sorted_window() {
+        let mut state = 11u64;
+        let mut log: Vec<f64> = (0..300)
+            .map(|_| {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                ((state >> 11) % 50) as f64 * 0.1 - 2.0
+            })
+            .collect();
+        log[40] = -0.0;
+        log[41] = 0.0;
+        for (lo, hi, h) in [
+            (0, 299, 8),
+            (5, 250, 16),
+            (10, 20, 30),
+            (7, 7, 8),
+            (3, 40, 1),
+        ] {
+            let got = running_median(&log, lo, hi, h);
+            for k in 0..log.len() {
+                if k < lo || k > hi {
+                    assert!(got[k].is_nan());
+                    continue;
+                }
+                let mut w = log[k.saturating_sub(h).max(lo)..=(k + h).min(hi)].to_vec();
+                w.sort_by(f64::total_cmp);
+                assert_eq!(
+                    got[k].to_bits(),
+                    w[w.len() / 2].to_bits(),
+                    "{lo} {hi} {h} {k}"
+                );
+            }
+        }
     }
 
     #[test]

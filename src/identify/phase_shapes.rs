@@ -137,7 +137,8 @@ pub fn analytic_signal(x: &[f64]) -> Vec<Complex64> {
     analytic_signals(&[x]).pop().unwrap_or_default()
 }
 
-/// Analytic signals of equally long channels (the FFTs are planned once).
+/// Analytic signals of equally long channels (the FFTs are planned once and their buffers
+/// and scratch space shared by all channels).
 pub fn analytic_signals(channels: &[&[f64]]) -> Vec<Vec<Complex64>> {
     let n = channels.first().map_or(0, |c| c.len());
     if n == 0 {
@@ -145,29 +146,50 @@ pub fn analytic_signals(channels: &[&[f64]]) -> Vec<Vec<Complex64>> {
     }
     let r2c = crate::signal::fft_plans::real_forward(n);
     let c2c = crate::signal::fft_plans::complex_inverse(n);
+    let mut buffers = AnalyticBuffers {
+        input: vec![0.0; n],
+        half: r2c.make_output_vec(),
+        r2c_scratch: r2c.make_scratch_vec(),
+        c2c_scratch: vec![Complex64::new(0.0, 0.0); c2c.get_inplace_scratch_len()],
+    };
     channels
         .iter()
-        .map(|x| analytic_with(x, r2c.as_ref(), c2c.as_ref()))
+        .map(|x| analytic_with(x, r2c.as_ref(), c2c.as_ref(), &mut buffers))
         .collect()
+}
+
+/// Work space of [`analytic_with`], reused from channel to channel.
+struct AnalyticBuffers {
+    input: Vec<f64>,
+    half: Vec<Complex64>,
+    r2c_scratch: Vec<Complex64>,
+    c2c_scratch: Vec<Complex64>,
 }
 
 fn analytic_with(
     x: &[f64],
     r2c: &dyn realfft::RealToComplex<f64>,
     c2c: &dyn rustfft::Fft<f64>,
+    buffers: &mut AnalyticBuffers,
 ) -> Vec<Complex64> {
     let n = x.len();
-    let mut input = x.to_vec();
-    let mut half = r2c.make_output_vec();
-    if r2c.process(&mut input, &mut half).is_err() {
+    let AnalyticBuffers {
+        input,
+        half,
+        r2c_scratch,
+        c2c_scratch,
+    } = buffers;
+    input.copy_from_slice(x);
+    if r2c.process_with_scratch(input, half, r2c_scratch).is_err() {
         return x.iter().map(|v| Complex64::new(*v, 0.0)).collect();
     }
-    let mut full = vec![Complex64::new(0.0, 0.0); n];
+    let mut full = Vec::with_capacity(n);
     for (k, v) in half.iter().enumerate() {
         let nyquist = n.is_multiple_of(2) && k == n / 2;
-        full[k] = if k == 0 || nyquist { *v } else { 2.0 * v };
+        full.push(if k == 0 || nyquist { *v } else { 2.0 * v });
     }
-    c2c.process(&mut full);
+    full.resize(n, Complex64::new(0.0, 0.0));
+    c2c.process_with_scratch(&mut full, c2c_scratch);
     let scale = 1.0 / n as f64;
     full.iter_mut().for_each(|z| *z *= scale);
     full

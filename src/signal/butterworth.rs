@@ -301,27 +301,99 @@ impl SosFilter {
 
     /// Filters four interleaved lanes in place, forward or backward in time, each starting
     /// from the steady state for its first value.
+    ///
+    /// The whole cascade runs sample by sample (every section on sample `t` before sample
+    /// `t + 1`) rather than section by section over the whole signal: the same operations in
+    /// the same order for each section, so the same bits, but one pass over the buffer instead
+    /// of one per section, and the recursions of different sections overlap in the core
+    /// instead of each waiting on its own previous sample.
     fn filter_lanes(&self, ext: &mut [f64], backward: bool) {
-        let len = ext.len() / 4;
-        if len == 0 {
-            return;
+        macro_rules! fixed {
+            ($($k:literal)*) => {
+                match self.sections.len() {
+                    $($k => self.cascade_lanes::<$k>(ext, backward),)*
+                    _ => self.sectionwise_lanes(ext, backward),
+                }
+            };
         }
+        fixed!(1 2 3 4 5 6 7 8);
+    }
+
+    /// The initial states `(z1, z2)` of every section for four lanes starting from
+    /// `first`: each section in its steady state for the constant level the sections before
+    /// it pass on (see [`SosFilter::filter_in_place`]).
+    fn steady_states(&self, first: [f64; 4]) -> Vec<([f64; 4], [f64; 4])> {
+        let mut level = first;
+        self.sections
+            .iter()
+            .map(|s| {
+                let [b0, _, b2] = s.b;
+                let [_, a2] = s.a;
+                let gdc = s.dc_gain();
+                let mut z1 = [0.0; 4];
+                let mut z2 = [0.0; 4];
+                for c in 0..4 {
+                    z1[c] = (gdc - b0) * level[c];
+                    z2[c] = (b2 - a2 * gdc) * level[c];
+                    level[c] *= gdc;
+                }
+                (z1, z2)
+            })
+            .collect()
+    }
+
+    fn first_lanes(ext: &[f64], backward: bool) -> [f64; 4] {
+        let len = ext.len() / 4;
         let first = if backward { len - 1 } else { 0 };
         let mut level = [0.0; 4];
         level.copy_from_slice(&ext[first * 4..first * 4 + 4]);
-        for s in &self.sections {
+        level
+    }
+
+    /// [`SosFilter::filter_lanes`] for `S` sections, the states on the stack.
+    fn cascade_lanes<const S: usize>(&self, ext: &mut [f64], backward: bool) {
+        if ext.len() < 4 {
+            return;
+        }
+        let init = self.steady_states(Self::first_lanes(ext, backward));
+        let mut z1 = [[0.0; 4]; S];
+        let mut z2 = [[0.0; 4]; S];
+        let mut coef = [([0.0; 3], [0.0; 2]); S];
+        for k in 0..S {
+            (z1[k], z2[k]) = init[k];
+            coef[k] = (self.sections[k].b, self.sections[k].a);
+        }
+        let mut step = |v: &mut [f64]| {
+            let mut x = [v[0], v[1], v[2], v[3]];
+            for k in 0..S {
+                let ([b0, b1, b2], [a1, a2]) = coef[k];
+                for c in 0..4 {
+                    let xin = x[c];
+                    let y = b0 * xin + z1[k][c];
+                    z1[k][c] = b1 * xin - a1 * y + z2[k][c];
+                    z2[k][c] = b2 * xin - a2 * y;
+                    x[c] = y;
+                }
+            }
+            v.copy_from_slice(&x);
+        };
+        if backward {
+            ext.chunks_exact_mut(4).rev().for_each(&mut step);
+        } else {
+            ext.chunks_exact_mut(4).for_each(&mut step);
+        }
+    }
+
+    /// [`SosFilter::filter_lanes`] for any number of sections, one section at a time.
+    fn sectionwise_lanes(&self, ext: &mut [f64], backward: bool) {
+        if ext.len() < 4 {
+            return;
+        }
+        let init = self.steady_states(Self::first_lanes(ext, backward));
+        for (s, (mut z1, mut z2)) in self.sections.iter().zip(init) {
             let [b0, b1, b2] = s.b;
             let [a1, a2] = s.a;
-            let gdc = s.dc_gain();
-            let mut z1 = [0.0; 4];
-            let mut z2 = [0.0; 4];
-            for c in 0..4 {
-                z1[c] = (gdc - b0) * level[c];
-                z2[c] = (b2 - a2 * gdc) * level[c];
-                level[c] *= gdc;
-            }
-            let mut step = |t: usize| {
-                let v = &mut ext[t * 4..t * 4 + 4];
+            let mut step = |v: &mut [f64]| {
                 for c in 0..4 {
                     let xin = v[c];
                     let y = b0 * xin + z1[c];
@@ -331,9 +403,9 @@ impl SosFilter {
                 }
             };
             if backward {
-                (0..len).rev().for_each(&mut step);
+                ext.chunks_exact_mut(4).rev().for_each(&mut step);
             } else {
-                (0..len).for_each(&mut step);
+                ext.chunks_exact_mut(4).for_each(&mut step);
             }
         }
     }
@@ -535,5 +607,44 @@ mod tests {
         )
         .unwrap_err();
         assert!(e.to_string().contains("below"), "{e}");
+    }
+
+    #[test]
+    fn the_cascade_gives_the_section_by_section_bits() {
+        // Pseudo-random lanes; every band and order, both directions.
+        let mut state = 7u64;
+        let ext: Vec<f64> = (0..4 * 3000)
+            .map(|_| {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5 + 3.0
+            })
+            .collect();
+        let bands = [
+            FilterBand::LowPass { cutoff_hz: 10.0 },
+            FilterBand::HighPass { cutoff_hz: 0.5 },
+            FilterBand::BandPass {
+                low_hz: 3.85,
+                high_hz: 4.15,
+            },
+        ];
+        for band in bands {
+            for order in 1..=12 {
+                let f = butterworth(order, band, 128.0).unwrap();
+                for backward in [false, true] {
+                    let mut fast = ext.clone();
+                    f.filter_lanes(&mut fast, backward);
+                    let mut slow = ext.clone();
+                    f.sectionwise_lanes(&mut slow, backward);
+                    assert!(
+                        fast.iter()
+                            .zip(&slow)
+                            .all(|(a, b)| a.to_bits() == b.to_bits()),
+                        "{band:?} order {order} backward {backward}"
+                    );
+                }
+            }
+        }
     }
 }
