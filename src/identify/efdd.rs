@@ -159,8 +159,8 @@ fn correlation_fit(
     let mut corrected = Vec::with_capacity(half);
     match lag_window {
         Some(window) => {
-            let lag_window = window.lag_window(segment_len);
-            for (&rv, &lw) in r.iter().zip(&lag_window).take(half) {
+            let lag_window = cached_lag_window(window, segment_len);
+            for (&rv, &lw) in r.iter().zip(lag_window.iter()).take(half) {
                 if lw < options.min_lag_window {
                     break;
                 }
@@ -230,6 +230,32 @@ fn correlation_fit(
         bell_hz: (0.0, 0.0),
         extrema_used: used.len(),
         fit_r2: Some(r2),
+    })
+}
+
+/// A lag window with the window and length it is of.
+type LagWindowEntry = (Window, usize, std::rc::Rc<[f64]>);
+
+thread_local! {
+    /// Lag windows already computed on this thread: every peak of a record shares the Welch
+    /// window and segment.
+    static LAG_WINDOWS: std::cell::RefCell<Vec<LagWindowEntry>> =
+        const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// [`Window::lag_window`], computed once per window and length on each thread.
+fn cached_lag_window(window: Window, n: usize) -> std::rc::Rc<[f64]> {
+    LAG_WINDOWS.with(|cache| {
+        let mut cache = cache.borrow_mut();
+        if let Some((_, _, lw)) = cache.iter().find(|(w, len, _)| *w == window && *len == n) {
+            return lw.clone();
+        }
+        let lw: std::rc::Rc<[f64]> = window.lag_window(n).into();
+        if cache.len() >= 8 {
+            cache.remove(0);
+        }
+        cache.push((window, n, lw.clone()));
+        lw
     })
 }
 

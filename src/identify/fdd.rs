@@ -76,18 +76,28 @@ pub fn singular_value_spectrum(g: &SpectralMatrix) -> SingularValueSpectrum {
     }
 }
 
-/// The line-by-line decomposition for `N` channels, on the stack.
+/// The line-by-line decomposition for `N` channels, on the stack, two lines at a time.
 fn decompose_lines<const N: usize>(
     g: &SpectralMatrix,
     values: &mut Vec<f64>,
     first_vectors: &mut Vec<Complex64>,
 ) {
-    for k in 0..g.lines() {
-        let e = FixedEigen::<N>::of(g.matrix(k));
+    let mut push = |e: FixedEigen<N>| {
         values.extend(e.values.iter().map(|v| v.max(0.0)));
         let mut u = e.vector(0);
         normalise_phase_in_place(&mut u);
         first_vectors.extend_from_slice(&u);
+    };
+    let lines = g.lines();
+    let mut k = 0;
+    while k + 1 < lines {
+        let (a, b) = FixedEigen::<N>::of_pair(g.matrix(k), g.matrix(k + 1));
+        push(a);
+        push(b);
+        k += 2;
+    }
+    if k < lines {
+        push(FixedEigen::<N>::of(g.matrix(k)));
     }
 }
 
@@ -106,32 +116,33 @@ pub fn rank_one_spectrum(
     let fft = crate::signal::fft_plans::real_forward(nfft);
     let lines = nfft / 2 + 1;
     let l = channels.len();
-    let mut spectra = Vec::with_capacity(l);
-    for c in channels {
-        let mut input = fft.make_input_vec();
+    // Each channel's spectrum goes straight into its place in the line-major vectors (one
+    // input, output and scratch buffer for all channels), then every line is normalised
+    // in place.
+    let mut first_vectors = vec![Complex64::new(0.0, 0.0); lines * l];
+    let mut input = fft.make_input_vec();
+    let mut out = fft.make_output_vec();
+    let mut scratch = fft.make_scratch_vec();
+    for (ci, c) in channels.iter().enumerate() {
         input[..c.len()].copy_from_slice(c);
-        let mut out = fft.make_output_vec();
+        input[c.len()..].fill(0.0);
         // Lengths come from the planner itself, so this cannot fail.
-        let _ = fft.process(&mut input, &mut out);
-        spectra.push(out);
+        let _ = fft.process_with_scratch(&mut input, &mut out, &mut scratch);
+        for (k, z) in out.iter().enumerate() {
+            first_vectors[k * l + ci] = *z;
+        }
     }
     let scale = 2.0 / (sample_rate_hz * n as f64);
     let mut values = Vec::with_capacity(lines * l);
-    let mut first_vectors = Vec::with_capacity(lines * l);
-    let mut x = vec![Complex64::new(0.0, 0.0); l];
-    for k in 0..lines {
-        for (xi, s) in x.iter_mut().zip(&spectra) {
-            *xi = s[k];
-        }
+    for x in first_vectors.chunks_exact_mut(l.max(1)) {
         let norm2: f64 = x.iter().map(|z| z.norm_sqr()).sum();
         values.push(norm2 * scale);
         values.extend(std::iter::repeat_n(0.0, l - 1));
         let norm = norm2.sqrt();
         if norm > 0.0 {
             x.iter_mut().for_each(|z| *z /= norm);
-            normalise_phase_in_place(&mut x);
+            normalise_phase_in_place(x);
         }
-        first_vectors.extend_from_slice(&x);
     }
     let sv = SingularValueSpectrum {
         frequencies_hz: (0..lines)
@@ -170,6 +181,42 @@ mod tests {
     use super::*;
     use crate::signal::{WelchOptions, welch_csd};
     use std::f64::consts::PI;
+
+    #[test]
+    fn lines_in_pairs_on_the_stack_agree_with_the_general_solver() {
+        // Four noisy channels with a common 3 Hz component; 257 lines (an odd count).
+        let fs = 64.0;
+        let mut state = 5u64;
+        let mut noise = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let chans: Vec<Vec<f64>> = (0..4)
+            .map(|c| {
+                (0..4096)
+                    .map(|k| (c as f64 + 1.0) * (2.0 * PI * 3.0 * k as f64 / fs).sin() + noise())
+                    .collect()
+            })
+            .collect();
+        let refs: Vec<&[f64]> = chans.iter().map(|c| c.as_slice()).collect();
+        let g = welch_csd(&refs, fs, &WelchOptions::new(512)).unwrap();
+        assert_eq!(g.lines() % 2, 1);
+        let sv = singular_value_spectrum(&g);
+        for k in 0..g.lines() {
+            let e = crate::identify::hermitian::hermitian_eigen_general(g.matrix(k), 4);
+            let top = e.values[0];
+            for (got, want) in sv.values[4 * k..4 * k + 4].iter().zip(&e.values) {
+                assert!((got - want.max(0.0)).abs() <= 1e-13 * top, "line {k}");
+            }
+            // Same direction and the same phase convention (largest component real).
+            let want = normalise_phase(&e.vector(0));
+            for (a, b) in sv.first_vector(k).iter().zip(&want) {
+                assert!((a - b).norm() < 1e-9, "line {k}: {a} vs {b}");
+            }
+        }
+    }
 
     #[test]
     fn first_singular_vector_is_the_operating_shape() {

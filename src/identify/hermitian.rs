@@ -56,11 +56,9 @@ pub fn hermitian_eigen(a: &[Complex64], n: usize) -> HermitianEigen {
 /// [`hermitian_eigen`] for a size known at compile time, on the stack (no allocation): FDD
 /// decomposes one small matrix per frequency line, thousands per record.
 ///
-/// The arithmetic is that of the general solver operation for operation (the same sweeps,
-/// rotations and roundings), so both give the same bits; only the work that the Hermitian
-/// symmetry makes redundant is skipped: the lower triangle is the conjugate of the upper
-/// one, and a rotation's row update of the entries off the pivot rows is exactly the
-/// conjugate of its column update.
+/// The method is the general solver's (the same cyclic sweeps, rotation angles and
+/// convergence test); each rotation is computed more cheaply (see [`rotate_fixed`]), so the
+/// results agree with the general solver's to rounding, about 1e-15 relative (tested).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FixedEigen<const N: usize> {
     /// Eigenvalues in descending order.
@@ -71,10 +69,58 @@ pub struct FixedEigen<const N: usize> {
 
 impl<const N: usize> FixedEigen<N> {
     /// Decomposes the row-major `N x N` matrix `a` (at least `N * N` values).
-    // Index loops on purpose: they spell out the same operations, in the same order, as the
-    // general solver's, which is what makes the two agree bit for bit.
-    #[allow(clippy::needless_range_loop)]
     pub fn of(a: &[Complex64]) -> Self {
+        let mut j = Sweeper::<N>::new(a);
+        for _sweep in 0..50 {
+            if !j.converged() {
+                j.sweep();
+            }
+        }
+        j.finish()
+    }
+
+    /// Decomposes two matrices at once, each exactly as [`FixedEigen::of`] would: their
+    /// rotations alternate, two independent chains of dependent divisions and square roots
+    /// that the core overlaps (a lone 4 x 4 rotation mostly waits on its own latency).
+    pub fn of_pair(a: &[Complex64], b: &[Complex64]) -> (Self, Self) {
+        let (mut ja, mut jb) = (Sweeper::<N>::new(a), Sweeper::<N>::new(b));
+        for _sweep in 0..50 {
+            match (ja.converged(), jb.converged()) {
+                (true, true) => break,
+                (false, true) => ja.sweep(),
+                (true, false) => jb.sweep(),
+                (false, false) => {
+                    for p in 0..N {
+                        for q in p + 1..N {
+                            rotate_fixed(&mut ja.m, &mut ja.v, p, q);
+                            rotate_fixed(&mut jb.m, &mut jb.v, p, q);
+                        }
+                    }
+                }
+            }
+        }
+        (ja.finish(), jb.finish())
+    }
+
+    /// The eigenvector of the `c`-th largest eigenvalue.
+    pub fn vector(&self, c: usize) -> [Complex64; N] {
+        std::array::from_fn(|i| self.vectors[i][c])
+    }
+}
+
+/// The state of the cyclic Jacobi method on one matrix: the rotated matrix, the accumulated
+/// rotations and the convergence test of the general solver.
+struct Sweeper<const N: usize> {
+    m: [[Complex64; N]; N],
+    v: [[Complex64; N]; N],
+    scale: f64,
+    done: bool,
+}
+
+impl<const N: usize> Sweeper<N> {
+    // Index loops on purpose: they spell out the set-up of the general solver.
+    #[allow(clippy::needless_range_loop)]
+    fn new(a: &[Complex64]) -> Self {
         let zero = Complex64::new(0.0, 0.0);
         let mut m = [[zero; N]; N];
         let mut v = [[zero; N]; N];
@@ -89,47 +135,68 @@ impl<const N: usize> FixedEigen<N> {
             }
         }
         let scale: f64 = m.iter().flatten().map(|z| z.norm_sqr()).sum::<f64>().sqrt();
-        if scale > 0.0 {
-            for _sweep in 0..50 {
-                let mut off2 = 0.0;
-                for i in 0..N {
-                    for j in i + 1..N {
-                        off2 += m[i][j].norm_sqr();
-                    }
-                }
-                if off2.sqrt() <= 1e-15 * scale {
-                    break;
-                }
-                for p in 0..N {
-                    for q in p + 1..N {
-                        rotate_fixed(&mut m, &mut v, p, q);
-                    }
+        Self {
+            m,
+            v,
+            scale,
+            done: scale.is_nan() || scale <= 0.0,
+        }
+    }
+
+    /// Whether the off-diagonal part is negligible (checked before each sweep, once true
+    /// it stays true).
+    #[allow(clippy::needless_range_loop)]
+    fn converged(&mut self) -> bool {
+        if !self.done {
+            let mut off2 = 0.0;
+            for i in 0..N {
+                for j in i + 1..N {
+                    off2 += self.m[i][j].norm_sqr();
                 }
             }
+            self.done = off2.sqrt() <= 1e-15 * self.scale;
         }
+        self.done
+    }
+
+    fn sweep(&mut self) {
+        for p in 0..N {
+            for q in p + 1..N {
+                rotate_fixed(&mut self.m, &mut self.v, p, q);
+            }
+        }
+    }
+
+    fn finish(self) -> FixedEigen<N> {
+        let Self { m, v, .. } = self;
         let mut order = [0usize; N];
         order.iter_mut().enumerate().for_each(|(i, o)| *o = i);
         order.sort_by(|&x, &y| m[y][y].re.total_cmp(&m[x][x].re));
         let mut values = [0.0; N];
-        let mut vectors = [[zero; N]; N];
+        let mut vectors = [[Complex64::new(0.0, 0.0); N]; N];
         for (new_c, &c) in order.iter().enumerate() {
             values[new_c] = m[c][c].re;
-            for i in 0..N {
-                vectors[i][new_c] = v[i][c];
+            for (out, row) in vectors.iter_mut().zip(&v) {
+                out[new_c] = row[c];
             }
         }
-        Self { values, vectors }
-    }
-
-    /// The eigenvector of the `c`-th largest eigenvalue.
-    pub fn vector(&self, c: usize) -> [Complex64; N] {
-        std::array::from_fn(|i| self.vectors[i][c])
+        FixedEigen { values, vectors }
     }
 }
 
 /// One complex Jacobi rotation on `(p, q)` of the Hermitian `m` (kept exactly Hermitian),
-/// accumulated into `v`; the same operations as [`rotate`] on the entries it keeps.
+/// accumulated into `v`: the rotation of [`rotate`], computed with fewer operations, so the
+/// two agree to rounding (about 1e-16 relative per rotation), not bit for bit.
+///
+/// `|a_pq|` is `sqrt(re^2 + im^2)` rather than `hypot` (several times slower; it only guards
+/// against overflow and underflow beyond 1e+-154, far outside spectral densities, and
+/// `scale` is already a plain sum of squares); the phase and the rotation are folded into
+/// two complex factors once per rotation; the pivots take the closed form of the
+/// two-by-two rotation, `a_pp - t |a_pq|` and `a_qq + t |a_pq|` (Golub & Van Loan, sec.
+/// 8.5.2), and the entries off the pivot rows are updated once, their mirror images being
+/// the conjugates.
 #[allow(clippy::needless_range_loop)] // (p, q) and k index rows and columns alike
+#[inline(always)] // in the unrolled sweep, p and q become constants
 fn rotate_fixed<const N: usize>(
     m: &mut [[Complex64; N]; N],
     v: &mut [[Complex64; N]; N],
@@ -137,34 +204,32 @@ fn rotate_fixed<const N: usize>(
     q: usize,
 ) {
     let g = m[p][q];
-    let abs_g = g.norm();
-    if abs_g < 1e-300 {
+    let abs2 = g.norm_sqr();
+    if abs2 < f64::MIN_POSITIVE {
         return;
     }
-    let e = g / abs_g;
+    let abs_g = abs2.sqrt();
+    let inv = 1.0 / abs_g;
     let (app, aqq) = (m[p][p].re, m[q][q].re);
-    let tau = (aqq - app) / (2.0 * abs_g);
-    let t = tau.signum() / (tau.abs() + (1.0 + tau * tau).sqrt());
-    let t = if tau == 0.0 { 1.0 } else { t };
+    let tau = (aqq - app) * (0.5 * inv);
+    let t = if tau == 0.0 {
+        1.0
+    } else {
+        tau.signum() / (tau.abs() + (1.0 + tau * tau).sqrt())
+    };
     let c = 1.0 / (1.0 + t * t).sqrt();
     let s = t * c;
-    let ec = e.conj();
-    // Pivot block: the column update (M U) of rows p and q, then the row update (U^H .)
-    // of the diagonal entries only; the off-diagonal pivot entries become zero.
-    let (mpp, mpq, mqp, mqq) = (m[p][p], m[p][q], m[q][p], m[q][q]);
-    let col_pp = mpp * c - mpq * ec * s;
-    let col_pq = mpp * s + mpq * ec * c;
-    let col_qp = mqp * c - mqq * ec * s;
-    let col_qq = mqp * s + mqq * ec * c;
-    let new_pp = col_pp * c - col_qp * e * s;
-    let new_qq = col_pq * s + col_qq * e * c;
+    // conj(e) s and conj(e) c with e = a_pq / |a_pq|.
+    let (er, ei) = (g.re * inv, -g.im * inv);
+    let ecs = Complex64::new(er * s, ei * s);
+    let ecc = Complex64::new(er * c, ei * c);
     for k in 0..N {
         if k == p || k == q {
             continue;
         }
         let (mkp, mkq) = (m[k][p], m[k][q]);
-        let kp = mkp * c - mkq * ec * s;
-        let kq = mkp * s + mkq * ec * c;
+        let kp = mkp * c - mkq * ecs;
+        let kq = mkp * s + mkq * ecc;
         m[k][p] = kp;
         m[k][q] = kq;
         m[p][k] = kp.conj();
@@ -172,18 +237,19 @@ fn rotate_fixed<const N: usize>(
     }
     for row in v.iter_mut() {
         let (vkp, vkq) = (row[p], row[q]);
-        row[p] = vkp * c - vkq * ec * s;
-        row[q] = vkp * s + vkq * ec * c;
+        row[p] = vkp * c - vkq * ecs;
+        row[q] = vkp * s + vkq * ecc;
     }
     let zero = Complex64::new(0.0, 0.0);
     m[p][q] = zero;
     m[q][p] = zero;
-    m[p][p] = Complex64::new(new_pp.re, 0.0);
-    m[q][q] = Complex64::new(new_qq.re, 0.0);
+    let shift = t * abs_g;
+    m[p][p] = Complex64::new(app - shift, 0.0);
+    m[q][q] = Complex64::new(aqq + shift, 0.0);
 }
 
 /// The general solver (any size, on the heap).
-fn hermitian_eigen_general(a: &[Complex64], n: usize) -> HermitianEigen {
+pub(crate) fn hermitian_eigen_general(a: &[Complex64], n: usize) -> HermitianEigen {
     let mut m = a.to_vec();
     let mut v = vec![Complex64::new(0.0, 0.0); n * n];
     for i in 0..n {
@@ -313,16 +379,56 @@ mod tests {
         }
     }
 
+    /// `e` agrees with the general solver's decomposition of `a` to rounding: eigenvalues to
+    /// 1e-13 of the largest, eigenvectors (where the eigenvalue is separated from the others
+    /// by more than 1e-6 of the largest) to 1e-9 in direction, and `A v = l v` to 1e-13.
+    fn agrees_with_general(a: &[Complex64], n: usize, values: &[f64], vectors: &[Complex64]) {
+        let general = hermitian_eigen_general(a, n);
+        let top = general.values.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        for c in 0..n {
+            assert!(
+                (values[c] - general.values[c]).abs() <= 1e-13 * top,
+                "n={n} value {c}: {} vs {}",
+                values[c],
+                general.values[c]
+            );
+            let gap = (0..n)
+                .filter(|&o| o != c)
+                .map(|o| (general.values[o] - general.values[c]).abs())
+                .fold(f64::INFINITY, f64::min);
+            if gap > 1e-6 * top {
+                let overlap: Complex64 = (0..n)
+                    .map(|i| vectors[i * n + c] * general.vectors[i * n + c].conj())
+                    .sum();
+                assert!((overlap.norm() - 1.0).abs() < 1e-9, "n={n} vector {c}");
+            }
+            for i in 0..n {
+                let av: Complex64 = (0..n).map(|j| a[i * n + j] * vectors[j * n + c]).sum();
+                assert!((av - values[c] * vectors[i * n + c]).norm() <= 1e-13 * top.max(1e-300));
+            }
+        }
+    }
+
     #[test]
-    fn the_fixed_size_solver_gives_the_general_solvers_bits() {
+    fn the_fixed_size_solver_agrees_with_the_general_one() {
         fn check<const N: usize>(seed: u64) {
             let a = test_matrix(N, seed);
             let fixed = FixedEigen::<N>::of(&a);
-            let general = hermitian_eigen_general(&a, N);
-            assert_eq!(fixed.values.to_vec(), general.values, "N={N} seed={seed}");
             let flat: Vec<Complex64> = fixed.vectors.iter().flatten().copied().collect();
-            assert_eq!(flat, general.vectors, "N={N} seed={seed}");
-            assert_eq!(hermitian_eigen(&a, N), general);
+            agrees_with_general(&a, N, &fixed.values, &flat);
+            let e = hermitian_eigen(&a, N);
+            assert_eq!(
+                (e.values.clone(), e.vectors.clone()),
+                (fixed.values.to_vec(), flat)
+            );
+            // In pairs, each as alone (also when one converges sweeps before the other).
+            let b = test_matrix(N, seed + 100);
+            let zero = vec![Complex64::new(0.0, 0.0); N * N];
+            for (x, y) in [(&a, &b), (&a, &zero), (&zero, &b)] {
+                let (ex, ey) = FixedEigen::<N>::of_pair(x, y);
+                assert_eq!(ex, FixedEigen::<N>::of(x));
+                assert_eq!(ey, FixedEigen::<N>::of(y));
+            }
         }
         for seed in 0..20 {
             check::<1>(seed);
@@ -332,7 +438,8 @@ mod tests {
             check::<5>(seed);
             check::<8>(seed);
         }
-        // A rank-one matrix (the FDD case at a clean peak) and a diagonal one.
+        // A rank-one matrix (the FDD case at a clean peak), one with eigenvalues spanning
+        // twelve decades, and a diagonal one.
         let u = [
             Complex64::new(0.5, 0.1),
             Complex64::new(-0.3, 0.7),
@@ -340,9 +447,19 @@ mod tests {
             Complex64::new(0.9, 0.0),
         ];
         let rank_one: Vec<Complex64> = (0..16).map(|k| u[k / 4] * u[k % 4].conj()).collect();
-        let general = hermitian_eigen_general(&rank_one, 4);
         let fixed = FixedEigen::<4>::of(&rank_one);
-        assert_eq!(fixed.values.to_vec(), general.values);
+        let flat: Vec<Complex64> = fixed.vectors.iter().flatten().copied().collect();
+        agrees_with_general(&rank_one, 4, &fixed.values, &flat);
+        let b = test_matrix(4, 9);
+        let graded: Vec<Complex64> = (0..16)
+            .map(|k| {
+                let (i, j) = (k / 4, k % 4);
+                b[k] * 1e-4f64.powi(i as i32 + j as i32)
+            })
+            .collect();
+        let fixed = FixedEigen::<4>::of(&graded);
+        let flat: Vec<Complex64> = fixed.vectors.iter().flatten().copied().collect();
+        agrees_with_general(&graded, 4, &fixed.values, &flat);
         let diagonal: Vec<Complex64> = (0..16)
             .map(|k| {
                 let v = if k % 5 == 0 { (k / 5) as f64 } else { 0.0 };

@@ -311,12 +311,37 @@ impl SosFilter {
         macro_rules! fixed {
             ($($k:literal)*) => {
                 match self.sections.len() {
-                    $($k => self.cascade_lanes::<$k>(ext, backward),)*
+                    $($k => self.cascade_dispatch::<$k>(ext, backward),)*
                     _ => self.sectionwise_lanes(ext, backward),
                 }
             };
         }
         fixed!(1 2 3 4 5 6 7 8);
+    }
+
+    /// [`SosFilter::cascade_lanes`] in the widest form the CPU runs: with AVX2 the four
+    /// lanes are one register. The same operations in the same order (no fused
+    /// multiply-add), so the results do not depend on the CPU.
+    fn cascade_dispatch<const S: usize>(&self, ext: &mut [f64], backward: bool) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: AVX2 support was just checked.
+            unsafe {
+                self.cascade_lanes_avx2::<S>(ext, backward);
+            }
+            return;
+        }
+        self.cascade_lanes::<S>(ext, backward);
+    }
+
+    /// [`SosFilter::cascade_lanes`] compiled for AVX2.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2 (checked by the caller at run time).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn cascade_lanes_avx2<const S: usize>(&self, ext: &mut [f64], backward: bool) {
+        self.cascade_lanes::<S>(ext, backward);
     }
 
     /// The initial states `(z1, z2)` of every section for four lanes starting from
@@ -351,6 +376,7 @@ impl SosFilter {
     }
 
     /// [`SosFilter::filter_lanes`] for `S` sections, the states on the stack.
+    #[inline(always)]
     fn cascade_lanes<const S: usize>(&self, ext: &mut [f64], backward: bool) {
         if ext.len() < 4 {
             return;
@@ -363,7 +389,12 @@ impl SosFilter {
             (z1[k], z2[k]) = init[k];
             coef[k] = (self.sections[k].b, self.sections[k].a);
         }
-        let mut step = |v: &mut [f64]| {
+        // A plain loop (no closure), so that all of it is compiled for the caller's target
+        // features.
+        let len = ext.len() / 4;
+        for i in 0..len {
+            let t = if backward { len - 1 - i } else { i };
+            let v = &mut ext[4 * t..4 * t + 4];
             let mut x = [v[0], v[1], v[2], v[3]];
             for k in 0..S {
                 let ([b0, b1, b2], [a1, a2]) = coef[k];
@@ -376,11 +407,6 @@ impl SosFilter {
                 }
             }
             v.copy_from_slice(&x);
-        };
-        if backward {
-            ext.chunks_exact_mut(4).rev().for_each(&mut step);
-        } else {
-            ext.chunks_exact_mut(4).for_each(&mut step);
         }
     }
 
@@ -635,6 +661,25 @@ mod tests {
                 for backward in [false, true] {
                     let mut fast = ext.clone();
                     f.filter_lanes(&mut fast, backward);
+                    if f.sections.len() <= 8 {
+                        let mut portable = ext.clone();
+                        match f.sections.len() {
+                            1 => f.cascade_lanes::<1>(&mut portable, backward),
+                            2 => f.cascade_lanes::<2>(&mut portable, backward),
+                            3 => f.cascade_lanes::<3>(&mut portable, backward),
+                            4 => f.cascade_lanes::<4>(&mut portable, backward),
+                            5 => f.cascade_lanes::<5>(&mut portable, backward),
+                            6 => f.cascade_lanes::<6>(&mut portable, backward),
+                            7 => f.cascade_lanes::<7>(&mut portable, backward),
+                            _ => f.cascade_lanes::<8>(&mut portable, backward),
+                        }
+                        assert!(
+                            portable
+                                .iter()
+                                .zip(&fast)
+                                .all(|(a, b)| a.to_bits() == b.to_bits())
+                        );
+                    }
                     let mut slow = ext.clone();
                     f.sectionwise_lanes(&mut slow, backward);
                     assert!(
