@@ -23,9 +23,7 @@ use std::path::PathBuf;
 use crate::error::{Error, Result};
 use crate::ingest::sensors::SensorLayout;
 use crate::ingest::{Recording, Unit};
-use crate::signal::{
-    FilterBand, SosFilter, SpectralMatrix, WelchOptions, butterworth, decimate, welch_csd,
-};
+use crate::signal::{FilterBand, SosFilter, WelchOptions, butterworth, decimate, welch_csd};
 
 use super::checks::{
     InputReport, SCALE_DISPARITY, channel_rms, check_sample_rate, check_values, find_offset_drift,
@@ -285,40 +283,62 @@ where
     Ok((merged, ssi))
 }
 
-/// The Welch matrix of the responses (force first, if any) with the default segment chosen
-/// in two passes (module docs of [`super::spectral`]); returns it with the rule applied.
-fn spectra_with_rule(
-    all: &[&[f64]],
+/// What [`spectral_stage_with_rule`] works on besides the options.
+struct SpectralInput<'a> {
+    /// The analysed channels, the force first if there is one.
+    all: &'a [&'a [f64]],
     has_force: bool,
-    fs: f64,
-    scales: Option<&Vec<f64>>,
+    /// Samples per analysed channel.
+    samples: usize,
+    sample_rate_hz: f64,
+    scales: Option<Vec<f64>>,
+    source: &'a std::path::Path,
+}
+
+/// Steps 2-3 on the Welch matrix of the responses (force first, if any) with the default
+/// segment chosen in two passes (module docs of [`super::spectral`]); returns the stage with
+/// the rule applied. When the second pass keeps the first pass's segment, the first pass's
+/// stage is the result (the same inputs give the same stage): computed once, not twice.
+fn spectral_stage_with_rule(
+    input: SpectralInput<'_>,
     options: &IdentifyOptions,
-    source: &std::path::Path,
-) -> Result<(SpectralMatrix, String)> {
-    let n = all[0].len();
+    warnings: &mut Vec<String>,
+) -> Result<(SpectralStage, String)> {
+    let SpectralInput {
+        all,
+        has_force,
+        samples: n,
+        sample_rate_hz: fs,
+        scales,
+        source,
+    } = input;
     let given = lowest_of_interest(options);
     let first = welch_options_for(options, fs, n, given, source)?;
     let mut full = welch_csd(all, fs, &first)?;
     let mut lowest = given;
     if options.welch.segment_s.is_none() && given.is_none() {
         // A first pass with 16 s segments finds the lowest peak.
-        let mut scratch = Vec::new();
+        let mut first_warnings = Vec::new();
         let stage = spectral_stage(
             full.clone(),
             has_force,
             n,
-            scales.cloned(),
+            scales.clone(),
             options,
-            &mut scratch,
+            &mut first_warnings,
         )?;
         lowest = stage.peaks.first().map(|p| p.frequency_hz);
         let second: WelchOptions = welch_options_for(options, fs, n, lowest, source)?;
-        if second.segment_len != first.segment_len {
-            full = welch_csd(all, fs, &second)?;
+        if second.segment_len == first.segment_len {
+            let rule = segment_rule_text(options, &full.options, fs, lowest);
+            warnings.extend(first_warnings);
+            return Ok((stage, rule));
         }
+        full = welch_csd(all, fs, &second)?;
     }
     let rule = segment_rule_text(options, &full.options, fs, lowest);
-    Ok((full, rule))
+    let stage = spectral_stage(full, has_force, n, scales, options, warnings)?;
+    Ok((stage, rule))
 }
 
 /// The analysed channels and the force of step 1, with the input checks made on the raw
@@ -438,19 +458,15 @@ pub fn identify(
     if let Some(f) = &force_samples {
         all.insert(0, f.as_slice());
     }
-    let (full, segment_rule) = spectra_with_rule(
-        &all,
-        force_samples.is_some(),
-        fs,
-        scales.as_ref(),
-        options,
-        source,
-    )?;
-    let stage = spectral_stage(
-        full,
-        force_samples.is_some(),
-        n,
-        scales,
+    let (stage, segment_rule) = spectral_stage_with_rule(
+        SpectralInput {
+            all: &all,
+            has_force: force_samples.is_some(),
+            samples: n,
+            sample_rate_hz: fs,
+            scales,
+            source,
+        },
         options,
         &mut warnings,
     )?;
