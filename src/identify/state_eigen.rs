@@ -246,21 +246,8 @@ impl RealEigen {
                 *x = out[(r, c)];
             }
             // M Q = ((M P_0) P_1) ..: the reflectors in order, each from the right.
-            for (k, &tau) in self.taus.iter().enumerate() {
-                if tau == 0.0 {
-                    continue;
-                }
-                let v = &self.packed[k * n + k + 2..(k + 1) * n];
-                let tail = &mut row[k + 1..];
-                let mut s = tail[0];
-                for (x, vr) in tail[1..].iter().zip(v) {
-                    s += x * vr;
-                }
-                s *= tau;
-                tail[0] -= s;
-                for (x, vr) in tail[1..].iter_mut().zip(v) {
-                    *x -= s * vr;
-                }
+            for k in 0..self.taus.len() {
+                self.apply_reflector(k, &mut row[k + 1..]);
             }
             for (c, x) in row.iter().enumerate() {
                 out[(r, c)] = *x;
@@ -299,25 +286,34 @@ impl RealEigen {
     /// `Q y`: a vector of the Hessenberg form to one of `A` (the reflectors are symmetric, so
     /// the same holds for left vectors: `A^T = Q H^T Q^T`).
     fn back_transform(&self, mut y: Vec<Complex64>) -> Vec<Complex64> {
-        let n = self.n;
         for k in (0..self.taus.len()).rev() {
-            let tau = self.taus[k];
-            if tau == 0.0 {
-                continue;
-            }
-            let v = &self.packed[k * n + k + 2..(k + 1) * n];
-            let tail = &mut y[k + 1..];
-            let mut s = tail[0];
-            for (yr, vr) in tail[1..].iter().zip(v) {
-                s += yr * vr;
-            }
-            s *= tau;
-            tail[0] -= s;
-            for (yr, vr) in tail[1..].iter_mut().zip(v) {
-                *yr -= s * vr;
-            }
+            self.apply_reflector(k, &mut y[k + 1..]);
         }
         y
+    }
+
+    /// Applies reflector `k`, `I - tau v v^T` with `v = (1, packed tail)`, to `tail` (the
+    /// entries `k + 1..` of a real row or a complex vector; the reflector is symmetric, so
+    /// from the left and from the right are the same operation).
+    fn apply_reflector<T>(&self, k: usize, tail: &mut [T])
+    where
+        T: Copy + std::ops::Mul<f64, Output = T> + std::ops::AddAssign + std::ops::SubAssign,
+    {
+        let tau = self.taus[k];
+        if tau == 0.0 {
+            return;
+        }
+        let n = self.n;
+        let v = &self.packed[k * n + k + 2..(k + 1) * n];
+        let mut s = tail[0];
+        for (&x, &vr) in tail[1..].iter().zip(v) {
+            s += x * vr;
+        }
+        let s = s * tau;
+        tail[0] -= s;
+        for (x, &vr) in tail[1..].iter_mut().zip(v) {
+            *x -= s * vr;
+        }
     }
 }
 
