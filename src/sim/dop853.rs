@@ -22,8 +22,8 @@
 //! asymptotically of order `h^8`. The step-size loop is [`super::embedded`]'s.
 
 use super::dop853_tableau::{A, BHH, C, D, ER};
-use super::embedded::{Controller, EmbeddedPair, Tolerances, integrate_pair};
-use super::ode::{IntegrationRun, Integrator, OdeSystem, Trajectory, check_interval};
+use super::embedded::{Controller, EmbeddedPair, StageVectors, Tolerances, integrate_pair};
+use super::ode::{IntegrationRun, Integrator, OdeSystem, Trajectory};
 use crate::error::Result;
 
 /// Stages of a step (0 to 11; stage 11 is at the step's end).
@@ -81,26 +81,19 @@ impl Integrator for Dop853 {
     }
 
     fn integrate(&self, run: IntegrationRun<'_>) -> Result<Vec<f64>> {
-        let n = check_interval(&run)?;
         if run.trajectory.terms() != TERMS {
             return Err(crate::error::Error::analysis(format!(
                 "internal: DOP853 fills a trajectory of {TERMS} terms per step, not {}",
                 run.trajectory.terms()
             )));
         }
-        integrate_pair(Workspace::new(run.y0, n), &self.tol, run)
+        integrate_pair::<ALL_STAGES, { TERMS - 1 }>(&self.tol, run)
     }
 }
 
-/// The vectors of one step: the state `y`, the stages `k_0..k_15`, the stage argument `ys`,
-/// the new state `y1` and the dense output's coefficients `r2..r8`.
-struct Workspace {
-    y: Vec<f64>,
-    k: [Vec<f64>; ALL_STAGES],
-    ys: Vec<f64>,
-    y1: Vec<f64>,
-    r: [Vec<f64>; TERMS - 1],
-}
+/// The vectors of one step: the stages `k_0..k_15` (12 for the step, 4 more for the dense
+/// output) and the dense output's coefficients `r2..r8`.
+type Workspace = StageVectors<ALL_STAGES, { TERMS - 1 }>;
 
 /// `sum_j a_j k_j[i]` over the sparse row `row`.
 fn combine(row: &[(usize, f64)], k: &[Vec<f64>], i: usize) -> f64 {
@@ -108,17 +101,6 @@ fn combine(row: &[(usize, f64)], k: &[Vec<f64>], i: usize) -> f64 {
 }
 
 impl Workspace {
-    fn new(y0: &[f64], n: usize) -> Self {
-        let zeros = || vec![0.0; n];
-        Self {
-            y: y0.to_vec(),
-            k: std::array::from_fn(|_| zeros()),
-            ys: zeros(),
-            y1: zeros(),
-            r: std::array::from_fn(|_| zeros()),
-        }
-    }
-
     /// Stage `s` of the step from `(t, y)` of size `h`, evaluated at `t_s`.
     fn stage(&mut self, sys: &dyn OdeSystem, s: usize, t_s: f64, h: f64) {
         let row = A[s];
@@ -171,18 +153,6 @@ impl EmbeddedPair for Workspace {
     const ATTEMPT_EVALUATIONS: usize = STAGES - 1;
     const ACCEPT_EVALUATIONS: usize = 1 + ALL_STAGES - END - 1;
 
-    fn state(&self) -> &[f64] {
-        &self.y
-    }
-
-    fn slope(&self) -> &[f64] {
-        &self.k[0]
-    }
-
-    fn start(&mut self) -> (&[f64], &mut [f64]) {
-        (&self.y, &mut self.k[0])
-    }
-
     fn attempt(
         &mut self,
         sys: &dyn OdeSystem,
@@ -214,8 +184,7 @@ impl EmbeddedPair for Workspace {
             self.stage(sys, s, t + c * h, h);
         }
         self.push_dense_output(trajectory, t, h);
-        std::mem::swap(&mut self.y, &mut self.y1);
-        self.k.swap(0, END); // the new state's derivative starts the next step
+        self.advance(END);
     }
 }
 
@@ -305,10 +274,9 @@ mod tests {
     fn fixed_steps(system: &dyn OdeSystem, t1: f64, y0: &[f64], steps: usize) -> Trajectory {
         let h = t1 / steps as f64;
         let tol = Tolerances::new(1e-8, 1e-8).unwrap();
-        let mut w = Workspace::new(y0, y0.len());
+        let mut w = Workspace::new(y0);
         let mut traj = Trajectory::with_terms(y0.len(), TERMS);
-        let (y, k0) = w.start();
-        system.rhs(0.0, y, k0);
+        system.rhs(0.0, &w.y, &mut w.k[0]);
         for j in 0..steps {
             let (t, t_new) = (j as f64 * h, (j + 1) as f64 * h);
             w.attempt(system, t, h, t_new, &tol);

@@ -11,8 +11,8 @@
 //! `atol + rtol max(|y0|, |y1|)` per component in the RMS norm; the 5th-order solution is
 //! propagated (local extrapolation). The step-size loop is [`super::embedded`]'s.
 
-use super::embedded::{Controller, EmbeddedPair, Tolerances, integrate_pair};
-use super::ode::{IntegrationRun, Integrator, OdeSystem, Trajectory, check_interval};
+use super::embedded::{Controller, EmbeddedPair, StageVectors, Tolerances, integrate_pair};
+use super::ode::{IntegrationRun, Integrator, OdeSystem, Trajectory};
 use crate::error::Result;
 
 /// Nodes `c_2..c_5` of the stages (`c_6 = c_7 = 1`).
@@ -103,8 +103,7 @@ impl Integrator for Dopri5 {
     }
 
     fn integrate(&self, run: IntegrationRun<'_>) -> Result<Vec<f64>> {
-        let n = check_interval(&run)?;
-        integrate_pair(Workspace::new(run.y0, n), &self.tol, run)
+        integrate_pair::<7, 4>(&self.tol, run)
     }
 }
 
@@ -113,18 +112,6 @@ impl EmbeddedPair for Workspace {
     const CONTROLLER: Controller = CONTROLLER;
     const ATTEMPT_EVALUATIONS: usize = 6;
     const ACCEPT_EVALUATIONS: usize = 0;
-
-    fn state(&self) -> &[f64] {
-        &self.y
-    }
-
-    fn slope(&self) -> &[f64] {
-        &self.k[0]
-    }
-
-    fn start(&mut self) -> (&[f64], &mut [f64]) {
-        (&self.y, &mut self.k[0])
-    }
 
     fn attempt(
         &mut self,
@@ -147,8 +134,7 @@ impl EmbeddedPair for Workspace {
         _t_new: f64,
     ) {
         self.push_dense_output(trajectory, t, h);
-        std::mem::swap(&mut self.y, &mut self.y1);
-        self.k.swap(0, 6); // FSAL
+        self.advance(6);
     }
 }
 
@@ -174,28 +160,10 @@ impl Workspace {
     }
 }
 
-/// The vectors of one step: the state `y`, the stages `k_1..k_7`, the stage argument `ys`, the
-/// new state `y1` and the dense-output coefficients `r_2..r_5`.
-struct Workspace {
-    y: Vec<f64>,
-    k: [Vec<f64>; 7],
-    ys: Vec<f64>,
-    y1: Vec<f64>,
-    r: [Vec<f64>; 4],
-}
+/// The vectors of one step: the stages `k_1..k_7` and the dense-output coefficients `r_2..r_5`.
+type Workspace = StageVectors<7, 4>;
 
 impl Workspace {
-    fn new(y0: &[f64], n: usize) -> Self {
-        let zeros = || vec![0.0; n];
-        Self {
-            y: y0.to_vec(),
-            k: std::array::from_fn(|_| zeros()),
-            ys: zeros(),
-            y1: zeros(),
-            r: std::array::from_fn(|_| zeros()),
-        }
-    }
-
     /// Stages 2 to 7 of the step from `(t, y)` of size `h` ending at `t_new` (`k_1` is given),
     /// and the 5th-order solution `y1`.
     fn stages(&mut self, sys: &dyn OdeSystem, t: f64, h: f64, t_new: f64) {

@@ -3,7 +3,8 @@
 //! controller (E. Hairer, S. P. Norsett, G. Wanner, *Solving Ordinary Differential Equations
 //! I*, 2nd ed., Springer 1993, sec. II.4, and the published codes `DOPRI5` and `DOP853`).
 //!
-//! A pair supplies its stages, its error estimate and its dense output through
+//! A pair supplies its stages, its error estimate and its dense output, on the vectors every
+//! pair shares ([`StageVectors`]), through
 //! [`EmbeddedPair`]; [`integrate_pair`] runs the steps. The local error is kept below
 //! `atol + rtol max(|y0|, |y1|)` per component in the RMS norm, the higher-order solution is
 //! propagated (local extrapolation), and the last step of an interval is shortened to end
@@ -91,7 +92,41 @@ pub struct Controller {
     pub max_growth: f64,
 }
 
-/// One embedded pair's step machinery, driven by [`integrate_pair`].
+/// The vectors one step of an embedded pair works on, the same layout for every pair: the
+/// state `y`, the stage derivatives `k` (`k[0]` the derivative at `y`), the stage argument
+/// `ys`, the new state `y1` and the dense output's coefficient vectors `r`. `K` is the pair's
+/// number of stages (with those of its dense output), `R` its number of coefficient vectors
+/// besides `y`.
+pub struct StageVectors<const K: usize, const R: usize> {
+    pub(super) y: Vec<f64>,
+    pub(super) k: [Vec<f64>; K],
+    pub(super) ys: Vec<f64>,
+    pub(super) y1: Vec<f64>,
+    pub(super) r: [Vec<f64>; R],
+}
+
+impl<const K: usize, const R: usize> StageVectors<K, R> {
+    /// The vectors of a system of `y0.len()` states, starting at `y0`.
+    pub(super) fn new(y0: &[f64]) -> Self {
+        let zeros = || vec![0.0; y0.len()];
+        Self {
+            y: y0.to_vec(),
+            k: std::array::from_fn(|_| zeros()),
+            ys: zeros(),
+            y1: zeros(),
+            r: std::array::from_fn(|_| zeros()),
+        }
+    }
+
+    /// Moves to the end of the accepted step: `y1` becomes the state and stage `end_slope`,
+    /// which holds the derivative at `y1`, becomes `k[0]` (first same as last).
+    pub(super) fn advance(&mut self, end_slope: usize) {
+        std::mem::swap(&mut self.y, &mut self.y1);
+        self.k.swap(0, end_slope);
+    }
+}
+
+/// One embedded pair's step machinery on its [`StageVectors`], driven by [`integrate_pair`].
 pub trait EmbeddedPair {
     /// Name in error messages.
     const NAME: &'static str;
@@ -101,12 +136,6 @@ pub trait EmbeddedPair {
     const ATTEMPT_EVALUATIONS: usize;
     /// Evaluations of the right-hand side in [`Self::accept`].
     const ACCEPT_EVALUATIONS: usize;
-    /// The current state.
-    fn state(&self) -> &[f64];
-    /// The derivative at the current state.
-    fn slope(&self) -> &[f64];
-    /// The current state and the slot of its derivative, to be filled once at the start.
-    fn start(&mut self) -> (&[f64], &mut [f64]);
     /// Computes the step of size `h` from `(t, state)` ending at `t_new`; returns its error
     /// norm (at most 1: acceptable) for `tol`.
     fn attempt(&mut self, sys: &dyn OdeSystem, t: f64, h: f64, t_new: f64, tol: &Tolerances)
@@ -164,23 +193,29 @@ fn initial_step(
     (100.0 * h).min(h1).min(tol.max_step_s).min(span)
 }
 
-/// Integrates `run` with `pair` (made on `run.y0`) under `tol`; returns the state at `t1`.
-pub fn integrate_pair<P: EmbeddedPair>(
-    mut pair: P,
+/// Integrates `run` with the pair of `StageVectors<K, R>` under `tol`; returns the state at
+/// `t1`.
+pub fn integrate_pair<const K: usize, const R: usize>(
     tol: &Tolerances,
     run: IntegrationRun<'_>,
-) -> Result<Vec<f64>> {
+) -> Result<Vec<f64>>
+where
+    StageVectors<K, R>: EmbeddedPair,
+{
     check_interval(&run)?;
+    let mut pair = StageVectors::<K, R>::new(run.y0);
     let (sys, t0, t1) = (run.system, run.t0, run.t1);
-    let c = P::CONTROLLER;
-    let (y0, f0) = pair.start();
-    sys.rhs(t0, y0, f0);
+    let (name, c) = (
+        <StageVectors<K, R> as EmbeddedPair>::NAME,
+        <StageVectors<K, R> as EmbeddedPair>::CONTROLLER,
+    );
+    sys.rhs(t0, &pair.y, &mut pair.k[0]);
     run.stats.rhs_evaluations += 1;
     let mut h = initial_step(
         tol,
         c.order,
         (sys, t0, t1 - t0),
-        (pair.state(), pair.slope()),
+        (&pair.y, &pair.k[0]),
         run.stats,
     );
     let (mut t, mut fac_old, mut rejected_last) = (t0, 1e-4f64, false);
@@ -188,8 +223,7 @@ pub fn integrate_pair<P: EmbeddedPair>(
     for steps in 1.. {
         if steps > tol.max_steps {
             return Err(Error::analysis(format!(
-                "{}: more than {} steps between t = {t0} s and {t1} s (stopped at {t} s)",
-                P::NAME,
+                "{name}: more than {} steps between t = {t0} s and {t1} s (stopped at {t} s)",
                 tol.max_steps
             )));
         }
@@ -200,17 +234,15 @@ pub fn integrate_pair<P: EmbeddedPair>(
         }
         if h < 1e-14 * span.max(t.abs()) {
             return Err(Error::analysis(format!(
-                "{}: step size underflow at t = {t} s (h = {h:e} s)",
-                P::NAME
+                "{name}: step size underflow at t = {t} s (h = {h:e} s)"
             )));
         }
         let t_new = if last { t1 } else { t + h };
         let err = pair.attempt(sys, t, h, t_new, tol);
-        run.stats.rhs_evaluations += P::ATTEMPT_EVALUATIONS;
+        run.stats.rhs_evaluations += StageVectors::<K, R>::ATTEMPT_EVALUATIONS;
         if !err.is_finite() {
             return Err(Error::analysis(format!(
-                "{}: the solution is not finite at t = {t} s",
-                P::NAME
+                "{name}: the solution is not finite at t = {t} s"
             )));
         }
         let fac11 = err.powf(c.expo);
@@ -222,7 +254,7 @@ pub fn integrate_pair<P: EmbeddedPair>(
         }
         run.trajectory.check_room(t)?;
         pair.accept(sys, run.trajectory, t, h, t_new);
-        run.stats.rhs_evaluations += P::ACCEPT_EVALUATIONS;
+        run.stats.rhs_evaluations += StageVectors::<K, R>::ACCEPT_EVALUATIONS;
         run.stats.accepted_steps += 1;
         if last {
             break;
@@ -239,5 +271,5 @@ pub fn integrate_pair<P: EmbeddedPair>(
         rejected_last = false;
         h = h_new;
     }
-    Ok(pair.state().to_vec())
+    Ok(pair.y)
 }
