@@ -1,9 +1,10 @@
-//! Hammer tests through `identify` with a force channel, on SYNTHETIC records of a 2-DOF
-//! chain whose FRF is known in closed form: masses 1 kg, springs k1 = k2 = 4e4 N/m (ground -
-//! mass 1 - mass 2), modal damping `zeta` in both modes (natural frequencies 19.67 and
-//! 51.49 Hz); half-sine force pulses of 2 ms (100-140 N) on mass 1, the displacement of mass
-//! 1 (m) as the response, computed exactly between samples with the force held over each
-//! sample, plus Gaussian noise of 1 % of the response's RMS (and 0.01 N on the force).
+//! Hammer tests through `identify` with a force channel, on SYNTHETIC records of the 2-DOF
+//! chain of `synth::hammer_chain`, whose FRF is known in closed form: masses 1 kg, springs
+//! k1 = k2 = 4e4 N/m (ground - mass 1 - mass 2), modal damping `zeta` in both modes (natural
+//! frequencies 19.67 and 51.50 Hz); half-sine force pulses of 2 ms (100-140 N) on mass 1, the
+//! displacement of mass 1 (m) as the response, computed exactly between samples with the
+//! force held over each sample, plus Gaussian noise of 1 % of the response's RMS (and 0.01 N
+//! on the force).
 
 use std::f64::consts::PI;
 use std::path::PathBuf;
@@ -12,34 +13,12 @@ use std::process::Command;
 use enterprise_modal::identify::{FrfKind, IdentifyOptions, IdentifyResult, identify};
 use enterprise_modal::ingest::{Channel, Recording, TimingReport, Unit};
 use enterprise_modal::signal::hammer::HammerOptions;
+use enterprise_modal::synth::hammer_chain::{
+    chain_modes, chain_receptance, chain_response, half_sine_pulses,
+};
 use realfft::num_complex::Complex64;
 
 const FS: f64 = 1024.0;
-
-/// (natural frequency Hz, residue of x1 / f1) of the chain's two modes.
-fn chain_modes() -> [(f64, f64); 2] {
-    let k = 4.0e4;
-    let s5 = 5.0_f64.sqrt();
-    [k * (3.0 - s5) / 2.0, k * (3.0 + s5) / 2.0].map(|l: f64| {
-        let phi = [1.0, 2.0 - l / k];
-        (
-            l.sqrt() / (2.0 * PI),
-            phi[0] * phi[0] / (phi[0] * phi[0] + phi[1] * phi[1]),
-        )
-    })
-}
-
-/// Closed-form receptance x1 / f1 at `f` Hz.
-fn receptance(f: f64, zeta: f64) -> Complex64 {
-    let w = 2.0 * PI * f;
-    chain_modes()
-        .iter()
-        .map(|&(fnat, r)| {
-            let wn = 2.0 * PI * fnat;
-            r / Complex64::new(wn * wn - w * w, 2.0 * zeta * wn * w)
-        })
-        .sum()
-}
 
 /// Deterministic standard normal samples (xorshift64* and Box-Muller).
 fn gaussian(n: usize, seed: u64) -> Vec<f64> {
@@ -58,39 +37,10 @@ fn gaussian(n: usize, seed: u64) -> Vec<f64> {
 /// `hits` pulses every `spacing_s` from 0.5 s; the record ends `tail_s` after the last one.
 fn record(hits: usize, spacing_s: f64, tail_s: f64, zeta: f64) -> Recording {
     let n = ((0.5 + (hits - 1) as f64 * spacing_s + tail_s) * FS) as usize;
-    let mut force = vec![0.0; n];
-    for h in 0..hits {
-        let t0 = 0.5 + h as f64 * spacing_s;
-        let peak = 100.0 + 20.0 * h as f64;
-        for (k, f) in force.iter_mut().enumerate() {
-            let t = k as f64 / FS - t0;
-            if (0.0..0.002).contains(&t) {
-                *f = peak * (PI * t / 0.002).sin();
-            }
-        }
-    }
-    let dt = 1.0 / FS;
-    let mut x = vec![0.0; n];
-    for (fnat, r) in chain_modes() {
-        let wn = 2.0 * PI * fnat;
-        let wd = wn * (1.0 - zeta * zeta).sqrt();
-        let s = zeta * wn;
-        let (e, c, sn) = ((-s * dt).exp(), (wd * dt).cos(), (wd * dt).sin());
-        let phi = [
-            [e * (c + s / wd * sn), e * sn / wd],
-            [-e * wn * wn / wd * sn, e * (c - s / wd * sn)],
-        ];
-        let gamma = [(1.0 - phi[0][0]) / (wn * wn), phi[0][1]];
-        let (mut q, mut v) = (0.0, 0.0);
-        for k in 0..n {
-            x[k] += q;
-            let u = r * force[k];
-            (q, v) = (
-                phi[0][0] * q + phi[0][1] * v + gamma[0] * u,
-                phi[1][0] * q + phi[1][1] * v + gamma[1] * u,
-            );
-        }
-    }
+    let starts: Vec<f64> = (0..hits).map(|h| 0.5 + h as f64 * spacing_s).collect();
+    let peaks: Vec<f64> = (0..hits).map(|h| 100.0 + 20.0 * h as f64).collect();
+    let force = half_sine_pulses(n, FS, &starts, &peaks, 0.002);
+    let x = chain_response(&force, FS, zeta);
     let rms = (x.iter().map(|v| v * v).sum::<f64>() / n as f64).sqrt();
     let e = gaussian(2 * n, 7);
     let x: Vec<f64> = x.iter().zip(&e).map(|(v, e)| v + 0.01 * rms * e).collect();
@@ -160,7 +110,7 @@ fn three_hits_give_the_closed_form_frf_modes_and_coherence() {
             let f = h.frf.frequencies_hz[line];
             // The force held over each sample lags half a sample.
             let got = h.frf.h1[0][line] * Complex64::from_polar(1.0, PI * f / FS);
-            let want = receptance(f, zeta);
+            let want = chain_receptance(f, zeta);
             assert!(
                 (got - want).norm() / want.norm() < 0.03,
                 "H1 at {f} Hz: {got} vs {want}"

@@ -505,86 +505,27 @@ fn solve5(mut a: [[f64; 5]; 5], mut b: [f64; 5]) -> Option<[f64; 5]> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::synth::hammer_chain::{
+        chain_modes, chain_receptance, chain_response, half_sine_pulses,
+    };
     use std::f64::consts::PI;
 
-    /// SYNTHETIC hammer record: `hits` half-sine pulses (2 ms, peaks 100-160 N) every
-    /// `spacing_s`, on a 2-DOF chain (m 1 kg each, k1 = k2 = 4e4 N/m, proportional damping);
-    /// response: displacement of mass 1, force on mass 1; exact state transition between
-    /// samples with the force held over each sample (zero-order hold) at `fs`.
+    /// SYNTHETIC hammer record of the 2-DOF chain of [`crate::synth::hammer_chain`]: `hits`
+    /// half-sine pulses (2 ms, peaks 100-160 N) every `spacing_s` on mass 1, the displacement
+    /// of mass 1 (exact with the force held over each sample), relative noise `noise`.
     struct Record {
         fs: f64,
         force: Vec<f64>,
         response: Vec<f64>,
     }
 
-    /// Modal model of the 2-DOF chain: (natural frequency Hz, damping, residue of x1 / f1).
-    fn chain_modes(zeta: f64) -> Vec<(f64, f64, f64)> {
-        // K = k [[2, -1], [-1, 1]], M = I: eigenvalues k (3 -+ sqrt 5) / 2.
-        let k = 4.0e4;
-        let s5 = 5.0_f64.sqrt();
-        let lambdas = [k * (3.0 - s5) / 2.0, k * (3.0 + s5) / 2.0];
-        lambdas
-            .iter()
-            .map(|&l| {
-                // Mode shape (1, 2 - l / k), mass-normalised.
-                let phi = [1.0, 2.0 - l / k];
-                let norm = (phi[0] * phi[0] + phi[1] * phi[1]).sqrt();
-                let p1 = phi[0] / norm;
-                (l.sqrt() / (2.0 * PI), zeta, p1 * p1)
-            })
-            .collect()
-    }
-
-    /// The closed-form receptance x1 / f1 of the chain at `f` Hz.
-    fn receptance(modes: &[(f64, f64, f64)], f: f64) -> Complex64 {
-        let w = 2.0 * PI * f;
-        modes
-            .iter()
-            .map(|&(fnat, z, r)| {
-                let wn = 2.0 * PI * fnat;
-                r / Complex64::new(wn * wn - w * w, 2.0 * z * wn * w)
-            })
-            .sum()
-    }
-
     fn record(hits: usize, spacing_s: f64, zeta: f64, noise: f64) -> Record {
         let fs = 1024.0;
         let n = ((hits as f64 * spacing_s + 1.0) * fs) as usize;
-        let mut force = vec![0.0; n];
-        for h in 0..hits {
-            let t0 = 0.5 + h as f64 * spacing_s;
-            let peak = 100.0 + 20.0 * (h % 4) as f64;
-            for (k, f) in force.iter_mut().enumerate() {
-                let t = k as f64 / fs - t0;
-                if (0.0..0.002).contains(&t) {
-                    *f = peak * (PI * t / 0.002).sin();
-                }
-            }
-        }
-        // Modal superposition, each mode's exact ZOH recursion: q'' + 2 z w q' + w^2 q = r f.
-        let dt = 1.0 / fs;
-        let mut response = vec![0.0; n];
-        for (fnat, z, r) in chain_modes(zeta) {
-            let wn = 2.0 * PI * fnat;
-            let wd = wn * (1.0 - z * z).sqrt();
-            let s = z * wn;
-            let (e, c, sn) = ((-s * dt).exp(), (wd * dt).cos(), (wd * dt).sin());
-            // State transition of (q, q') over dt and the response to a unit step held over dt.
-            let phi = [
-                [e * (c + s / wd * sn), e * sn / wd],
-                [-e * wn * wn / wd * sn, e * (c - s / wd * sn)],
-            ];
-            let gamma = [(1.0 - phi[0][0]) / (wn * wn), phi[0][1]];
-            let (mut q, mut v) = (0.0, 0.0);
-            for k in 0..n {
-                response[k] += q;
-                let u = r * force[k];
-                let nq = phi[0][0] * q + phi[0][1] * v + gamma[0] * u;
-                let nv = phi[1][0] * q + phi[1][1] * v + gamma[1] * u;
-                q = nq;
-                v = nv;
-            }
-        }
+        let starts: Vec<f64> = (0..hits).map(|h| 0.5 + h as f64 * spacing_s).collect();
+        let peaks: Vec<f64> = (0..hits).map(|h| 100.0 + 20.0 * (h % 4) as f64).collect();
+        let mut force = half_sine_pulses(n, fs, &starts, &peaks, 0.002);
+        let mut response = chain_response(&force, fs, zeta);
         let e = crate::signal::welch::tests::gaussian_noise(2 * n, 1.0, 17);
         let rms = (response.iter().map(|x| x * x).sum::<f64>() / n as f64).sqrt();
         for k in 0..n {
@@ -700,7 +641,7 @@ mod tests {
         };
         let hits = find_hits(&rec.force, rec.fs, &options).unwrap();
         let frf = hammer_frf(&rec.force, &[&rec.response], rec.fs, &hits, &options).unwrap();
-        let modes = chain_modes(0.02);
+        let modes = chain_modes();
         assert_eq!(frf.hits, 5);
         let mut worst: f64 = 0.0;
         for (k, &f) in frf.frequencies_hz.iter().enumerate() {
@@ -709,7 +650,7 @@ mod tests {
             if !modes.iter().any(|m| (f / m.0 - 1.0).abs() < 0.2) {
                 continue;
             }
-            let want = receptance(&modes, f);
+            let want = chain_receptance(f, 0.02);
             let got = frf.h1[0][k];
             // The ZOH force lags half a sample: compare with that delay taken off.
             let delay = Complex64::from_polar(1.0, PI * f / rec.fs);
@@ -717,7 +658,7 @@ mod tests {
         }
         assert!(worst < 0.02, "worst relative H1 error {worst}");
         let coh = frf.coherence.as_ref().unwrap();
-        for &(fnat, _, _) in &modes {
+        for &(fnat, _) in &modes {
             let k = (fnat * 4.0).round() as usize;
             assert!(coh[0][k] > 0.99, "coherence at {fnat} Hz: {}", coh[0][k]);
         }
@@ -748,7 +689,7 @@ mod tests {
         let hits = find_hits(&rec.force, rec.fs, &options).unwrap();
         assert_eq!(hits.hits.len(), 4);
         let frf = hammer_frf(&rec.force, &[&rec.response], rec.fs, &hits, &options).unwrap();
-        let (f1, _, _) = chain_modes(zeta)[0];
+        let (f1, _) = chain_modes()[0];
         let line = (f1 / frf.frequencies_hz[1]).round() as usize;
         let (fm, zm) = sdof_fit(&frf.h1[0], &frf.frequencies_hz, line - 3..=line + 3, 0).unwrap();
         // Measured through the window: zeta + 1 / (tau omega) = 0.004 + 0.016.
@@ -776,9 +717,16 @@ mod tests {
 
     #[test]
     fn sdof_fit_of_an_exact_receptance() {
-        let modes = [(12.0, 0.03, 1.0)];
+        // Receptance of one mode at 12 Hz, 3 % damping, unit residue.
+        let wn = 2.0 * PI * 12.0;
         let freqs: Vec<f64> = (0..400).map(|k| k as f64 * 0.1).collect();
-        let h: Vec<Complex64> = freqs.iter().map(|&f| receptance(&modes, f)).collect();
+        let h: Vec<Complex64> = freqs
+            .iter()
+            .map(|&f| {
+                let w = 2.0 * PI * f;
+                1.0 / Complex64::new(wn * wn - w * w, 2.0 * 0.03 * wn * w)
+            })
+            .collect();
         let (f, z) = sdof_fit(&h, &freqs, 110..=130, 0).unwrap();
         assert!(
             (f - 12.0).abs() < 1e-9 && (z - 0.03).abs() < 1e-9,

@@ -26,6 +26,7 @@
 pub mod config;
 pub mod csv;
 pub mod force;
+pub mod hammer_chain;
 pub mod impulse_test;
 pub mod mode;
 pub mod prng;
