@@ -7,12 +7,14 @@ use enterprise_modal::sim::closed_form;
 use enterprise_modal::sim::dopri5::Dopri5;
 use enterprise_modal::sim::equilibrium::EquilibriumModel;
 use enterprise_modal::sim::extremes::window_extremes;
+use enterprise_modal::sim::gondola::GondolaBody;
 use enterprise_modal::sim::ride::{RideSolution, sample_times, simulate};
 use enterprise_modal::sim::rk4::Rk4;
 use enterprise_modal::sim::sequence::{AxisSpec, SequenceSpec};
 use enterprise_modal::sim::{
-    Drive, EquationForm, GondolaOutput, HingeLoads, ModelKind, PointMassGondolas, RideModel,
-    RideParameters, RideSequence,
+    AdaptiveMethod, Drive, EquationForm, GondolaOutput, HingeLoads, IntegratorChoice, ModelKind,
+    PointMassGondolas, RideModel, RideOutcome, RideParameters, RideRequest, RideSequence,
+    simulate_ride,
 };
 
 fn hz(rad_s: f64) -> f64 {
@@ -449,6 +451,65 @@ fn extremes_do_not_depend_on_the_output_rate() {
 }
 
 // ---------------------------------------------------------------- CLI
+
+/// The analytical ride of the paper's sequence through `simulate_ride` with `integrator`.
+fn analytical_ride(integrator: IntegratorChoice) -> RideOutcome {
+    let request = RideRequest {
+        sequence: paper(),
+        params: RideParameters::default(),
+        gondola: GondolaBody::default(),
+        models: vec![ModelKind::Analytical],
+        equation: EquationForm::ClosedForm,
+        integrator,
+        output_rate_hz: 20.0,
+        frame: None,
+    };
+    simulate_ride(&request).unwrap()
+}
+
+#[test]
+fn analytical_ride_defaults_to_dop853_and_is_more_accurate_per_evaluation() {
+    // The default pair of the analytical model (DOP853) at the default tolerance against
+    // Dormand-Prince 5(4), an independent method and implementation, at 1e-11: it must be
+    // closer to it than Dormand-Prince 5(4) at the same tolerance, in fewer evaluations.
+    // Measured: swing angle 2.6e-7 against 1.7e-6 rad, 17,603 against 35,976 evaluations.
+    let reference = analytical_ride(IntegratorChoice::AdaptiveWith {
+        method: AdaptiveMethod::DormandPrince54,
+        tolerance: 1e-11,
+    });
+    let default = analytical_ride(IntegratorChoice::Adaptive { tolerance: 1e-8 });
+    let dopri5 = analytical_ride(IntegratorChoice::AdaptiveWith {
+        method: AdaptiveMethod::DormandPrince54,
+        tolerance: 1e-8,
+    });
+    let solver = |o: &RideOutcome| o.runs[0].solver.clone();
+    assert!(
+        solver(&default).method.starts_with("dop853"),
+        "{:?}",
+        solver(&default)
+    );
+    let theta_error = |o: &RideOutcome| {
+        let (sa, sb) = (&o.runs[0].samples, &reference.runs[0].samples);
+        sa.gondolas
+            .iter()
+            .zip(&sb.gondolas)
+            .flat_map(|(x, y)| {
+                x.theta_rad
+                    .iter()
+                    .zip(&y.theta_rad)
+                    .map(|(u, v)| (u - v).abs())
+            })
+            .fold(0.0, f64::max)
+    };
+    let (e853, e54) = (theta_error(&default), theta_error(&dopri5));
+    let (n853, n54) = (
+        solver(&default).stats.rhs_evaluations,
+        solver(&dopri5).stats.rhs_evaluations,
+    );
+    println!("theta error {e853:.2e} / {e54:.2e} rad in {n853} / {n54} evaluations");
+    assert!(e853 < 0.5 * e54 && e853 < 1e-6, "{e853:e} {e54:e}");
+    assert!(n853 < n54, "{n853} {n54}");
+}
 
 fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_enterprise-modal"))

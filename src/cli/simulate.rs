@@ -32,8 +32,8 @@ pub enum Equation {
 /// Which embedded Runge-Kutta pair integrates the ride.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum IntegratorArg {
-    /// The model's own choice: Dormand-Prince 5(4) for the analytical model, DOP853 for the
-    /// rigid and flexible ones (fewest evaluations at the default tolerance).
+    /// The model's own choice: DOP853 for every model today (fewest evaluations at the
+    /// default tolerance).
     Auto,
     /// Dormand-Prince 5(4) with its 4th-order dense output, for every model.
     #[value(name = "dopri5")]
@@ -124,9 +124,8 @@ pub struct Args {
     )]
     pub output_rate_hz: f64,
 
-    /// Relative and absolute error tolerance of the adaptive integrator: Dormand-Prince 5(4)
-    /// for the analytical model, DOP853 for the rigid and flexible ones (rad, rad/s; m, m/s
-    /// for the frame's modal coordinates).
+    /// Relative and absolute error tolerance of the adaptive integrator (DOP853 unless
+    /// `--integrator` says otherwise; rad, rad/s; m, m/s for the frame's modal coordinates).
     #[arg(
         allow_negative_numbers = true,
         long,

@@ -59,16 +59,17 @@ pub enum AdaptiveMethod {
 
 impl AdaptiveMethod {
     /// The method [`IntegratorChoice::Adaptive`] uses for a model of kind `kind`: DOP853 for
-    /// the rigid and flexible models, Dormand-Prince 5(4) for the analytical one. On the
-    /// paper's ride at the default tolerance 1e-8, DOP853 needs 17,723 evaluations of the rigid
-    /// model instead of 36,534, with a tenth of the swing-angle error (1.0e-5 against 9.8e-5
-    /// deg, against Dormand-Prince 5(4) at 1e-11), and 47,475 of the flexible model instead of
+    /// every model. On the paper's ride at the default tolerance 1e-8, against Dormand-Prince
+    /// 5(4) at 1e-11: the analytical model in 17,603 evaluations instead of 35,976, with a
+    /// sixth of the error (swing angle 1.5e-5 against 9.9e-5 deg, swing rate 4.7e-5 against
+    /// 3.1e-4 deg/s); the rigid model in 17,723 instead of 36,534, with a tenth of the swing
+    /// angle's error (1.0e-5 against 9.8e-5 deg); the flexible model in 47,475 instead of
     /// 60,978 (there at a larger error per tolerance: its steps no longer resolve the highest
-    /// frame mode's free motion; see docs/performance.md).
+    /// frame mode's free motion; see docs/performance.md). Kept a function of the model so that
+    /// a model for which another pair is better can have it.
     pub fn for_model(kind: ModelKind) -> Self {
         match kind {
-            ModelKind::Flexible | ModelKind::Rigid => Self::Dop853,
-            _ => Self::DormandPrince54,
+            ModelKind::Flexible | ModelKind::Rigid | ModelKind::Analytical => Self::Dop853,
         }
     }
 }
