@@ -6,7 +6,7 @@
 //! [`identify`] runs the whole analysis on a [`Recording`](crate::ingest::Recording)
 //! ([`pipeline`]): input checks ([`checks`]), Welch spectra and peaks ([`spectral`]), eFDD
 //! damping ([`efdd`]) and phase-based shapes ([`phase_shapes`]) per peak ([`fdd_stage`]),
-//! SSI-cov ([`ssi_cov`], [`ssi_uncertainty`], [`ssi_stage`]) and one reported estimate per
+//! SSI-cov ([`ssi_cov()`], [`ssi_uncertainty`], [`ssi_stage`]) and one reported estimate per
 //! mode ([`merge`]); with a sensor layout, nodal diameters ([`nodal`]).
 //! [`identify_file_streaming`] does the same for records too large for memory, in two passes
 //! over the file with bounded memory ([`streaming`]). [`run_identify`] is the command's one

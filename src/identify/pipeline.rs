@@ -1,6 +1,6 @@
 //! The whole identification of a record held in memory, from a [`Recording`] and options to
 //! an [`IdentifyResult`]. [`super::streaming`] runs the same stages on a streamed file; both
-//! build their result with [`assemble`].
+//! build their result with `assemble`.
 //!
 //! Steps (each documented in its own module):
 //!

@@ -161,7 +161,7 @@ fn merged_units(
 }
 
 /// When the response channels (all but `force`) mix velocity and acceleration, the
-/// velocities are differentiated to acceleration ([`differentiate`]); returns a note per
+/// velocities are differentiated to acceleration ([`differentiate()`]); returns a note per
 /// channel converted.
 pub fn to_one_quantity(recording: &mut Recording, force: Option<&str>) -> Vec<String> {
     let responses = |c: &&mut crate::ingest::Channel| Some(c.name.as_str()) != force;

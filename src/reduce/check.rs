@@ -36,7 +36,7 @@ use super::{Method, Reduction};
 /// tool handles are far above it; rounding noise of a rigid-body mode is far below).
 pub const RIGID_BODY_HZ: f64 = 0.01;
 
-/// Options of [`study`].
+/// Options of the reduction checks ([`frequency_study`], [`reference()`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct CheckOptions {
     /// Elastic modes compared in every case.
@@ -231,7 +231,7 @@ pub struct ReferenceCase {
     pub modes: ModeSet,
 }
 
-/// The full-model modes every reduction is compared with (computed once, see [`reference`]).
+/// The full-model modes every reduction is compared with (computed once, see [`reference()`]).
 #[derive(Debug, Clone)]
 pub struct Reference {
     /// The cases.

@@ -1,7 +1,7 @@
 //! Craig-Bampton reduction (Craig & Bampton, AIAA J. 6(7), 1968; Craig & Kurdila,
 //! *Fundamentals of Structural Dynamics*, 2nd ed., ch. 18).
 //!
-//! Guyan's constraint modes `Psi = -K_ii^{-1} K_ib` (see [`super::guyan`]) are enriched with
+//! Guyan's constraint modes `Psi = -K_ii^{-1} K_ib` (see [`super::guyan()`]) are enriched with
 //! the lowest `m` *fixed-interface* modes of the interior, `K_ii phi = lambda M_ii phi` with
 //! the boundary held:
 //!

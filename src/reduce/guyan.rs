@@ -15,7 +15,7 @@
 //! interior loads too when the load is reduced consistently (`f_G = T_G^T f`). Dynamics are
 //! only approximated: interior inertia is carried by static shapes, which overestimates every
 //! frequency (Rayleigh-Ritz) and can misplace modes dominated by interior motion badly; that
-//! is what [`super::craig_bampton`] corrects.
+//! is what [`super::craig_bampton()`] corrects.
 //!
 //! `K_ii` is factorised once (sparse LDL^T with AMD ordering from [`crate::eigen`]) and the
 //! `n_b` constraint modes come from one multi-right-hand-side solve. `K_ii` is nonsingular

@@ -1,7 +1,7 @@
 //! DOP853: the explicit Runge-Kutta method of order 8 of Dormand and Prince with Hairer's
 //! error estimator (orders 5 and 3 combined) and his continuous extension of order 7.
 //!
-//! The coefficients ([`super::dop853_tableau`]), the error estimate, the step-size controller
+//! The coefficients (module `dop853_tableau`), the error estimate, the step-size controller
 //! and the dense output follow Hairer's `DOP853` (E. Hairer, S. P. Norsett, G. Wanner, *Solving
 //! Ordinary Differential Equations I*, 2nd ed., Springer 1993, sec. II.5 and II.10, and the
 //! published Fortran code): J. R. Dormand and P. J. Prince, "High order embedded Runge-Kutta
