@@ -11,6 +11,8 @@ use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
 
+use crate::report::svg::SvgWriter;
+
 use crate::eigen::ModesAnalysis;
 use crate::error::Result;
 use crate::fe::modal::EFFECTIVE_MASS_DIRECTIONS;
@@ -271,7 +273,7 @@ impl FrameGeometry {
         let pad = 0.1 * size;
         let mut svg = String::new();
         {
-            let root = SVGBackend::with_string(&mut svg, (1300, 670)).into_drawing_area();
+            let root = SvgWriter::with_string(&mut svg, (1300, 670)).into_drawing_area();
             root.fill(&WHITE).map_err(draw_error)?;
             let root = root
                 .titled(
@@ -320,7 +322,7 @@ impl FrameGeometry {
     /// Draws the frame (undeformed and `deformed`) projected onto `view`'s two axes.
     fn draw_view(
         &self,
-        area: &DrawingArea<SVGBackend<'_>, plotters::coord::Shift>,
+        area: &DrawingArea<SvgWriter<'_>, plotters::coord::Shift>,
         view: &View<'_>,
         deformed: &[[f64; 3]],
         displacement: &[[f64; 6]],

@@ -10,6 +10,8 @@
 use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
+
+use crate::report::svg::SvgWriter;
 use realfft::num_complex::Complex64;
 use serde::Serialize;
 
@@ -983,7 +985,7 @@ fn mode_shapes_svg(r: &IdentifyResult, layout: Option<&SensorLayout>) -> Result<
     let (w, h) = (520 * cols as u32, 540 * rows as u32);
     let mut svg = String::new();
     {
-        let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
+        let root = SvgWriter::with_string(&mut svg, (w, h)).into_drawing_area();
         root.fill(&WHITE).map_err(draw_error)?;
         let areas = root.split_evenly((rows, cols));
         for (k, (m, area)) in r.modes.iter().zip(areas.iter()).enumerate() {
@@ -995,7 +997,7 @@ fn mode_shapes_svg(r: &IdentifyResult, layout: Option<&SensorLayout>) -> Result<
 }
 
 fn draw_wheel(
-    area: &DrawingArea<SVGBackend<'_>, plotters::coord::Shift>,
+    area: &DrawingArea<SvgWriter<'_>, plotters::coord::Shift>,
     k: usize,
     m: &IdentifiedMode,
     r: &IdentifyResult,
@@ -1046,7 +1048,7 @@ fn draw_wheel(
 /// The chart the wheel is drawn on (unit radius, data coordinates).
 type WheelChart<'a, 'b> = ChartContext<
     'a,
-    SVGBackend<'b>,
+    SvgWriter<'b>,
     plotters::coord::cartesian::Cartesian2d<
         plotters::coord::types::RangedCoordf64,
         plotters::coord::types::RangedCoordf64,

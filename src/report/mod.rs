@@ -13,5 +13,6 @@ pub mod reduce;
 pub mod ride;
 pub mod ride_compare;
 pub mod ride_frame;
+pub mod svg;
 pub mod uff;
 pub mod update;

@@ -10,6 +10,8 @@ use plotters::coord::Shift;
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
+use crate::report::svg::SvgWriter;
+
 use crate::error::{Error, Result};
 
 /// Axis label font size in px (plotters draws text at about 1/1.24 of the requested size).
@@ -282,7 +284,7 @@ impl Chart {
         (axis_range(x, 0.0), axis_range(y, 0.05))
     }
 
-    fn draw(&self, area: &DrawingArea<SVGBackend<'_>, Shift>) -> Result<()> {
+    fn draw(&self, area: &DrawingArea<SvgWriter<'_>, Shift>) -> Result<()> {
         let ((x0, x1), (y0, y1)) = self.data_ranges();
         let labelled = self.series.iter().any(|s| !s.label.is_empty());
         let right = if self.legend_outside && labelled {
@@ -351,8 +353,8 @@ impl Chart {
     /// character count (about 0.5 em per character at the drawn size).
     fn draw_legend<P: CoordTranslate>(
         &self,
-        area: &DrawingArea<SVGBackend<'_>, Shift>,
-        plot: &DrawingArea<SVGBackend<'_>, P>,
+        area: &DrawingArea<SvgWriter<'_>, Shift>,
+        plot: &DrawingArea<SvgWriter<'_>, P>,
     ) -> Result<()> {
         let entries: Vec<(usize, &Series)> = self
             .series
@@ -415,7 +417,7 @@ impl Chart {
 
     fn draw_series(
         &self,
-        chart: &mut ChartContext<'_, SVGBackend<'_>, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+        chart: &mut ChartContext<'_, SvgWriter<'_>, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
         i: usize,
         s: &Series,
         (x0, x1): (f64, f64),
@@ -455,7 +457,7 @@ impl Chart {
     /// Horizontal and vertical error bars of a point series, with short caps.
     fn draw_error_bars(
         &self,
-        chart: &mut ChartContext<'_, SVGBackend<'_>, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+        chart: &mut ChartContext<'_, SvgWriter<'_>, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
         s: &Series,
         color: RGBColor,
         (x0, x1): (f64, f64),
@@ -500,7 +502,7 @@ impl Chart {
     /// Vertical marker lines with their labels in rows that never overlap.
     fn draw_markers(
         &self,
-        chart: &mut ChartContext<'_, SVGBackend<'_>, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+        chart: &mut ChartContext<'_, SvgWriter<'_>, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
         (x0, x1): (f64, f64),
         (y0, y1): (f64, f64),
     ) -> Result<()> {
@@ -612,7 +614,7 @@ pub fn render_grid(charts: &[Chart], columns: usize, width: u32, height: u32) ->
     let rows = charts.len().div_ceil(columns);
     let mut svg = String::new();
     {
-        let root = SVGBackend::with_string(&mut svg, (width, height)).into_drawing_area();
+        let root = SvgWriter::with_string(&mut svg, (width, height)).into_drawing_area();
         root.fill(&WHITE).map_err(draw_error)?;
         let areas = root.split_evenly((rows, columns));
         for (chart, area) in charts.iter().zip(areas.iter()) {

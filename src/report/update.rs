@@ -24,6 +24,8 @@
 use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
+
+use crate::report::svg::SvgWriter;
 use serde::Serialize;
 
 use crate::error::Result;
@@ -387,7 +389,7 @@ pub fn mac_svg(outcome: &UpdateOutcome, after: bool, title: &str) -> Result<Stri
     );
     let mut svg = String::new();
     {
-        let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
+        let root = SvgWriter::with_string(&mut svg, (w, h)).into_drawing_area();
         root.fill(&WHITE).map_err(draw_error)?;
         let caption = if any_shape {
             title.to_string()
@@ -502,7 +504,7 @@ pub fn frequencies_svg(outcome: &UpdateOutcome) -> Result<String> {
     let mut svg = String::new();
     {
         let root =
-            SVGBackend::with_string(&mut svg, ((180 * n as u32).max(640), 480)).into_drawing_area();
+            SvgWriter::with_string(&mut svg, ((180 * n as u32).max(640), 480)).into_drawing_area();
         root.fill(&WHITE).map_err(draw_error)?;
         let mut chart = ChartBuilder::on(&root)
             .caption(
