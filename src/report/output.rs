@@ -648,13 +648,13 @@ impl CsvTable {
         let mut out = String::with_capacity(16 * self.header.len() * (self.rows.len() + 1));
         out.push_str(&self.header.join(","));
         out.push('\n');
+        let mut digits = ryu::Buffer::new();
         for row in &self.rows {
             for (i, v) in row.iter().enumerate() {
                 if i > 0 {
                     out.push(',');
                 }
-                use std::fmt::Write as _;
-                let _ = write!(out, "{v}");
+                push_shortest(&mut out, *v, &mut digits);
             }
             out.push('\n');
         }
@@ -667,9 +667,173 @@ impl CsvTable {
     }
 }
 
+/// Appends `v` exactly as `Display` (`{v}`) writes it: the shortest digits that read back
+/// to the same `f64` (the nearest such string), in positional notation. The digits come from
+/// Ryū (Adams 2018), which finds the same shortest nearest string as the standard library's
+/// Grisu/Dragon path at about a third of the cost; only their layout is redone here
+/// (`tests::shortest_matches_display` compares the two on a million values).
+fn push_shortest(out: &mut String, v: f64, digits: &mut ryu::Buffer) {
+    if !v.is_finite() || may_tie(v) {
+        use std::fmt::Write as _;
+        let _ = write!(out, "{v}");
+        return;
+    }
+    let text = digits.format_finite(v).as_bytes();
+    let (negative, text) = match text.split_first() {
+        Some((b'-', rest)) => (true, rest),
+        _ => (false, text),
+    };
+    // Ryū writes `d.ddd`, `0.000ddd`, `ddd0.0` or `d.ddde-N` / `deN`.
+    let (mantissa, exponent) = match text.iter().position(|&c| c == b'e') {
+        Some(e) => {
+            let exp = std::str::from_utf8(&text[e + 1..])
+                .ok()
+                .and_then(|s| s.parse::<i32>().ok())
+                .unwrap_or(0);
+            (&text[..e], exp)
+        }
+        None => (text, 0),
+    };
+    let mut d = [0u8; 32];
+    let mut n = 0;
+    let mut point = None;
+    for &c in mantissa {
+        if c == b'.' {
+            point = Some(n);
+        } else if n < d.len() {
+            d[n] = c;
+            n += 1;
+        }
+    }
+    // The decimal point sits after `point` digits of `d[start..end]`.
+    let mut point = point.unwrap_or(n) as i32 + exponent;
+    let mut start = 0;
+    while start < n && d[start] == b'0' {
+        start += 1;
+        point -= 1;
+    }
+    let mut end = n;
+    while end > start && d[end - 1] == b'0' {
+        end -= 1;
+    }
+    if negative {
+        out.push('-');
+    }
+    let sig = &d[start..end];
+    let push = |out: &mut String, bytes: &[u8]| {
+        out.extend(bytes.iter().map(|&b| b as char));
+    };
+    let len = sig.len() as i32;
+    if sig.is_empty() {
+        out.push('0');
+    } else if point <= 0 {
+        out.push_str("0.");
+        out.extend(std::iter::repeat_n('0', (-point) as usize));
+        push(out, sig);
+    } else if point >= len {
+        push(out, sig);
+        out.extend(std::iter::repeat_n('0', (point - len) as usize));
+    } else {
+        let (int, frac) = sig.split_at(point as usize);
+        push(out, int);
+        out.push('.');
+        push(out, frac);
+    }
+}
+
+/// Whether two shortest strings could be equally near `v`. Ryū then takes the one with the
+/// even last digit and `Display` the larger one (`740450336139716.25` prints as `...716.2`
+/// and `...716.3`). A tie needs `v`'s exact decimal expansion to end in `5` one digit after
+/// the shortest string's last digit, so to have at most 18 significant digits: `v = m / 2^k`
+/// (`m` odd) has the exact significand `m 5^k`, which has more than 18 digits unless `k` is
+/// small. Integers below `2^53` print exactly (no shorter string reads back), larger ones are
+/// left to `Display`. Results of measurements never come close; this is about correctness.
+fn may_tie(v: f64) -> bool {
+    let bits = v.to_bits();
+    let biased = ((bits >> 52) & 0x7ff) as i32;
+    let fraction = bits & ((1u64 << 52) - 1);
+    let (mut m, mut e) = if biased == 0 {
+        (fraction, -1074)
+    } else {
+        (fraction | (1u64 << 52), biased - 1075)
+    };
+    if m == 0 {
+        return false;
+    }
+    let tz = m.trailing_zeros();
+    m >>= tz;
+    e += tz as i32;
+    if e >= 0 {
+        // An integer: exact below 2^53 (m odd and m 2^e < 2^53).
+        return 64 - m.leading_zeros() + e as u32 > 53;
+    }
+    let k = (-e) as u32;
+    // 5^27 > 10^18: the significand m 5^k has more than 18 digits.
+    k <= 27 && u128::from(m) * 5u128.pow(k) < 1_000_000_000_000_000_000
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn shortest_matches_display() {
+        let mut rng = crate::synth::prng::Xoshiro256PlusPlus::seed_from_u64(20261218);
+        let mut digits = ryu::Buffer::new();
+        let special = [
+            0.0,
+            -0.0,
+            1.0,
+            -1.0,
+            0.1,
+            0.3,
+            1e-7,
+            1.5e-300,
+            5e-324,
+            f64::MIN_POSITIVE,
+            f64::MAX,
+            f64::MIN,
+            1e15,
+            1e16,
+            1e17,
+            123456789012345680.0,
+            9007199254740993.0,
+            2.5e21,
+            // Ties between two shortest strings (Display takes the larger).
+            -2_961_801_344_558_865.0 / 4.0,
+            2_961_801_344_558_867.0 / 4.0,
+            0.125,
+            2.5,
+            1e23,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ];
+        let mut checked = 0;
+        let mut check = |v: f64| {
+            let mut s = String::new();
+            push_shortest(&mut s, v, &mut digits);
+            assert_eq!(s, format!("{v}"), "bits {:#x}", v.to_bits());
+            checked += 1;
+        };
+        special.iter().for_each(|&v| check(v));
+        for k in 0..1_000_000u32 {
+            let bits = rng.next_u64();
+            let v = match k % 4 {
+                // Any bit pattern: every exponent, subnormals, NaNs.
+                0 => f64::from_bits(bits),
+                // Values of the size results have (1e-12 .. 1e6), all digit counts.
+                1 => (bits >> 11) as f64 / (1u64 << 53) as f64 * 10f64.powi((k % 19) as i32 - 12),
+                // Short decimals (few significant digits) and short binary fractions
+                // (the ties).
+                2 if k % 8 == 2 => (bits >> 20) as f64 / f64::from(1u32 << (k % 17)),
+                2 => (bits % 100_000) as f64 / 10f64.powi((k % 9) as i32),
+                _ => -f64::from_bits(bits >> 2),
+            };
+            check(v);
+        }
+        assert!(checked > 1_000_000);
+    }
 
     #[test]
     fn atomic_write_replaces_content_and_leaves_no_temporary() {
