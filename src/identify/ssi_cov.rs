@@ -196,7 +196,7 @@ impl Subspace {
     /// their uncertainty against the full SVD.
     pub(crate) fn from_gram(hankel: Mat<f64>, channels: usize, keep: usize) -> Result<Self> {
         let size = hankel.nrows();
-        let gram = &hankel * hankel.transpose();
+        let gram = Self::gram_lower(hankel.as_ref());
         let evd = gram.self_adjoint_eigen(faer::Side::Lower).map_err(|e| {
             Error::analysis(format!(
                 "SSI: eigen-decomposition of the Hankel Gram matrix failed: {e:?}"
@@ -225,6 +225,28 @@ impl Subspace {
             channels,
             hankel,
         })
+    }
+
+    /// The lower triangle (diagonal included) of `H H^T`, all the symmetric eigen-solver
+    /// reads (`Side::Lower`); the strict upper triangle is left zero. Half the products of
+    /// the full `H H^T`, with the same entries bit for bit (faer forms each block of the
+    /// triangle with the same kernel and order of summation; `tests::gram_lower_is_the_full_products_lower_triangle`).
+    fn gram_lower(hankel: faer::MatRef<'_, f64>) -> Mat<f64> {
+        use faer::linalg::matmul::triangular::{BlockStructure, matmul};
+        let size = hankel.nrows();
+        let mut gram = Mat::<f64>::zeros(size, size);
+        matmul(
+            gram.as_mut(),
+            BlockStructure::TriangularLower,
+            faer::Accum::Replace,
+            hankel,
+            BlockStructure::Rectangular,
+            hankel.transpose(),
+            BlockStructure::Rectangular,
+            1.0,
+            faer::get_global_parallelism(),
+        );
+        gram
     }
 
     /// The factorisation from the full SVD (the reference the Gram route is tested against).
@@ -658,6 +680,39 @@ mod tests {
     use super::*;
     use crate::signal::block_hankel;
     use std::f64::consts::PI;
+
+    /// The triangular Gram product against the full product (bit for bit: the poles and
+    /// their uncertainty must not move) and against plain sums, for square Hankel sizes of
+    /// 2..16 channels and up to 60 block rows and a non-square matrix.
+    #[test]
+    fn gram_lower_is_the_full_products_lower_triangle() {
+        let mut rng = crate::synth::prng::Xoshiro256PlusPlus::seed_from_u64(7);
+        let shapes = [(2, 3), (3, 20), (4, 60), (5, 37), (16, 20), (7, 41), (4, 1)]
+            .map(|(l, i)| (l * i, l * i))
+            .into_iter()
+            .chain([(97, 300)]);
+        for (rows, cols) in shapes {
+            let h = Mat::<f64>::from_fn(rows, cols, |_, _| rng.standard_normal());
+            let full = &h * h.transpose();
+            let low = Subspace::gram_lower(h.as_ref());
+            for c in 0..rows {
+                for r in 0..rows {
+                    if r >= c {
+                        assert_eq!(
+                            low[(r, c)].to_bits(),
+                            full[(r, c)].to_bits(),
+                            "{rows} x {cols}: entry ({r}, {c})"
+                        );
+                        let plain: f64 = (0..cols).map(|k| h[(r, k)] * h[(c, k)]).sum();
+                        let scale: f64 = (0..cols).map(|k| (h[(r, k)] * h[(c, k)]).abs()).sum();
+                        assert!((low[(r, c)] - plain).abs() <= 1e-13 * scale.max(1e-300));
+                    } else {
+                        assert_eq!(low[(r, c)], 0.0);
+                    }
+                }
+            }
+        }
+    }
 
     fn decay(
         fs: f64,
