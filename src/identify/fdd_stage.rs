@@ -1,5 +1,5 @@
 //! Steps 4-5 per FDD peak: damping and frequency by enhanced FDD, the phase-based shape,
-//! MPC, nodal diameter and the shape flags. The result is one [`FddMode`] per peak; SSI is
+//! MPC, nodal diameter and the shape flags. The result is one `FddMode` per peak; SSI is
 //! paired with them afterwards ([`super::merge`]).
 
 use realfft::num_complex::Complex64;

@@ -57,7 +57,7 @@ pub fn hermitian_eigen(a: &[Complex64], n: usize) -> HermitianEigen {
 /// decomposes one small matrix per frequency line, thousands per record.
 ///
 /// The method is the general solver's (the same cyclic sweeps, rotation angles and
-/// convergence test); each rotation is computed more cheaply (see [`rotate_fixed`]), so the
+/// convergence test); each rotation is computed more cheaply (see `rotate_fixed`), so the
 /// results agree with the general solver's to rounding, about 1e-15 relative (tested).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FixedEigen<const N: usize> {

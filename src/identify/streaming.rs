@@ -2,7 +2,7 @@
 //! memory bounded independently of the record's duration.
 //!
 //! * Pass 0 counts the file's lines (a byte scan) to fix the default Welch segment length,
-//!   which depends on the record length (see [`WelchOptions::default_segment_len`]).
+//!   which depends on the record length (see [`super::spectral::default_segment_len`]).
 //! * Pass 1 streams the CSV ([`CsvStream`]) block by block through the causal
 //!   preprocessing ([`CausalFilter`] high-pass, [`CausalDecimator`]) into the Welch
 //!   accumulator ([`WelchAccumulator`]: one segment per channel plus the upper triangle of
