@@ -7,6 +7,10 @@
 //! that the tests stay short; the rides are short synthetic sequences (spin-up and the start
 //! of the lift) that exercise every inertia term.
 
+mod support;
+
+use support::theta_difference;
+
 use enterprise_modal::fe::enterprise::{EnterpriseConfig, generate};
 use enterprise_modal::reduce::supports::{Stiffness, Support};
 use enterprise_modal::reduce::{Frame, FrameOptions, Method, ReducedModel};
@@ -156,21 +160,6 @@ fn ride_with(
         }),
     })
     .unwrap()
-}
-
-/// Largest |theta_a - theta_b| over every gondola and sample, rad.
-fn theta_difference(a: &RideOutcome, b: &RideOutcome) -> f64 {
-    let (sa, sb) = (&a.runs[0].samples, &b.runs[0].samples);
-    sa.gondolas
-        .iter()
-        .zip(&sb.gondolas)
-        .flat_map(|(x, y)| {
-            x.theta_rad
-                .iter()
-                .zip(&y.theta_rad)
-                .map(|(u, v)| (u - v).abs())
-        })
-        .fold(0.0, f64::max)
 }
 
 /// Largest difference of the interface deflection over every point and sample, m.

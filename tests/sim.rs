@@ -1,5 +1,9 @@
 //! Ride simulator: the "done when" items, end to end through the public API and the CLI.
 
+mod support;
+
+use support::theta_difference;
+
 use std::path::Path;
 use std::process::Command;
 
@@ -488,20 +492,10 @@ fn analytical_ride_defaults_to_dop853_and_is_more_accurate_per_evaluation() {
         "{:?}",
         solver(&default)
     );
-    let theta_error = |o: &RideOutcome| {
-        let (sa, sb) = (&o.runs[0].samples, &reference.runs[0].samples);
-        sa.gondolas
-            .iter()
-            .zip(&sb.gondolas)
-            .flat_map(|(x, y)| {
-                x.theta_rad
-                    .iter()
-                    .zip(&y.theta_rad)
-                    .map(|(u, v)| (u - v).abs())
-            })
-            .fold(0.0, f64::max)
-    };
-    let (e853, e54) = (theta_error(&default), theta_error(&dopri5));
+    let (e853, e54) = (
+        theta_difference(&default, &reference),
+        theta_difference(&dopri5, &reference),
+    );
     let (n853, n54) = (
         solver(&default).stats.rhs_evaluations,
         solver(&dopri5).stats.rhs_evaluations,

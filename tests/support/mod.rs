@@ -60,3 +60,22 @@ pub fn spring_the_main_beam(model: &mut Model, torsion: f64, bending: f64) {
         .set_parameter(names::MAIN_BEAM_BENDING, bending)
         .expect("the wheel has a main-beam bending spring");
 }
+
+/// Largest difference of the swing angle between two rides (first model of each), over every
+/// gondola and sample, rad.
+pub fn theta_difference(
+    a: &enterprise_modal::sim::RideOutcome,
+    b: &enterprise_modal::sim::RideOutcome,
+) -> f64 {
+    let (sa, sb) = (&a.runs[0].samples, &b.runs[0].samples);
+    sa.gondolas
+        .iter()
+        .zip(&sb.gondolas)
+        .flat_map(|(x, y)| {
+            x.theta_rad
+                .iter()
+                .zip(&y.theta_rad)
+                .map(|(u, v)| (u - v).abs())
+        })
+        .fold(0.0, f64::max)
+}
