@@ -65,6 +65,23 @@ impl<'a> SvgWriter<'a> {
         self.end_attr();
     }
 
+    fn uint_attr(&mut self, name: &str, v: u32) {
+        self.attr(name);
+        push_u32(self.buf, v);
+        self.end_attr();
+    }
+
+    /// `fill` in `color` without a stroke, or a `stroke` in `color` without a fill.
+    fn paint(&mut self, color: BackendColor, fill: bool) {
+        if fill {
+            self.color_attr("fill", color);
+            self.buf.push_str(" stroke=\"none\"");
+        } else {
+            self.buf.push_str(" fill=\"none\"");
+            self.color_attr("stroke", color);
+        }
+    }
+
     fn str_attr(&mut self, name: &str, v: &str) {
         self.attr(name);
         escape_into(self.buf, v);
@@ -216,9 +233,7 @@ impl DrawingBackend for SvgWriter<'_> {
         self.buf.push_str("<line");
         self.opacity(color);
         self.color_attr("stroke", color);
-        self.attr("stroke-width");
-        push_u32(self.buf, style.stroke_width());
-        self.end_attr();
+        self.uint_attr("stroke-width", style.stroke_width());
         self.int_attr("x1", from.0);
         self.int_attr("y1", from.1);
         self.int_attr("x2", to.0);
@@ -244,13 +259,7 @@ impl DrawingBackend for SvgWriter<'_> {
         self.int_attr("width", bottom_right.0 - upper_left.0);
         self.int_attr("height", bottom_right.1 - upper_left.1);
         self.opacity(color);
-        if fill {
-            self.color_attr("fill", color);
-            self.buf.push_str(" stroke=\"none\"");
-        } else {
-            self.buf.push_str(" fill=\"none\"");
-            self.color_attr("stroke", color);
-        }
+        self.paint(color, fill);
         self.close_element();
         Ok(())
     }
@@ -267,9 +276,7 @@ impl DrawingBackend for SvgWriter<'_> {
         self.buf.push_str("<polyline fill=\"none\"");
         self.opacity(color);
         self.color_attr("stroke", color);
-        self.attr("stroke-width");
-        push_u32(self.buf, style.stroke_width());
-        self.end_attr();
+        self.uint_attr("stroke-width", style.stroke_width());
         self.points(path);
         self.close_element();
         Ok(())
@@ -306,20 +313,10 @@ impl DrawingBackend for SvgWriter<'_> {
         self.buf.push_str("<circle");
         self.int_attr("cx", center.0);
         self.int_attr("cy", center.1);
-        self.attr("r");
-        push_u32(self.buf, radius);
-        self.end_attr();
+        self.uint_attr("r", radius);
         self.opacity(color);
-        if fill {
-            self.color_attr("fill", color);
-            self.buf.push_str(" stroke=\"none\"");
-        } else {
-            self.buf.push_str(" fill=\"none\"");
-            self.color_attr("stroke", color);
-        }
-        self.attr("stroke-width");
-        push_u32(self.buf, style.stroke_width());
-        self.end_attr();
+        self.paint(color, fill);
+        self.uint_attr("stroke-width", style.stroke_width());
         self.close_element();
         Ok(())
     }
