@@ -186,13 +186,8 @@ mod tests {
     fn lines_in_pairs_on_the_stack_agree_with_the_general_solver() {
         // Four noisy channels with a common 3 Hz component; 257 lines (an odd count).
         let fs = 64.0;
-        let mut state = 5u64;
-        let mut noise = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut rng = crate::synth::prng::Xoshiro256PlusPlus::seed_from_u64(5);
+        let mut noise = move || rng.uniform() - 0.5;
         let chans: Vec<Vec<f64>> = (0..4)
             .map(|c| {
                 (0..4096)

@@ -361,14 +361,9 @@ mod tests {
 
     #[test]
     fn the_sliding_median_is_the_median_of_each_sorted_window() {
-        let mut state = 11u64;
+        let mut rng = crate::synth::prng::Xoshiro256PlusPlus::seed_from_u64(11);
         let mut log: Vec<f64> = (0..300)
-            .map(|_| {
-                state ^= state << 13;
-                state ^= state >> 7;
-                state ^= state << 17;
-                ((state >> 11) % 50) as f64 * 0.1 - 2.0
-            })
+            .map(|_| ((rng.next_u64() >> 11) % 50) as f64 * 0.1 - 2.0)
             .collect();
         log[40] = -0.0;
         log[41] = 0.0;

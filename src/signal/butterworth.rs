@@ -638,15 +638,8 @@ mod tests {
     #[test]
     fn the_cascade_gives_the_section_by_section_bits() {
         // Pseudo-random lanes; every band and order, both directions.
-        let mut state = 7u64;
-        let ext: Vec<f64> = (0..4 * 3000)
-            .map(|_| {
-                state ^= state << 13;
-                state ^= state >> 7;
-                state ^= state << 17;
-                (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5 + 3.0
-            })
-            .collect();
+        let mut rng = crate::synth::prng::Xoshiro256PlusPlus::seed_from_u64(7);
+        let ext: Vec<f64> = (0..4 * 3000).map(|_| rng.uniform() - 0.5 + 3.0).collect();
         let bands = [
             FilterBand::LowPass { cutoff_hz: 10.0 },
             FilterBand::HighPass { cutoff_hz: 0.5 },
