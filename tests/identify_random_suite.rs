@@ -139,11 +139,12 @@ fn summarise(records: &[RecordOutcome]) -> Summary {
 /// most one spurious mode per record. Pending (printed, to be asserted once met): 28 of 32
 /// in *every* block of 8 records, all but one of every 32 within 1 %, and both modes of every
 /// identical-shape pair reported. Measured on seeds 101-164 with the default options:
-/// 235/256 within 0.5 % (blocks of 8: 31, 30, 27, 30, 28, 29, 30, 30 of 32), 247/256 within
-/// 1 % (blocks: 32, 31, 29, 31, 31, 30, 31, 32), a mode of the identical-shape pair missed in
+/// 235/256 within 0.5 % (blocks of 8: 31, 30, 27, 30, 28, 29, 30, 30 of 32), 248/256 within
+/// 1 % (blocks: 32, 31, 30, 31, 31, 30, 31, 32), a mode of the identical-shape pair missed in
 /// 5 of 64 records (seeds 117, 120, 140, 147, 152; SSI-cov has no cluster there in four of
-/// them, and one with a damping spread of 1.4 times its damping), one n = 1 mode missed
-/// (seed 121). Before the `shares_fdd_peak` rule: 230, 241 and 12 misses.
+/// them, and one with a damping spread of 1.4 times its damping). Before the
+/// `shares_fdd_peak` rule: 230, 241 and 12 misses; before the `distinct_shape` rule, 247
+/// within 1 % and an n = 1 mode missed (seed 121).
 fn check_met_criteria(s: &Summary) {
     assert!(
         s.within_half_percent * 32 >= 28 * s.modes,
@@ -202,4 +203,35 @@ fn sixty_four_random_records_meet_the_accuracy_and_coverage_criteria() {
     check_met_criteria(&summarise(&all));
     check_coverage("frequency", &fz, (0.55, 0.82), 0.88);
     check_coverage("damping", &dz, (0.55, 0.82), 0.88);
+}
+
+/// Seed 34: the n = 1 pair at 1.576 / 1.949 Hz (damping 1.74 / 1.05 %), one jump, on boom 0,
+/// where the weaker mode's shape is 0.3. Its bump under the stronger mode's tail in the first
+/// singular value is too small for the peak rule; SSI-cov has it in a quarter of the orders,
+/// with a shape orthogonal to its neighbour's. Before the `distinct_shape` rule it sat in
+/// `ssi_unmatched` and the record had three modes.
+#[test]
+fn a_weak_mode_orthogonal_to_its_strong_neighbour_is_reported() {
+    use enterprise_modal::identify::ModeFlag;
+    let test = random_enterprise_test(34, &RandomTestRanges::default()).unwrap();
+    let truth = test.expected_modes();
+    let res = identify(
+        &test.generate().unwrap(),
+        Some(&test.sensor_layout()),
+        &IdentifyOptions::default(),
+    )
+    .unwrap();
+    let weak = truth[1].frequency_hz;
+    let found = res
+        .modes
+        .iter()
+        .find(|m| (m.frequency_hz / weak - 1.0).abs() < 0.005)
+        .unwrap_or_else(|| panic!("no mode within 0.5 % of {weak} Hz: {:?}", res.modes.len()));
+    assert!(found.has(ModeFlag::SsiOnly) && found.has(ModeFlag::DistinctShape));
+    assert_eq!(found.nodal.as_ref().and_then(|n| n.nodal_diameter), Some(1));
+    assert!(
+        res.ssi_unmatched
+            .iter()
+            .all(|c| (c.frequency_hz / weak - 1.0).abs() > 0.01)
+    );
 }

@@ -12,6 +12,8 @@ pub enum ModeFlag {
     SsiOnly,
     /// An SSI-only mode inside the FDD peak of a neighbour with the same sensor shape.
     SharesFddPeak,
+    /// An SSI-only mode whose shape is orthogonal to every reported neighbour.
+    DistinctShape,
     /// FDD picked the mode but SSI-cov has no stable cluster near it.
     NoSsiMatch,
     /// FDD and SSI frequencies differ by more than the agreement tolerance.
@@ -41,9 +43,10 @@ pub enum ModeFlag {
 
 impl ModeFlag {
     /// Every flag, in the glossary's order.
-    pub const ALL: [ModeFlag; 14] = [
+    pub const ALL: [ModeFlag; 15] = [
         ModeFlag::SsiOnly,
         ModeFlag::SharesFddPeak,
+        ModeFlag::DistinctShape,
         ModeFlag::NoSsiMatch,
         ModeFlag::SsiFrequencyDisagrees,
         ModeFlag::SsiDampingDisagrees,
@@ -63,6 +66,7 @@ impl ModeFlag {
         match self {
             ModeFlag::SsiOnly => "ssi_only",
             ModeFlag::SharesFddPeak => "shares_fdd_peak",
+            ModeFlag::DistinctShape => "distinct_shape",
             ModeFlag::NoSsiMatch => "no_ssi_match",
             ModeFlag::SsiFrequencyDisagrees => "ssi_frequency_disagrees",
             ModeFlag::SsiDampingDisagrees => "ssi_damping_disagrees",
@@ -95,6 +99,14 @@ impl ModeFlag {
                  orders or more, frequency spread under 0.5 %, damping spread under half the \
                  damping, MPC >= 0.95) and at least three spectral lines from every reported \
                  mode of the same shape"
+            }
+            ModeFlag::DistinctShape => {
+                "an ssi_only mode beside a stronger mode of another shape (named in the \
+                 warnings): its SSI shape is orthogonal (MAC < 0.2) to every reported mode \
+                 within a factor 1.5 in frequency, and it lies under the stronger mode's tail \
+                 in the first singular value, too small a bump for the peak rule. Reported \
+                 because its SSI cluster is stable (as for shares_fdd_peak) and a standing \
+                 mode (MPC >= 0.99)"
             }
             ModeFlag::NoSsiMatch => {
                 "FDD picked this peak but SSI-cov has no stable cluster within 5 %; frequency \

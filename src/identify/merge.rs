@@ -25,7 +25,7 @@ use super::fdd_stage::{FddMode, ModalStageInput, normalised_channels, physical_p
 use super::flags::ModeFlag;
 use super::mac::{mac, mpc};
 use super::nodal::classify_nodal_diameter;
-use super::options::{Agreement, COMPLEX_SHAPE_MPC, SsiOnlyRule};
+use super::options::{Agreement, COMPLEX_SHAPE_MPC, DistinctShapeRule, SsiOnlyRule};
 use super::peaks::ModeGuide;
 use super::phase_shapes::{phase_shape, shape_band};
 use super::result::{
@@ -141,6 +141,19 @@ pub(crate) fn merge(
             ));
             let mut m = ssi_only_report(c, input)?;
             m.flags.push(ModeFlag::SharesFddPeak);
+            modes.push(m);
+        } else if let Some(neighbour) = in_band
+            .then(|| distinct_shape(c, &modes, &options.ssi_only))
+            .flatten()
+        {
+            warnings.push(format!(
+                "SSI-cov finds a mode at {:.4} Hz whose shape is orthogonal to the mode at \
+                 {neighbour:.4} Hz and every other reported neighbour: under that mode's tail \
+                 in the singular values; reported (distinct_shape)",
+                c.frequency_hz
+            ));
+            let mut m = ssi_only_report(c, input)?;
+            m.flags.push(ModeFlag::DistinctShape);
             modes.push(m);
         } else {
             warnings.push(format!(
@@ -266,14 +279,7 @@ fn shared_fdd_peak(
     df: f64,
 ) -> Option<f64> {
     let p = &rule.shared_peak;
-    let fraction = c.poles as f64 / c.orders.max(1) as f64;
-    let stable = fraction >= p.min_fraction_of_orders
-        && c.frequency_spread_hz <= p.max_frequency_spread_rel * c.frequency_hz
-        && c.damping_ratio > 0.0
-        && c.damping_ratio < rule.max_damping
-        && c.damping_spread <= p.max_damping_spread_rel * c.damping_ratio
-        && c.mpc >= p.min_mpc;
-    if !stable {
+    if !stable_cluster(c, rule, p.min_mpc) {
         return None;
     }
     // The shape each reported mode is compared by: its FDD singular vector, else SSI's.
@@ -301,6 +307,61 @@ fn shared_fdd_peak(
                 .abs()
                 .total_cmp(&(b - c.frequency_hz).abs())
         })
+}
+
+/// Whether cluster `c` is as stable as [`SharedPeakRule`] asks (orders, frequency and
+/// damping spread), physical (damping positive under [`SsiOnlyRule::max_damping`]) and a
+/// standing mode (MPC at least `min_mpc`).
+fn stable_cluster(c: &SsiMode, rule: &SsiOnlyRule, min_mpc: f64) -> bool {
+    let p = &rule.shared_peak;
+    let fraction = c.poles as f64 / c.orders.max(1) as f64;
+    fraction >= p.min_fraction_of_orders
+        && c.frequency_spread_hz <= p.max_frequency_spread_rel * c.frequency_hz
+        && c.damping_ratio > 0.0
+        && c.damping_ratio < rule.max_damping
+        && c.damping_spread <= p.max_damping_spread_rel * c.damping_ratio
+        && c.mpc >= min_mpc
+}
+
+/// The frequency of the nearest reported neighbour of cluster `c` when `c` qualifies under
+/// [`DistinctShapeRule`]: stable, standing, and orthogonal to every reported neighbour.
+fn distinct_shape(c: &SsiMode, reported: &[IdentifiedMode], rule: &SsiOnlyRule) -> Option<f64> {
+    if !stable_cluster(c, rule, rule.distinct_shape.min_mpc) {
+        return None;
+    }
+    let shapes: Vec<(f64, &[Complex64])> = reported
+        .iter()
+        .map(|m| (m.frequency_hz, comparison_shape(m)))
+        .collect();
+    orthogonal_to_neighbours(c.frequency_hz, &c.shape, &shapes, &rule.distinct_shape)
+}
+
+/// The nearest of the `reported` (frequency, shape) pairs within
+/// [`DistinctShapeRule::neighbour_ratio`] of `f`, provided there is one and `shape` has a MAC
+/// under [`DistinctShapeRule::max_mac`] with each of them.
+fn orthogonal_to_neighbours(
+    f: f64,
+    shape: &[Complex64],
+    reported: &[(f64, &[Complex64])],
+    rule: &DistinctShapeRule,
+) -> Option<f64> {
+    let neighbours: Vec<&(f64, &[Complex64])> = reported
+        .iter()
+        .filter(|(fr, _)| {
+            let ratio = fr / f;
+            ratio < rule.neighbour_ratio && ratio > 1.0 / rule.neighbour_ratio
+        })
+        .collect();
+    if neighbours
+        .iter()
+        .any(|(_, s)| mac(shape, s) >= rule.max_mac)
+    {
+        return None;
+    }
+    neighbours
+        .iter()
+        .map(|(fr, _)| *fr)
+        .min_by(|a, b| (a - f).abs().total_cmp(&(b - f).abs()))
 }
 
 /// An FDD mode with its SSI partner, if any: SSI's numbers reported where they exist.
@@ -599,5 +660,45 @@ mod tests {
         assert_eq!(split_twin(&[34.05, 212.11], 212.18, 0.01), Some(212.11));
         // 4.0 / 4.2 Hz: two modes 5 % apart (the closest pair of the randomised suite).
         assert_eq!(split_twin(&[1.6, 4.0], 4.2, 0.01), None);
+    }
+
+    /// An n = 1 shape oriented `deg` at four sensors 90 deg apart.
+    fn n1_shape(deg: f64) -> Vec<Complex64> {
+        let (s, c) = deg.to_radians().sin_cos();
+        [c, s, -c, -s]
+            .iter()
+            .map(|&x| Complex64::new(x, 0.0))
+            .collect()
+    }
+
+    #[test]
+    fn a_shape_orthogonal_to_every_neighbour_qualifies_and_names_the_nearest() {
+        let rule = DistinctShapeRule::default();
+        // The two shapes of an n = 1 pair are 90 deg apart; the saddle (+1, -1, +1, -1).
+        let strong = n1_shape(37.0);
+        let weak = n1_shape(127.0);
+        let saddle: Vec<Complex64> = [1.0, -1.0, 1.0, -1.0]
+            .iter()
+            .map(|&x| Complex64::new(x, 0.0))
+            .collect();
+        let reported = [(1.576, strong.as_slice()), (4.03, saddle.as_slice())];
+        assert_eq!(
+            orthogonal_to_neighbours(1.95, &weak, &reported, &rule),
+            Some(1.576)
+        );
+        // The strong mode's shape rotated by 30 deg (MAC cos^2 30 = 0.75): not distinct.
+        let rotated = n1_shape(67.0);
+        assert!((mac(&rotated, &strong) - 0.75).abs() < 1e-12);
+        assert_eq!(
+            orthogonal_to_neighbours(1.95, &rotated, &reported, &rule),
+            None
+        );
+        // At 70 deg from it (MAC 0.117) it is.
+        assert!(orthogonal_to_neighbours(1.95, &n1_shape(107.0), &reported, &rule).is_some());
+        // No reported mode within a factor 1.5: nothing to be distinct from.
+        assert_eq!(
+            orthogonal_to_neighbours(1.95, &weak, &[(4.03, saddle.as_slice())], &rule),
+            None
+        );
     }
 }

@@ -151,6 +151,8 @@ pub struct SsiOnlyRule {
     /// The looser rule for a cluster inside the FDD peak of a mode with the same sensor
     /// shape.
     pub shared_peak: SharedPeakRule,
+    /// The looser rule for a cluster whose shape is orthogonal to its reported neighbours.
+    pub distinct_shape: DistinctShapeRule,
 }
 
 /// When a stable SSI cluster that no FDD peak claims is reported because it shares the FDD
@@ -212,6 +214,40 @@ impl Default for SsiOnlyRule {
             min_mpc: 0.5,
             min_separation_rel: 0.01,
             shared_peak: SharedPeakRule::default(),
+            distinct_shape: DistinctShapeRule::default(),
+        }
+    }
+}
+
+/// When a stable SSI cluster that no FDD peak claims is reported because its sensor shape is
+/// orthogonal to every reported mode near it (`distinct_shape`): a weak mode beside a strong
+/// one of another shape (the weaker n = 1 mode of a split pair, excited by a jump near its
+/// node line) is under the strong mode's tail in the first singular value, too small a bump
+/// for the peak rule, while SSI-cov's state space separates it by its shape. Such a cluster is
+/// reported when it is as stable as [`SharedPeakRule`] asks (a pole in a quarter of the
+/// orders, frequency spread under 0.5 %, damping spread under half the damping), its shape is
+/// a standing mode (MPC at least `min_mpc`), and its MAC with every reported mode within a
+/// factor `neighbour_ratio` in frequency, of which there is at least one, is under `max_mac`.
+/// Measured on the randomised records of [`crate::synth::random`] (seeds 1-64, 101-164,
+/// 201-264, 301-364; 83 clusters in `ssi_unmatched`): it reports the 4 clusters that were
+/// missed n = 1 modes (errors +0.28, -0.70, -0.76 and -2.9 %) and none of the other 79; the
+/// two closest of those have MPC 0.48 and 0.65.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DistinctShapeRule {
+    /// Largest MAC with a reported neighbour.
+    pub max_mac: f64,
+    /// Neighbours are the reported modes within this factor in frequency (either way).
+    pub neighbour_ratio: f64,
+    /// Least MPC of the SSI shape.
+    pub min_mpc: f64,
+}
+
+impl Default for DistinctShapeRule {
+    fn default() -> Self {
+        Self {
+            max_mac: 0.2,
+            neighbour_ratio: 1.5,
+            min_mpc: 0.99,
         }
     }
 }
