@@ -231,7 +231,8 @@ impl Default for SsiOnlyRule {
 /// Measured on the randomised records of [`crate::synth::random`] (seeds 1-64, 101-164,
 /// 201-264, 301-364; 83 clusters in `ssi_unmatched`): it reports the 4 clusters that were
 /// missed n = 1 modes (errors +0.28, -0.70, -0.76 and -2.9 %) and none of the other 79; the
-/// two closest of those have MPC 0.48 and 0.65.
+/// two closest of those have MPC 0.48 and 0.65. On seeds it was not tuned on (401-464,
+/// 501-564, 601-664; 768 modes): one more mode within 0.5 % and within 1 %, no spurious one.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct DistinctShapeRule {
     /// Largest MAC with a reported neighbour.
