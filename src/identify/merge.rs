@@ -100,68 +100,28 @@ pub(crate) fn merge(
         modes.push(fdd_mode_report(m, cluster, ssi.is_some(), input, warnings));
     }
     let mut unmatched = Vec::new();
+    let max_order = ssi.and_then(|s| s.orders.last().copied()).unwrap_or(0);
     for (ci, c) in clusters.iter().enumerate() {
         if claimed[ci] {
             continue;
         }
-        let in_band = c.frequency_hz >= input.stage.band.0 && c.frequency_hz <= input.stage.band.1;
-        let max_order = ssi.and_then(|s| s.orders.last().copied()).unwrap_or(0);
-        let reported: Vec<f64> = modes.iter().map(|m| m.frequency_hz).collect();
-        let twin = split_twin(
-            &reported,
-            c.frequency_hz,
-            options.ssi_only.min_separation_rel,
-        );
-        if let Some(f_twin) = twin {
-            warnings.push(format!(
-                "SSI-cov has a second stable cluster at {:.4} Hz within {} % of the mode at \
-                 {:.4} Hz: the same mode split over the model orders, not reported",
-                c.frequency_hz,
-                100.0 * options.ssi_only.min_separation_rel,
-                f_twin
-            ));
-            unmatched.push(c.clone());
-        } else if in_band && qualifies(c, &options.ssi_only, max_order) {
-            modes.push(ssi_only_report(c, input)?);
-        } else if let Some(host) = in_band
-            .then(|| {
-                shared_fdd_peak(
-                    c,
-                    &modes,
-                    &options.ssi_only,
-                    input.stage.spectra.resolution_hz(),
-                )
-            })
-            .flatten()
-        {
-            warnings.push(format!(
-                "SSI-cov separates a mode at {:.4} Hz from the FDD peak at {host:.4} Hz: same \
-                 sensor shape, one bell in the singular values; reported (shares_fdd_peak)",
-                c.frequency_hz
-            ));
-            let mut m = ssi_only_report(c, input)?;
-            m.flags.push(ModeFlag::SharesFddPeak);
-            modes.push(m);
-        } else if let Some(neighbour) = in_band
-            .then(|| distinct_shape(c, &modes, &options.ssi_only))
-            .flatten()
-        {
-            warnings.push(format!(
-                "SSI-cov finds a mode at {:.4} Hz whose shape is orthogonal to the mode at \
-                 {neighbour:.4} Hz and every other reported neighbour: under that mode's tail \
-                 in the singular values; reported (distinct_shape)",
-                c.frequency_hz
-            ));
-            let mut m = ssi_only_report(c, input)?;
-            m.flags.push(ModeFlag::DistinctShape);
-            modes.push(m);
-        } else {
-            warnings.push(format!(
-                "SSI-cov finds a stable mode at {:.3} Hz (damping {:.4}, {} of {} orders) that \
-                 FDD did not pick and that is not clear enough to report alone",
-                c.frequency_hz, c.damping_ratio, c.poles, c.orders
-            ));
-            unmatched.push(c.clone());
+        let verdict = judge_unclaimed(c, &modes, input, max_order);
+        if let Some(w) = verdict.warning(c, &options.ssi_only) {
+            warnings.push(w);
+        }
+        match verdict {
+            Unclaimed::Twin(_) | Unclaimed::Unclear => unmatched.push(c.clone()),
+            Unclaimed::Clear => modes.push(ssi_only_report(c, input)?),
+            Unclaimed::SharesFddPeak(_) => {
+                let mut m = ssi_only_report(c, input)?;
+                m.flags.push(ModeFlag::SharesFddPeak);
+                modes.push(m);
+            }
+            Unclaimed::DistinctShape(_) => {
+                let mut m = ssi_only_report(c, input)?;
+                m.flags.push(ModeFlag::DistinctShape);
+                modes.push(m);
+            }
         }
     }
     modes.sort_by(|a, b| a.frequency_hz.total_cmp(&b.frequency_hz));
@@ -176,6 +136,81 @@ pub(crate) fn merge(
         unmatched,
         fdd_candidates,
     })
+}
+
+/// What becomes of a stable SSI cluster that no FDD peak claims.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Unclaimed {
+    /// Within [`SsiOnlyRule::min_separation_rel`] of this reported mode: its pole split over
+    /// the orders; not reported.
+    Twin(f64),
+    /// Clear enough to report alone ([`SsiOnlyRule`]).
+    Clear,
+    /// Inside the FDD peak of this reported mode of the same shape
+    /// ([`super::options::SharedPeakRule`]).
+    SharesFddPeak(f64),
+    /// Orthogonal to every reported neighbour, the nearest at this frequency
+    /// ([`DistinctShapeRule`]).
+    DistinctShape(f64),
+    /// None of these: listed in `ssi_unmatched`.
+    Unclear,
+}
+
+impl Unclaimed {
+    /// The warning that says what was done with cluster `c` (none for a clear one).
+    fn warning(self, c: &SsiMode, rule: &SsiOnlyRule) -> Option<String> {
+        let f = c.frequency_hz;
+        match self {
+            Unclaimed::Twin(twin) => Some(format!(
+                "SSI-cov has a second stable cluster at {f:.4} Hz within {} % of the mode at \
+                 {twin:.4} Hz: the same mode split over the model orders, not reported",
+                100.0 * rule.min_separation_rel
+            )),
+            Unclaimed::Clear => None,
+            Unclaimed::SharesFddPeak(host) => Some(format!(
+                "SSI-cov separates a mode at {f:.4} Hz from the FDD peak at {host:.4} Hz: same \
+                 sensor shape, one bell in the singular values; reported (shares_fdd_peak)"
+            )),
+            Unclaimed::DistinctShape(neighbour) => Some(format!(
+                "SSI-cov finds a mode at {f:.4} Hz whose shape is orthogonal to the mode at \
+                 {neighbour:.4} Hz and every other reported neighbour: under that mode's tail \
+                 in the singular values; reported (distinct_shape)"
+            )),
+            Unclaimed::Unclear => Some(format!(
+                "SSI-cov finds a stable mode at {f:.3} Hz (damping {:.4}, {} of {} orders) that \
+                 FDD did not pick and that is not clear enough to report alone",
+                c.damping_ratio, c.poles, c.orders
+            )),
+        }
+    }
+}
+
+/// The rules of [`SsiOnlyRule`] in turn, for cluster `c` beside the modes `reported` so far;
+/// `max_order` is the highest model order solved. Out-of-band clusters are only twins or
+/// unclear.
+fn judge_unclaimed(
+    c: &SsiMode,
+    reported: &[IdentifiedMode],
+    input: &ModalStageInput<'_>,
+    max_order: usize,
+) -> Unclaimed {
+    let rule = &input.options.ssi_only;
+    let frequencies: Vec<f64> = reported.iter().map(|m| m.frequency_hz).collect();
+    if let Some(twin) = split_twin(&frequencies, c.frequency_hz, rule.min_separation_rel) {
+        return Unclaimed::Twin(twin);
+    }
+    let band = input.stage.band;
+    if c.frequency_hz < band.0 || c.frequency_hz > band.1 {
+        return Unclaimed::Unclear;
+    }
+    if qualifies(c, rule, max_order) {
+        return Unclaimed::Clear;
+    }
+    let df = input.stage.spectra.resolution_hz();
+    if let Some(host) = shared_fdd_peak(c, reported, rule, df) {
+        return Unclaimed::SharesFddPeak(host);
+    }
+    distinct_shape(c, reported, rule).map_or(Unclaimed::Unclear, Unclaimed::DistinctShape)
 }
 
 /// For each FDD mode, the index of its SSI cluster (closest pairs first, one to one).
