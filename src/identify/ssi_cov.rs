@@ -360,8 +360,7 @@ fn ssi_from_subspace(
     } else {
         0
     };
-    let mut work =
-        (uncertainty_blocks >= 2).then(|| UncertaintyWork::new(subspace.size(), max_order));
+    let mut work = (uncertainty_blocks >= 2).then(|| UncertaintyWork::new(subspace, max_order));
     let mut modes: Vec<SsiMode> = clusters
         .into_iter()
         .map(|members| {

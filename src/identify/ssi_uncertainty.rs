@@ -59,36 +59,30 @@ pub struct PoleUncertainty {
 }
 
 /// Buffers of the gradient's dense products, allocated once for every pole of one SSI run
-/// (sized for its highest order), so that each pole neither allocates nor zeroes them anew.
+/// (sized for its highest order), so that each pole neither allocates nor zeroes them anew,
+/// and the block transforms of the leading singular vectors, which every pole shares.
 pub(crate) struct UncertaintyWork {
-    /// `X` (real | imaginary), `size x 2 n`.
-    x: Mat<f64>,
-    /// `U_perp^T X`, then `Z` in place, `(size - n) x 2 n`.
+    /// `Z` (real | imaginary), `(size - n) x 2 n`.
     z: Mat<f64>,
     /// `W = U_perp Z`, `size x 2 n`.
     w: Mat<f64>,
     /// `H^T W`, `size x 2 n`.
     hw: Mat<f64>,
-    /// Left and right factors of one part of `G = left right^T`, `size x 2 n` each.
-    left: Mat<f64>,
-    right: Mat<f64>,
-    /// One part (real or imaginary) of `G`, `size x size`.
-    g: Mat<f64>,
+    /// The block-diagonal sums of `G`.
+    sums: BlockCorrelation,
 }
 
 impl UncertaintyWork {
-    /// Buffers for a Hankel matrix of `size` rows and orders up to `max_order`.
-    pub(crate) fn new(size: usize, max_order: usize) -> Self {
-        let cols = 2 * max_order.min(size);
-        let m = || Mat::<f64>::zeros(size, cols);
+    /// Buffers for the poles of orders up to `max_order` of `subspace`.
+    pub(crate) fn new(subspace: &Subspace, max_order: usize) -> Self {
+        let size = subspace.size();
+        let max_order = max_order.min(size);
+        let m = || Mat::<f64>::zeros(size, 2 * max_order);
         Self {
-            x: m(),
             z: m(),
             w: m(),
             hw: m(),
-            left: m(),
-            right: m(),
-            g: Mat::zeros(size, size),
+            sums: BlockCorrelation::new(subspace, max_order),
         }
     }
 }
@@ -109,7 +103,7 @@ pub(crate) fn pole_uncertainty(
         return None;
     }
     let i = estimate.hankel.block_rows;
-    let (mu, gk) = block_diagonal_gradient(subspace, n, model, index, i, work)?;
+    let (mu, gk) = block_diagonal_gradient(subspace, n, model, index, work)?;
     let l = subspace.channels;
     let per = 2 * i * l * l; // lags 0..=2i-1; only 1..=2i-1 appear in H
     let mut mean = vec![0.0; per];
@@ -152,69 +146,185 @@ fn block_diagonal_gradient(
     n: usize,
     model: &OrderModel,
     index: usize,
-    i: usize,
     work: &mut UncertaintyWork,
 ) -> Option<(Complex64, Vec<Complex64>)> {
-    let mu = observability_gradient(subspace, n, model, index, work)?;
-    let (size, l) = (subspace.size(), subspace.channels);
-    subspace_gradient(subspace, n, work);
-    let s = &subspace.s;
-    let mut gk = vec![Complex64::new(0.0, 0.0); 2 * i * l * l];
-    // G = (W S_n) V_n^T + U_n (H^T W)^T = left right^T, left = [W S_n | U_n],
-    // right = [V_n | H^T W]: one product per part, real then imaginary.
-    for part in 0..2 {
-        let mut left = work.left.subcols_mut(0, 2 * n);
-        let mut right = work.right.subcols_mut(0, 2 * n);
-        for c in 0..n {
-            for r in 0..size {
-                left[(r, c)] = work.w[(r, part * n + c)] * s[c];
-                left[(r, n + c)] = subspace.u[(r, c)];
-                right[(r, c)] = subspace.v[(r, c)];
-                right[(r, n + c)] = work.hw[(r, part * n + c)];
-            }
-        }
-        matmul(
-            work.g.as_mut(),
-            Accum::Replace,
-            left.rb(),
-            right.rb().transpose(),
-            1.0,
-            Par::Seq,
-        );
-        add_block_diagonals(work.g.as_ref(), i, l, part, &mut gk);
-    }
+    let (mu, rank_two) = observability_gradient(subspace, n, model, index)?;
+    subspace_gradient(subspace, n, &rank_two, work);
+    let gk = work.sums.gradient(
+        work.w.subcols(0, 2 * n),
+        work.hw.subcols(0, 2 * n),
+        &subspace.s[..n],
+    );
     Some((mu, gk))
 }
 
-/// Adds the block-diagonal sums of `g` (real part 0 or imaginary part 1 of `G`) to `gk`.
-fn add_block_diagonals(g: MatRef<'_, f64>, i: usize, l: usize, part: usize, gk: &mut [Complex64]) {
-    for cc in 0..i {
-        for b in 0..l {
-            let col = g.col(cc * l + b);
-            for rr in 0..i {
-                let k = i + rr - cc;
-                for a in 0..l {
-                    let v = col[rr * l + a];
-                    let slot = &mut gk[(k * l + a) * l + b];
-                    if part == 0 {
-                        slot.re += v;
-                    } else {
-                        slot.im += v;
+/// The block-diagonal sums of `G = (W S_n) V_n^T + U_n (H^T W)^T` (real and imaginary parts
+/// together) by transforms along the block index, without forming `G`.
+///
+/// An entry of `left right^T` is `sum_c left[rr l + a, c] right[cc l + b, c]`; summed over a
+/// block diagonal `rr - cc = d` it is, column by column, the correlation
+/// `corr(x, y)[d] = sum_rr x[rr] y[rr - d]` of the block sequences `x = left[. l + a, c]`
+/// and `y = right[. l + b, c]`. Correlations are bilinear, so the real and imaginary parts of
+/// `W` travel together as one complex sequence, and `corr(x, y)[d] = corr(y, x)[-d]` puts
+/// the complex factor of the second term first as well. With DFTs of a length `N >= 2 i - 1`
+/// (no wrap-around), `corr(x, y)` for real `y` is the inverse DFT of `X conj(Y)`, and a
+/// reversed index `-d` is the reversed frequency. Cost per pole: `2 n l` complex transforms
+/// of length `N` and `2 n l^2 N` complex products, against the `4 n (l i)^2` real products
+/// of forming both parts of `G`; the transforms of `U_n`, `V_n` are made once per run.
+pub(crate) struct BlockCorrelation {
+    i: usize,
+    l: usize,
+    len: usize,
+    forward: std::sync::Arc<dyn rustfft::Fft<f64>>,
+    inverse: std::sync::Arc<dyn rustfft::Fft<f64>>,
+    scratch: Vec<Complex64>,
+    /// Transforms of the columns of `U` and `V` up to the highest order,
+    /// `[(column l + channel) N + bin]`.
+    u_hat: Vec<Complex64>,
+    v_hat: Vec<Complex64>,
+    /// Transforms of the columns of `W S_n` and `H^T W` of one pole (same layout).
+    w_hat: Vec<Complex64>,
+    hw_hat: Vec<Complex64>,
+    /// The two terms' spectra, `[(a l + b) N + bin]`.
+    first: Vec<Complex64>,
+    second: Vec<Complex64>,
+}
+
+impl BlockCorrelation {
+    /// Transforms for the poles of orders up to `max_order` of `subspace`.
+    pub(crate) fn new(subspace: &Subspace, max_order: usize) -> Self {
+        let l = subspace.channels.max(1);
+        let i = subspace.size() / l;
+        let len = (2 * i).max(2);
+        let forward = crate::signal::fft_plans::complex_forward(len);
+        let inverse = crate::signal::fft_plans::complex_inverse(len);
+        let scratch_len = forward
+            .get_inplace_scratch_len()
+            .max(inverse.get_inplace_scratch_len());
+        let zero = Complex64::new(0.0, 0.0);
+        let columns = vec![zero; max_order * l * len];
+        let mut out = Self {
+            i,
+            l,
+            len,
+            forward,
+            inverse,
+            scratch: vec![zero; scratch_len],
+            u_hat: columns.clone(),
+            v_hat: columns.clone(),
+            w_hat: columns.clone(),
+            hw_hat: columns,
+            first: vec![zero; l * l * len],
+            second: vec![zero; l * l * len],
+        };
+        let mut u_hat = std::mem::take(&mut out.u_hat);
+        out.transform(&mut u_hat, max_order, |r, c| {
+            Complex64::new(subspace.u[(r, c)], 0.0)
+        });
+        out.u_hat = u_hat;
+        let mut v_hat = std::mem::take(&mut out.v_hat);
+        out.transform(&mut v_hat, max_order, |r, c| {
+            Complex64::new(subspace.v[(r, c)], 0.0)
+        });
+        out.v_hat = v_hat;
+        out
+    }
+
+    /// The block transforms of the `columns` columns `value(row, column)` into `dest`.
+    fn transform(
+        &mut self,
+        dest: &mut [Complex64],
+        columns: usize,
+        value: impl Fn(usize, usize) -> Complex64,
+    ) {
+        let (i, l, len) = (self.i, self.l, self.len);
+        let dest = &mut dest[..columns * l * len];
+        for c in 0..columns {
+            for a in 0..l {
+                let seq = &mut dest[(c * l + a) * len..][..len];
+                for (rr, slot) in seq[..i].iter_mut().enumerate() {
+                    *slot = value(rr * l + a, c);
+                }
+                seq[i..].fill(Complex64::new(0.0, 0.0));
+            }
+        }
+        self.forward.process_with_scratch(dest, &mut self.scratch);
+    }
+
+    /// `g[(k l + a) l + b] = sum_{rr - cc = k - i} G[rr l + a, cc l + b]` (lags `k = 1 ..=
+    /// 2 i - 1`; lag 0 stays zero) for `W` and `H^T W` (`size x 2 n`, real | imaginary) and
+    /// the leading singular values `s_n`.
+    fn gradient(&mut self, w: MatRef<'_, f64>, hw: MatRef<'_, f64>, s: &[f64]) -> Vec<Complex64> {
+        let (i, l, len) = (self.i, self.l, self.len);
+        let n = s.len();
+        let mut w_hat = std::mem::take(&mut self.w_hat);
+        self.transform(&mut w_hat, n, |r, c| {
+            Complex64::new(w[(r, c)] * s[c], w[(r, n + c)] * s[c])
+        });
+        self.w_hat = w_hat;
+        let mut hw_hat = std::mem::take(&mut self.hw_hat);
+        self.transform(&mut hw_hat, n, |r, c| {
+            Complex64::new(hw[(r, c)], hw[(r, n + c)])
+        });
+        self.hw_hat = hw_hat;
+        let zero = Complex64::new(0.0, 0.0);
+        self.first.fill(zero);
+        self.second.fill(zero);
+        for a in 0..l {
+            for b in 0..l {
+                let first = &mut self.first[(a * l + b) * len..][..len];
+                let second = &mut self.second[(a * l + b) * len..][..len];
+                for c in 0..n {
+                    let at = |ch: usize| (c * l + ch) * len..(c * l + ch + 1) * len;
+                    // (W S_n)_a against V_b; (H^T W)_b against U_a, at reversed frequency.
+                    let (x, y) = (&self.w_hat[at(a)], &self.v_hat[at(b)]);
+                    for (t, (p, q)) in first.iter_mut().zip(x.iter().zip(y)) {
+                        *t += p * q.conj();
                     }
+                    let (x, y) = (&self.hw_hat[at(b)], &self.u_hat[at(a)]);
+                    for (t, (p, q)) in second.iter_mut().zip(x.iter().zip(y)) {
+                        *t += p * q.conj();
+                    }
+                }
+                first[0] += second[0];
+                for k in 1..len {
+                    first[k] += second[len - k];
                 }
             }
         }
+        self.inverse
+            .process_with_scratch(&mut self.first, &mut self.scratch);
+        let scale = 1.0 / len as f64;
+        let mut g = vec![zero; 2 * i * l * l];
+        for a in 0..l {
+            for b in 0..l {
+                let t = &self.first[(a * l + b) * len..][..len];
+                for k in 1..2 * i {
+                    // d = k - i in -(i - 1) ..= i - 1, at index d mod N.
+                    g[(k * l + a) * l + b] = t[(k + len - i) % len] * scale;
+                }
+            }
+        }
+        g
     }
 }
 
-/// Step 1: `X = d mu / d O` (real | imaginary) into `work.x`, with `mu`.
+/// `X = d mu / d O` of step 1, of rank two: `X = a1 cp^T + a2 phi^T` with
+/// `a1 = [E phi; 0]`, `a2 = [-mu w; 0] + [0; w]` (complex, `size` rows) and `cp = c P`.
+struct RankTwo {
+    /// `[a1.re, a1.im, a2.re, a2.im]`, `size x 4`.
+    a: Mat<f64>,
+    cp: Vec<Complex64>,
+    phi: Vec<Complex64>,
+}
+
+/// Step 1: `X = d mu / d O` as its rank-two factors, with `mu`.
 fn observability_gradient(
     subspace: &Subspace,
     n: usize,
     model: &OrderModel,
     index: usize,
-    work: &mut UncertaintyWork,
-) -> Option<Complex64> {
+) -> Option<(Complex64, RankTwo)> {
     let (size, l) = (subspace.size(), subspace.channels);
     let rows = size - l;
     // The same eigenvalues in the same order as `order_poles` found them; the left
@@ -247,38 +357,29 @@ fn observability_gradient(
     let ephi: Vec<Complex64> = (0..rows)
         .map(|r| (0..n).map(|k| phi[k] * e[(r, k)]).sum())
         .collect();
-    let mut x = work.x.subcols_mut(0, 2 * n);
-    x.fill(0.0);
-    for j in 0..n {
-        for r in 0..rows {
-            let up_term = ephi[r] * cp[j] - mu * w[r] * phi[j];
-            let dn_term = w[r] * phi[j];
-            x[(r, j)] += up_term.re;
-            x[(r, j + n)] += up_term.im;
-            x[(r + l, j)] += dn_term.re;
-            x[(r + l, j + n)] += dn_term.im;
-        }
+    let mut a = Mat::<f64>::zeros(size, 4);
+    for r in 0..rows {
+        let up_term = -mu * w[r];
+        a[(r, 0)] = ephi[r].re;
+        a[(r, 1)] = ephi[r].im;
+        a[(r, 2)] += up_term.re;
+        a[(r, 3)] += up_term.im;
+        a[(r + l, 2)] += w[r].re;
+        a[(r + l, 3)] += w[r].im;
     }
-    Some(mu)
+    Some((mu, RankTwo { a, cp, phi }))
 }
 
-/// Steps 2-3 up to the factors of `G`: `Z` (from `U_perp^T X`), `W = U_perp Z` into
-/// `work.w` and `H^T W` into `work.hw` (since `H^T u_k = s_k v_k`, the right singular
-/// vectors beyond `n` are never needed).
-fn subspace_gradient(subspace: &Subspace, n: usize, work: &mut UncertaintyWork) {
+/// Steps 2-3 up to the factors of `G`: `Z` (from `U_perp^T X = (U_perp^T a1) cp^T +
+/// (U_perp^T a2) phi^T`), `W = U_perp Z` into `work.w` and `H^T W` into `work.hw` (since
+/// `H^T u_k = s_k v_k`, the right singular vectors beyond `n` are never needed).
+fn subspace_gradient(subspace: &Subspace, n: usize, x: &RankTwo, work: &mut UncertaintyWork) {
     let size = subspace.size();
     let m = size - n;
     let s = &subspace.s;
     let u_perp = subspace.u.subcols(n, m);
+    let ua = u_perp.transpose() * &x.a;
     let mut z = work.z.submatrix_mut(0, 0, m, 2 * n);
-    matmul(
-        z.rb_mut(),
-        Accum::Replace,
-        u_perp.transpose(),
-        work.x.subcols(0, 2 * n),
-        1.0,
-        Par::Seq,
-    );
     for j in 0..n {
         let sj = s[j];
         for kk in 0..m {
@@ -289,8 +390,11 @@ fn subspace_gradient(subspace: &Subspace, n: usize, work: &mut UncertaintyWork) 
             } else {
                 sj.max(0.0).sqrt() / den
             };
-            z[(kk, j)] *= f;
-            z[(kk, j + n)] *= f;
+            let alpha = Complex64::new(ua[(kk, 0)], ua[(kk, 1)]);
+            let beta = Complex64::new(ua[(kk, 2)], ua[(kk, 3)]);
+            let y = alpha * x.cp[j] + beta * x.phi[j];
+            z[(kk, j)] = y.re * f;
+            z[(kk, j + n)] = y.im * f;
         }
     }
     let mut w = work.w.subcols_mut(0, 2 * n);
@@ -311,6 +415,56 @@ mod tests {
     use crate::identify::ssi_cov::{continuous, order_models};
     use crate::signal::block_hankel;
     use crate::synth::prng::Xoshiro256PlusPlus;
+
+    /// The block-diagonal sums by transforms equal the sums of `G`'s two parts formed
+    /// explicitly (random factors; odd and even block counts, orders below the highest).
+    #[test]
+    fn block_diagonal_sums_by_transforms_match_the_formed_products() {
+        let mut rng = Xoshiro256PlusPlus::stream(5, 0);
+        for (i, l, n, max_order) in [(7, 3, 5, 6), (12, 4, 9, 9), (2, 1, 1, 1), (31, 2, 16, 20)] {
+            let size = i * l;
+            let mut random =
+                |rows, cols| Mat::<f64>::from_fn(rows, cols, |_, _| rng.standard_normal());
+            let subspace = Subspace {
+                u: random(size, size),
+                v: random(size, max_order),
+                s: (0..size).map(|k| 1.0 / (1.0 + k as f64)).collect(),
+                channels: l,
+                hankel: random(size, size),
+            };
+            let (w, hw) = (random(size, 2 * n), random(size, 2 * n));
+            let mut sums = BlockCorrelation::new(&subspace, max_order);
+            let g = sums.gradient(w.as_ref(), hw.as_ref(), &subspace.s[..n]);
+            let mut direct = vec![Complex64::new(0.0, 0.0); 2 * i * l * l];
+            for part in 0..2 {
+                let ws = Mat::<f64>::from_fn(size, n, |r, c| w[(r, part * n + c)] * subspace.s[c]);
+                let g_part = &ws * subspace.v.subcols(0, n).transpose()
+                    + subspace.u.subcols(0, n) * hw.subcols(part * n, n).transpose();
+                for cc in 0..i {
+                    for b in 0..l {
+                        for rr in 0..i {
+                            for a in 0..l {
+                                let v = g_part[(rr * l + a, cc * l + b)];
+                                let slot = &mut direct[((i + rr - cc) * l + a) * l + b];
+                                if part == 0 {
+                                    slot.re += v;
+                                } else {
+                                    slot.im += v;
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+            let scale = direct.iter().fold(0.0_f64, |m, v| m.max(v.norm()));
+            for (k, (u, v)) in g.iter().zip(&direct).enumerate() {
+                assert!(
+                    (u - v).norm() <= 1e-13 * scale,
+                    "i {i} l {l} n {n} entry {k}: {u} against {v}"
+                );
+            }
+        }
+    }
 
     /// Monte Carlo: over independent realisations of an ambient record of one mode (two
     /// outputs with noise), the spread of the order-2 SSI pole against its first-order
@@ -348,7 +502,7 @@ mod tests {
             let eig = RealEigen::new(model.a.as_ref()).unwrap();
             let k = (0..2).find(|&k| eig.values()[k].im > 0.0).unwrap();
             let (_, f, z) = continuous(eig.values()[k], fs);
-            let mut work = UncertaintyWork::new(subspace.size(), 2);
+            let mut work = UncertaintyWork::new(&subspace, 2);
             let u = pole_uncertainty(&subspace, 2, model, k, &est, fs, &mut work).unwrap();
             fs_.push(f);
             zs_.push(z);

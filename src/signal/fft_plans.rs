@@ -25,6 +25,11 @@ pub fn real_inverse(n: usize) -> Arc<dyn ComplexToReal<f64>> {
     REAL.with(|p| p.borrow_mut().plan_fft_inverse(n))
 }
 
+/// The complex forward transform of length `n`.
+pub fn complex_forward(n: usize) -> Arc<dyn Fft<f64>> {
+    COMPLEX.with(|p| p.borrow_mut().plan_fft_forward(n))
+}
+
 /// The complex inverse transform of length `n` (unnormalised).
 pub fn complex_inverse(n: usize) -> Arc<dyn Fft<f64>> {
     COMPLEX.with(|p| p.borrow_mut().plan_fft_inverse(n))
