@@ -430,20 +430,34 @@ pub(crate) fn order_models(subspace: &Subspace, max_order: usize) -> Vec<(usize,
     let q = qr.compute_thin_Q();
     let r = qr.thin_R().to_owned();
     let qtd = q.transpose() * &down;
+    // R row-major and Q^T O_down row-major, so that the back substitution below runs along
+    // rows: for each row of `A`, the same subtractions in the same order as one column at a
+    // time would make them (identical results), but across all columns at once.
+    let m = r.ncols();
+    let r_rows: Vec<f64> = (0..m * m).map(|x| r[(x / m, x % m)]).collect();
+    let qtd_rows: Vec<f64> = (0..m * m).map(|x| qtd[(x / m, x % m)]).collect();
+    let mut a_rows = vec![0.0; m * m];
     let mut out = Vec::new();
     for n in (2..=max_order).step_by(2) {
-        // Solve R_n A = (Q^T O_down)_n by back substitution.
-        let mut a = Mat::<f64>::zeros(n, n);
-        for col in 0..n {
-            for row in (0..n).rev() {
-                let mut v = qtd[(row, col)];
-                for k in row + 1..n {
-                    v -= r[(row, k)] * a[(k, col)];
+        // Solve R_n A = (Q^T O_down)_n by back substitution, `A` row-major (`n` wide).
+        let a_rows = &mut a_rows[..n * n];
+        for row in (0..n).rev() {
+            let (upper, lower) = a_rows.split_at_mut((row + 1) * n);
+            let v = &mut upper[row * n..];
+            v.copy_from_slice(&qtd_rows[row * m..row * m + n]);
+            for k in row + 1..n {
+                let rk = r_rows[row * m + k];
+                let a_k = &lower[(k - row - 1) * n..(k - row) * n];
+                for (x, y) in v.iter_mut().zip(a_k) {
+                    *x -= rk * y;
                 }
-                let d = r[(row, row)];
-                a[(row, col)] = if d != 0.0 { v / d } else { 0.0 };
+            }
+            let d = r_rows[row * m + row];
+            for x in v.iter_mut() {
+                *x = if d != 0.0 { *x / d } else { 0.0 };
             }
         }
+        let a = Mat::<f64>::from_fn(n, n, |row, col| a_rows[row * n + col]);
         let c = Mat::<f64>::from_fn(l, n, |row, col| obs[(row, col)]);
         out.push((n, OrderModel { a, c }));
     }
