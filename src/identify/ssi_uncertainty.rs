@@ -178,16 +178,56 @@ pub(crate) struct BlockCorrelation {
     forward: std::sync::Arc<dyn rustfft::Fft<f64>>,
     inverse: std::sync::Arc<dyn rustfft::Fft<f64>>,
     scratch: Vec<Complex64>,
+    /// The sequences being transformed, then the spectrum being inverted.
+    buffer: Vec<Complex64>,
     /// Transforms of the columns of `U` and `V` up to the highest order,
     /// `[(column l + channel) N + bin]`.
-    u_hat: Vec<Complex64>,
-    v_hat: Vec<Complex64>,
+    u_hat: SplitComplex,
+    v_hat: SplitComplex,
     /// Transforms of the columns of `W S_n` and `H^T W` of one pole (same layout).
-    w_hat: Vec<Complex64>,
-    hw_hat: Vec<Complex64>,
+    w_hat: SplitComplex,
+    hw_hat: SplitComplex,
     /// The two terms' spectra, `[(a l + b) N + bin]`.
-    first: Vec<Complex64>,
-    second: Vec<Complex64>,
+    first: SplitComplex,
+    second: SplitComplex,
+}
+
+/// Complex numbers as separate real and imaginary parts (products along them vectorise).
+#[derive(Clone)]
+struct SplitComplex {
+    re: Vec<f64>,
+    im: Vec<f64>,
+}
+
+impl SplitComplex {
+    fn zeros(len: usize) -> Self {
+        Self {
+            re: vec![0.0; len],
+            im: vec![0.0; len],
+        }
+    }
+
+    fn fill_from(&mut self, values: &[Complex64]) {
+        for ((re, im), v) in self.re.iter_mut().zip(&mut self.im).zip(values) {
+            *re = v.re;
+            *im = v.im;
+        }
+    }
+}
+
+/// `t += x conj(y)` along the bins (the products of `Complex64`, operation for operation).
+fn add_conj_products(t: (&mut [f64], &mut [f64]), x: (&[f64], &[f64]), y: (&[f64], &[f64])) {
+    let (tr, ti) = t;
+    for ((((tr, ti), (xr, xi)), yr), yi) in tr
+        .iter_mut()
+        .zip(ti.iter_mut())
+        .zip(x.0.iter().zip(x.1))
+        .zip(y.0)
+        .zip(y.1)
+    {
+        *tr += xr * yr + xi * yi;
+        *ti += xi * yr - xr * yi;
+    }
 }
 
 impl BlockCorrelation {
@@ -202,7 +242,7 @@ impl BlockCorrelation {
             .get_inplace_scratch_len()
             .max(inverse.get_inplace_scratch_len());
         let zero = Complex64::new(0.0, 0.0);
-        let columns = vec![zero; max_order * l * len];
+        let columns = SplitComplex::zeros(max_order * l * len);
         let mut out = Self {
             i,
             l,
@@ -210,35 +250,25 @@ impl BlockCorrelation {
             forward,
             inverse,
             scratch: vec![zero; scratch_len],
+            buffer: vec![zero; (max_order * l).max(l * l) * len],
             u_hat: columns.clone(),
             v_hat: columns.clone(),
             w_hat: columns.clone(),
             hw_hat: columns,
-            first: vec![zero; l * l * len],
-            second: vec![zero; l * l * len],
+            first: SplitComplex::zeros(l * l * len),
+            second: SplitComplex::zeros(l * l * len),
         };
-        let mut u_hat = std::mem::take(&mut out.u_hat);
-        out.transform(&mut u_hat, max_order, |r, c| {
-            Complex64::new(subspace.u[(r, c)], 0.0)
-        });
-        out.u_hat = u_hat;
-        let mut v_hat = std::mem::take(&mut out.v_hat);
-        out.transform(&mut v_hat, max_order, |r, c| {
-            Complex64::new(subspace.v[(r, c)], 0.0)
-        });
-        out.v_hat = v_hat;
+        out.transform(max_order, |r, c| Complex64::new(subspace.u[(r, c)], 0.0));
+        out.u_hat.fill_from(&out.buffer);
+        out.transform(max_order, |r, c| Complex64::new(subspace.v[(r, c)], 0.0));
+        out.v_hat.fill_from(&out.buffer);
         out
     }
 
-    /// The block transforms of the `columns` columns `value(row, column)` into `dest`.
-    fn transform(
-        &mut self,
-        dest: &mut [Complex64],
-        columns: usize,
-        value: impl Fn(usize, usize) -> Complex64,
-    ) {
+    /// The block transforms of the `columns` columns `value(row, column)` into `buffer`.
+    fn transform(&mut self, columns: usize, value: impl Fn(usize, usize) -> Complex64) {
         let (i, l, len) = (self.i, self.l, self.len);
-        let dest = &mut dest[..columns * l * len];
+        let dest = &mut self.buffer[..columns * l * len];
         for c in 0..columns {
             for a in 0..l {
                 let seq = &mut dest[(c * l + a) * len..][..len];
@@ -257,48 +287,57 @@ impl BlockCorrelation {
     fn gradient(&mut self, w: MatRef<'_, f64>, hw: MatRef<'_, f64>, s: &[f64]) -> Vec<Complex64> {
         let (i, l, len) = (self.i, self.l, self.len);
         let n = s.len();
-        let mut w_hat = std::mem::take(&mut self.w_hat);
-        self.transform(&mut w_hat, n, |r, c| {
+        self.transform(n, |r, c| {
             Complex64::new(w[(r, c)] * s[c], w[(r, n + c)] * s[c])
         });
-        self.w_hat = w_hat;
-        let mut hw_hat = std::mem::take(&mut self.hw_hat);
-        self.transform(&mut hw_hat, n, |r, c| {
-            Complex64::new(hw[(r, c)], hw[(r, n + c)])
-        });
-        self.hw_hat = hw_hat;
-        let zero = Complex64::new(0.0, 0.0);
-        self.first.fill(zero);
-        self.second.fill(zero);
+        self.w_hat.fill_from(&self.buffer[..n * l * len]);
+        self.transform(n, |r, c| Complex64::new(hw[(r, c)], hw[(r, n + c)]));
+        self.hw_hat.fill_from(&self.buffer[..n * l * len]);
+        for part in [&mut self.first, &mut self.second] {
+            part.re.fill(0.0);
+            part.im.fill(0.0);
+        }
         for a in 0..l {
             for b in 0..l {
-                let first = &mut self.first[(a * l + b) * len..][..len];
-                let second = &mut self.second[(a * l + b) * len..][..len];
+                let ab = (a * l + b) * len..(a * l + b + 1) * len;
                 for c in 0..n {
                     let at = |ch: usize| (c * l + ch) * len..(c * l + ch + 1) * len;
                     // (W S_n)_a against V_b; (H^T W)_b against U_a, at reversed frequency.
-                    let (x, y) = (&self.w_hat[at(a)], &self.v_hat[at(b)]);
-                    for (t, (p, q)) in first.iter_mut().zip(x.iter().zip(y)) {
-                        *t += p * q.conj();
-                    }
-                    let (x, y) = (&self.hw_hat[at(b)], &self.u_hat[at(a)]);
-                    for (t, (p, q)) in second.iter_mut().zip(x.iter().zip(y)) {
-                        *t += p * q.conj();
-                    }
+                    add_conj_products(
+                        (
+                            &mut self.first.re[ab.clone()],
+                            &mut self.first.im[ab.clone()],
+                        ),
+                        (&self.w_hat.re[at(a)], &self.w_hat.im[at(a)]),
+                        (&self.v_hat.re[at(b)], &self.v_hat.im[at(b)]),
+                    );
+                    add_conj_products(
+                        (
+                            &mut self.second.re[ab.clone()],
+                            &mut self.second.im[ab.clone()],
+                        ),
+                        (&self.hw_hat.re[at(b)], &self.hw_hat.im[at(b)]),
+                        (&self.u_hat.re[at(a)], &self.u_hat.im[at(a)]),
+                    );
                 }
-                first[0] += second[0];
-                for k in 1..len {
-                    first[k] += second[len - k];
+                let (fr, fi) = (&self.first.re[ab.clone()], &self.first.im[ab.clone()]);
+                let (sr, si) = (&self.second.re[ab.clone()], &self.second.im[ab.clone()]);
+                let spectrum = &mut self.buffer[ab];
+                for (k, slot) in spectrum.iter_mut().enumerate() {
+                    let rev = (len - k) % len;
+                    *slot = Complex64::new(fr[k], fi[k]) + Complex64::new(sr[rev], si[rev]);
                 }
             }
         }
+        let spectra = &mut self.buffer[..l * l * len];
         self.inverse
-            .process_with_scratch(&mut self.first, &mut self.scratch);
+            .process_with_scratch(spectra, &mut self.scratch);
         let scale = 1.0 / len as f64;
+        let zero = Complex64::new(0.0, 0.0);
         let mut g = vec![zero; 2 * i * l * l];
         for a in 0..l {
             for b in 0..l {
-                let t = &self.first[(a * l + b) * len..][..len];
+                let t = &spectra[(a * l + b) * len..][..len];
                 for k in 1..2 * i {
                     // d = k - i in -(i - 1) ..= i - 1, at index d mod N.
                     g[(k * l + a) * l + b] = t[(k + len - i) % len] * scale;
