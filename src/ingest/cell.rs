@@ -174,22 +174,27 @@ fn display_text(cell: &[u8]) -> String {
     }
 }
 
+/// A number's text split at its exponent (`e` or `E`): the mantissa and the exponent's
+/// value (0 when there is none or it does not parse).
+pub(crate) fn split_exponent(text: &[u8]) -> (&[u8], i32) {
+    match text.iter().position(|&b| b == b'e' || b == b'E') {
+        Some(p) => {
+            let exp = std::str::from_utf8(&text[p + 1..])
+                .ok()
+                .and_then(|s| s.parse::<i32>().ok())
+                .unwrap_or(0);
+            (&text[..p], exp)
+        }
+        None => (text, 0),
+    }
+}
+
 /// The resolution of a number as printed: one unit in its last written digit
 /// (`0.0023` gives 1e-4, `1.5e-3` gives 1e-4, `12` gives 1). Time stamps rounded when they
 /// were written (`0.0009`, `0.0010` at 1024 Hz) jitter by up to this much, so the timing
 /// checks allow for it.
 pub fn print_resolution(cell: &[u8]) -> f64 {
-    let cell = cell.trim_ascii();
-    let (mantissa, exponent) = match cell.iter().position(|&b| b == b'e' || b == b'E') {
-        Some(p) => {
-            let exp = std::str::from_utf8(&cell[p + 1..])
-                .ok()
-                .and_then(|s| s.parse::<i32>().ok())
-                .unwrap_or(0);
-            (&cell[..p], exp)
-        }
-        None => (cell, 0),
-    };
+    let (mantissa, exponent) = split_exponent(cell.trim_ascii());
     let decimals = mantissa
         .iter()
         .position(|&b| b == b'.' || b == b',')

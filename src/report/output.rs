@@ -684,16 +684,7 @@ fn push_shortest(out: &mut String, v: f64, digits: &mut ryu::Buffer) {
         _ => (false, text),
     };
     // Ryū writes `d.ddd`, `0.000ddd`, `ddd0.0` or `d.ddde-N` / `deN`.
-    let (mantissa, exponent) = match text.iter().position(|&c| c == b'e') {
-        Some(e) => {
-            let exp = std::str::from_utf8(&text[e + 1..])
-                .ok()
-                .and_then(|s| s.parse::<i32>().ok())
-                .unwrap_or(0);
-            (&text[..e], exp)
-        }
-        None => (text, 0),
-    };
+    let (mantissa, exponent) = crate::ingest::cell::split_exponent(text);
     let mut d = [0u8; 32];
     let mut n = 0;
     let mut point = None;
