@@ -235,3 +235,53 @@ fn a_weak_mode_orthogonal_to_its_strong_neighbour_is_reported() {
             .all(|c| (c.frequency_hz / weak - 1.0).abs() > 0.01)
     );
 }
+
+/// Seed 416: one jump, at boom 234 deg, and a saddle pair at 4.299 / 4.535 Hz (damping 0.69 /
+/// 2.09 %) that the four sensors 90 deg apart see with one shape. The weaker mode is in no
+/// stable SSI-cov cluster (its poles scatter by 1-2 % over the orders) and is not reported;
+/// the reported saddle mode says that the layout cannot separate its partner by shape and
+/// that a sensor at 45 deg would.
+#[test]
+fn a_lone_saddle_mode_names_where_a_sensor_would_see_its_partner() {
+    use enterprise_modal::identify::ModeFlag;
+    let test = random_enterprise_test(416, &RandomTestRanges::default()).unwrap();
+    let truth = test.expected_modes();
+    let res = identify(
+        &test.generate().unwrap(),
+        Some(&test.sensor_layout()),
+        &IdentifyOptions::default(),
+    )
+    .unwrap();
+    let near = |f: f64, tol: f64| {
+        res.modes
+            .iter()
+            .find(|m| (m.frequency_hz / f - 1.0).abs() < tol)
+    };
+    assert!(
+        near(truth[3].frequency_hz, 0.05).is_none(),
+        "the weak partner was found"
+    );
+    let saddle = near(truth[2].frequency_hz, 0.005).expect("the strong saddle mode");
+    assert_eq!(
+        saddle.nodal.as_ref().and_then(|n| n.nodal_diameter),
+        Some(2)
+    );
+    assert!(
+        saddle.has(ModeFlag::UnresolvedPartner),
+        "{:?}",
+        saddle.flags
+    );
+    assert!(
+        res.warnings
+            .iter()
+            .any(|w| w.contains("unresolved_partner") && w.contains("A sensor at 45 deg")),
+        "{:#?}",
+        res.warnings
+    );
+    // The n = 1 pair is seen in both orientations by the same sensors.
+    for m in &res.modes {
+        if m.nodal.as_ref().and_then(|n| n.nodal_diameter) == Some(1) {
+            assert!(!m.has(ModeFlag::UnresolvedPartner), "{} Hz", m.frequency_hz);
+        }
+    }
+}

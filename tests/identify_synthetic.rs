@@ -219,6 +219,8 @@ fn the_gondola_swing_of_the_shipped_record_is_flagged_as_no_standing_mode() {
             m.frequency_hz,
             m.flags
         );
+        // Both saddle modes are reported, so neither lacks its partner.
+        assert!(!m.has(ModeFlag::UnresolvedPartner), "{} Hz", m.frequency_hz);
     }
 }
 

@@ -39,11 +39,14 @@ pub enum ModeFlag {
     Harmonic,
     /// With a measured force: the coherence at the mode is below 0.8.
     LowCoherence,
+    /// The sensors see both orientations of this mode's nodal-diameter pair as one shape and
+    /// no partner is reported.
+    UnresolvedPartner,
 }
 
 impl ModeFlag {
     /// Every flag, in the glossary's order.
-    pub const ALL: [ModeFlag; 15] = [
+    pub const ALL: [ModeFlag; 16] = [
         ModeFlag::SsiOnly,
         ModeFlag::SharesFddPeak,
         ModeFlag::DistinctShape,
@@ -59,6 +62,7 @@ impl ModeFlag {
         ModeFlag::WeakPeak,
         ModeFlag::Harmonic,
         ModeFlag::LowCoherence,
+        ModeFlag::UnresolvedPartner,
     ];
 
     /// The name written in `modes.json` and printed.
@@ -79,6 +83,7 @@ impl ModeFlag {
             ModeFlag::WeakPeak => "weak_peak",
             ModeFlag::Harmonic => "harmonic",
             ModeFlag::LowCoherence => "low_coherence",
+            ModeFlag::UnresolvedPartner => "unresolved_partner",
         }
     }
 
@@ -164,6 +169,15 @@ impl ModeFlag {
             ModeFlag::LowCoherence => {
                 "with a measured force: the coherence at the mode's frequency is below 0.8, so \
                  the FRF there is dominated by noise or by excitation the force does not explain"
+            }
+            ModeFlag::UnresolvedPartner => {
+                "the sensors sample both orientations of this mode's nodal-diameter pair (cos \
+                 and sin of n theta; four sensors 90 deg apart and n = 2) as one vector, and no \
+                 other mode of that nodal diameter is reported within 20 %: a partner split \
+                 from it in frequency would have the same sensor shape and may be hidden in its \
+                 peak. The warning names the boom angle where one more sensor would see the \
+                 other orientation. It says what the layout cannot show, not that a partner \
+                 exists"
             }
         }
     }

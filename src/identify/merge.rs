@@ -26,6 +26,7 @@ use super::flags::ModeFlag;
 use super::mac::{mac, mpc};
 use super::nodal::classify_nodal_diameter;
 use super::options::{Agreement, COMPLEX_SHAPE_MPC, DistinctShapeRule, SsiOnlyRule};
+use super::partners::{PARTNER_WINDOW_REL, flag_unresolved_partners};
 use super::peaks::ModeGuide;
 use super::phase_shapes::{phase_shape, shape_band};
 use super::result::{
@@ -131,6 +132,7 @@ pub(crate) fn merge(
         flag_harmonic(m, df, warnings);
         flag_coherence(m);
     }
+    flag_unresolved_partners(&mut modes, warnings);
     Ok(Merged {
         modes,
         unmatched,
@@ -626,7 +628,7 @@ fn flag_close_pairs(modes: &mut [IdentifiedMode], df: f64) {
         for b in a + 1..n {
             let (fa, fb) = (modes[a].frequency_hz, modes[b].frequency_hz);
             let near = (fb - fa).abs() <= CLOSE_PAIR_LINES * df;
-            let same_shape = (fb - fa).abs() <= 0.2 * fa.min(fb)
+            let same_shape = (fb - fa).abs() <= PARTNER_WINDOW_REL * fa.min(fb)
                 && mac(comparison_shape(&modes[a]), comparison_shape(&modes[b])) > 0.9;
             if near || same_shape {
                 close[a] = true;

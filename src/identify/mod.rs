@@ -7,7 +7,8 @@
 //! ([`pipeline`]): input checks ([`checks`]), Welch spectra and peaks ([`spectral`]), eFDD
 //! damping ([`efdd`]) and phase-based shapes ([`phase_shapes`]) per peak ([`fdd_stage`]),
 //! SSI-cov ([`ssi_cov()`], [`ssi_uncertainty`], [`ssi_stage`]) and one reported estimate per
-//! mode ([`merge`]); with a sensor layout, nodal diameters ([`nodal`]).
+//! mode ([`merge`]); with a sensor layout, nodal diameters ([`nodal`]) and the split pairs
+//! the layout cannot tell apart by shape ([`partners`]).
 //! [`identify_file_streaming`] does the same for records too large for memory, in two passes
 //! over the file with bounded memory ([`streaming`]). [`run_identify`] is the command's one
 //! call ([`request`]: reading CSV or Universal Files, channel units). [`flags`] explains every
@@ -25,6 +26,7 @@ pub mod mac;
 pub mod merge;
 pub mod nodal;
 pub mod options;
+pub mod partners;
 pub mod peaks;
 pub mod phase_shapes;
 pub mod pipeline;

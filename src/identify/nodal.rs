@@ -178,6 +178,22 @@ pub fn classify_nodal_diameter(
     })
 }
 
+impl NodalClassification {
+    /// A boom angle (degrees) where a sensor would see the orientation of this mode's
+    /// nodal-diameter pair that the layout cannot, or `None` when the layout sees both. The
+    /// modes of a cyclic wheel with `n >= 1` nodal diameters come in pairs, `cos(n theta)` and
+    /// `sin(n theta)` about some orientation; when `n theta` of every sensor is the same modulo
+    /// 180 deg (four sensors 90 deg apart and `n = 2`), the two sampled patterns are one vector
+    /// (rank 1 in [`NodalFit::rank`]) and a partner split off in frequency has this mode's
+    /// sensor shape. A sensor `90 / n` deg from the first one sees the other pattern's antinode.
+    pub fn unseen_orientation_deg(&self) -> Option<f64> {
+        let n = self.nodal_diameter.filter(|&n| n >= 1)?;
+        let fit = self.fits.iter().find(|f| f.n == n)?;
+        let first = self.sensors.first()?.1;
+        (fit.rank == 1).then(|| (first + 90.0 / n as f64).rem_euclid(360.0))
+    }
+}
+
 fn describe(n: Option<usize>, direction: SensorDirection) -> String {
     match (direction, n) {
         (_, None) => "unknown".to_string(),
@@ -271,11 +287,11 @@ fn raw_coefficients(cols: &[Vec<f64>], data: &[Complex64]) -> (Complex64, Comple
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::ingest::sensors::Sensor;
 
-    fn layout(angles: &[f64], dir: SensorDirection) -> (SensorLayout, Vec<String>) {
+    pub(crate) fn layout(angles: &[f64], dir: SensorDirection) -> (SensorLayout, Vec<String>) {
         let names: Vec<String> = (1..=angles.len()).map(|i| format!("s{i}")).collect();
         let sensors = names
             .iter()
@@ -291,11 +307,41 @@ mod tests {
         (SensorLayout { sensors }, names)
     }
 
-    fn pattern(n: usize, angles: &[f64], orient_deg: f64) -> Vec<Complex64> {
+    pub(crate) fn pattern(n: usize, angles: &[f64], orient_deg: f64) -> Vec<Complex64> {
         angles
             .iter()
             .map(|a| Complex64::new((n as f64 * (a - orient_deg).to_radians()).cos(), 0.0))
             .collect()
+    }
+
+    #[test]
+    fn a_layout_blind_to_one_orientation_names_where_to_look() {
+        let classify = |angles: &[f64], n: usize, orient: f64| {
+            let (l, names) = layout(angles, SensorDirection::Normal);
+            classify_nodal_diameter(
+                &names,
+                &pattern(n, angles, orient),
+                &l,
+                &NodalOptions::default(),
+            )
+            .unwrap()
+        };
+        let quad = [0.0, 90.0, 180.0, 270.0];
+        // n = 2 at 0/90/180/270: cos 2t = (1, -1, 1, -1), sin 2t = 0; look at 45 deg.
+        let saddle = classify(&quad, 2, 20.0);
+        assert_eq!(saddle.nodal_diameter, Some(2));
+        assert_eq!(saddle.unseen_orientation_deg(), Some(45.0));
+        // n = 1 is seen in both orientations by the same sensors.
+        let rocking = classify(&quad, 1, 30.0);
+        assert_eq!(rocking.nodal_diameter, Some(1));
+        assert_eq!(rocking.unseen_orientation_deg(), None);
+        // Three sensors 120 deg apart see both n = 1 orientations, and both n = 2 ones.
+        let tri = [10.0, 130.0, 250.0];
+        assert_eq!(classify(&tri, 1, 0.0).unseen_orientation_deg(), None);
+        // Eight sensors 45 deg apart see both n = 2 orientations, one n = 4 orientation.
+        let octo: Vec<f64> = (0..8).map(|k| 45.0 * f64::from(k)).collect();
+        assert_eq!(classify(&octo, 2, 20.0).unseen_orientation_deg(), None);
+        assert_eq!(classify(&octo, 4, 0.0).unseen_orientation_deg(), Some(22.5));
     }
 
     #[test]
