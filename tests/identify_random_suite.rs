@@ -139,12 +139,11 @@ fn summarise(records: &[RecordOutcome]) -> Summary {
 /// most one spurious mode per record. Pending (printed, to be asserted once met): 28 of 32
 /// in *every* block of 8 records, all but one of every 32 within 1 %, and both modes of every
 /// identical-shape pair reported. Measured on seeds 101-164 with the default options:
-/// 235/256 within 0.5 % (blocks of 8: 31, 30, 27, 30, 28, 29, 30, 30 of 32), 248/256 within
-/// 1 % (blocks: 32, 31, 30, 31, 31, 30, 31, 32), a mode of the identical-shape pair missed in
-/// 5 of 64 records (seeds 117, 120, 140, 147, 152; SSI-cov has no cluster there in four of
-/// them, and one with a damping spread of 1.4 times its damping). Before the
-/// `shares_fdd_peak` rule: 230, 241 and 12 misses; before the `distinct_shape` rule, 247
-/// within 1 % and an n = 1 mode missed (seed 121).
+/// 237/256 within 0.5 % (blocks of 8: 31, 30, 27, 30, 28, 30, 31, 30 of 32), 251/256 within
+/// 1 % (blocks: 32, 31, 31, 31, 31, 31, 32, 32), a mode of the identical-shape pair missed in
+/// 1 of 64 records (seed 140). Before the second look for partners (`long_lag_ssi`): 235, 248
+/// and 5 misses; before the `shares_fdd_peak` rule: 230, 241 and 12 misses; before the
+/// `distinct_shape` rule, 247 within 1 % and an n = 1 mode missed (seed 121).
 fn check_met_criteria(s: &Summary) {
     assert!(
         s.within_half_percent * 32 >= 28 * s.modes,
@@ -284,4 +283,44 @@ fn a_lone_saddle_mode_names_where_a_sensor_would_see_its_partner() {
             assert!(!m.has(ModeFlag::UnresolvedPartner), "{} Hz", m.frequency_hz);
         }
     }
+}
+
+/// Seed 25: a saddle pair at 3.886 / 4.160 Hz (damping 1.83 % each) with one shape at the four
+/// sensors. The first SSI-cov run (60 block rows) has no stable cluster for the lower mode and
+/// the upper one is flagged `unresolved_partner`; the second look with 100 block rows finds
+/// the lower one within 0.1 %. Without the second look it stays missing.
+#[test]
+fn the_second_look_with_longer_lags_finds_a_hidden_saddle_partner() {
+    use enterprise_modal::identify::ModeFlag;
+    let test = random_enterprise_test(25, &RandomTestRanges::default()).unwrap();
+    let truth = test.expected_modes();
+    let recording = test.generate().unwrap();
+    let run = |options: &IdentifyOptions| {
+        identify(&recording, Some(&test.sensor_layout()), options).unwrap()
+    };
+    let near = |res: &IdentifyResult, f: f64, tol: f64| {
+        res.modes
+            .iter()
+            .find(|m| (m.frequency_hz / f - 1.0).abs() < tol)
+            .cloned()
+    };
+    let res = run(&IdentifyOptions::default());
+    let found = near(&res, truth[2].frequency_hz, 0.005).expect("the hidden partner");
+    assert!(found.has(ModeFlag::LongLagSsi), "{:?}", found.flags);
+    assert!(found.has(ModeFlag::ClosePair), "{:?}", found.flags);
+    assert_eq!(found.nodal.as_ref().and_then(|n| n.nodal_diameter), Some(2));
+    assert!(found.frequency_std_hz.is_some_and(|s| s > 0.0));
+    let host = near(&res, truth[3].frequency_hz, 0.01).expect("the saddle mode");
+    assert!(!host.has(ModeFlag::UnresolvedPartner), "{:?}", host.flags);
+    assert!(!host.has(ModeFlag::LongLagSsi), "{:?}", host.flags);
+    // The first run's stabilisation diagram is the one reported.
+    assert_eq!(res.ssi.as_ref().map(|s| s.block_rows), Some(60));
+
+    let without = run(&IdentifyOptions {
+        partner_search: None,
+        ..IdentifyOptions::default()
+    });
+    assert!(near(&without, truth[2].frequency_hz, 0.05).is_none());
+    let host = near(&without, truth[3].frequency_hz, 0.01).expect("the saddle mode");
+    assert!(host.has(ModeFlag::UnresolvedPartner), "{:?}", host.flags);
 }

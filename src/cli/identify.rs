@@ -6,7 +6,8 @@ use std::path::PathBuf;
 
 use enterprise_modal::identify::{
     Excitation, FrfKind, HammerAnalysis, IdentifyOptions, IdentifyRequest, IdentifyResult,
-    ModeGuide, PreprocessOptions, SsiOptions, StreamMode, WelchSettings, run_identify,
+    ModeGuide, PartnerSearch, PreprocessOptions, SsiOptions, StreamMode, WelchSettings,
+    run_identify,
 };
 use enterprise_modal::ingest::units::parse_channel_units;
 use enterprise_modal::ingest::{IngestOptions, Unit};
@@ -165,6 +166,12 @@ pub struct Options {
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(2..=1000))]
     pub ssi_block_rows: Option<u32>,
 
+    /// Skip the second SSI-cov run with a 400-row Hankel matrix that looks for the partner of
+    /// a mode flagged `unresolved_partner` (the sensors see both orientations of its
+    /// nodal-diameter pair as one shape); it runs only on records with such a mode.
+    #[arg(long)]
+    pub no_partner_search: bool,
+
     /// Stream the file in two passes with bounded memory instead of loading it (automatic
     /// for files of 64 MiB or more). Causal preprocessing filters; mode shapes from a
     /// buffer of at most 2^19 channel-samples around the strongest event (see modes.json
@@ -307,6 +314,7 @@ impl Options {
                 block_rows: self.ssi_block_rows.map(|v| v as usize),
                 ..SsiOptions::default()
             }),
+            partner_search: (!self.no_partner_search).then(PartnerSearch::default),
             ..IdentifyOptions::default()
         }
     }

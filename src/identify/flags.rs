@@ -42,11 +42,13 @@ pub enum ModeFlag {
     /// The sensors see both orientations of this mode's nodal-diameter pair as one shape and
     /// no partner is reported.
     UnresolvedPartner,
+    /// Found by the second SSI-cov run with longer lags that looks for an unresolved partner.
+    LongLagSsi,
 }
 
 impl ModeFlag {
     /// Every flag, in the glossary's order.
-    pub const ALL: [ModeFlag; 16] = [
+    pub const ALL: [ModeFlag; 17] = [
         ModeFlag::SsiOnly,
         ModeFlag::SharesFddPeak,
         ModeFlag::DistinctShape,
@@ -63,6 +65,7 @@ impl ModeFlag {
         ModeFlag::Harmonic,
         ModeFlag::LowCoherence,
         ModeFlag::UnresolvedPartner,
+        ModeFlag::LongLagSsi,
     ];
 
     /// The name written in `modes.json` and printed.
@@ -84,6 +87,7 @@ impl ModeFlag {
             ModeFlag::Harmonic => "harmonic",
             ModeFlag::LowCoherence => "low_coherence",
             ModeFlag::UnresolvedPartner => "unresolved_partner",
+            ModeFlag::LongLagSsi => "long_lag_ssi",
         }
     }
 
@@ -178,6 +182,14 @@ impl ModeFlag {
                  peak. The warning names the boom angle where one more sensor would see the \
                  other orientation. It says what the layout cannot show, not that a partner \
                  exists"
+            }
+            ModeFlag::LongLagSsi => {
+                "the partner of a mode whose nodal-diameter pair the sensors see as one shape, \
+                 found by a second SSI-cov run with a larger Hankel matrix (400 rows instead of \
+                 at most 240, so longer lags) that runs only when such a partner is missing: \
+                 its frequency, damping and shape come from that run's stable cluster, reported \
+                 under the same rules as any mode, within 20 % of the first mode and at least \
+                 three spectral lines from every other"
             }
         }
     }

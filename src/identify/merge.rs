@@ -26,7 +26,7 @@ use super::flags::ModeFlag;
 use super::mac::{mac, mpc};
 use super::nodal::classify_nodal_diameter;
 use super::options::{Agreement, COMPLEX_SHAPE_MPC, DistinctShapeRule, SsiOnlyRule};
-use super::partners::{PARTNER_WINDOW_REL, flag_unresolved_partners};
+use super::partners::PARTNER_WINDOW_REL;
 use super::peaks::ModeGuide;
 use super::phase_shapes::{phase_shape, shape_band};
 use super::result::{
@@ -132,7 +132,6 @@ pub(crate) fn merge(
         flag_harmonic(m, df, warnings);
         flag_coherence(m);
     }
-    flag_unresolved_partners(&mut modes, warnings);
     Ok(Merged {
         modes,
         unmatched,
@@ -621,7 +620,9 @@ fn comparison_shape(m: &IdentifiedMode) -> &[Complex64] {
         .map_or(&m.shape_complex, |s| &s.cluster.shape)
 }
 
-fn flag_close_pairs(modes: &mut [IdentifiedMode], df: f64) {
+/// Flags `close_pair` on every mode within [`CLOSE_PAIR_LINES`] lines of another, or of the
+/// same sensor shape within [`PARTNER_WINDOW_REL`].
+pub(crate) fn flag_close_pairs(modes: &mut [IdentifiedMode], df: f64) {
     let n = modes.len();
     let mut close = vec![false; n];
     for a in 0..n {

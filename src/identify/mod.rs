@@ -47,8 +47,8 @@ pub use hammer::{FrfKind, FrfMode, HammerAnalysis, HitReport, hammer_analysis};
 pub use mac::{mac, mpc};
 pub use nodal::{NodalClassification, NodalOptions, classify_nodal_diameter};
 pub use options::{
-    Agreement, DistinctShapeRule, Excitation, FddOnlyRule, IdentifyOptions, PreprocessOptions,
-    SharedPeakRule, SsiOnlyRule, WelchSettings,
+    Agreement, DistinctShapeRule, Excitation, FddOnlyRule, IdentifyOptions, PartnerSearch,
+    PreprocessOptions, SharedPeakRule, SsiOnlyRule, WelchSettings,
 };
 pub use peaks::{ModeGuide, Peak, PeakRule, pick_peaks};
 pub use phase_shapes::{PhaseRelation, PhaseShape, phase_shape};

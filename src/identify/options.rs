@@ -325,6 +325,31 @@ pub struct IdentifyOptions {
     pub ssi_only: SsiOnlyRule,
     /// When FDD peaks without an SSI cluster are reported.
     pub fdd_only: FddOnlyRule,
+    /// The second SSI-cov run for split partners the sensors cannot tell by shape; `None`
+    /// skips it.
+    pub partner_search: Option<PartnerSearch>,
+}
+
+/// The second look for the partner of a mode flagged `unresolved_partner`
+/// ([`super::partners`]): SSI-cov runs again on the same decimated responses with a larger
+/// Hankel matrix, `hankel_rows` rows (block rows `hankel_rows / channels`) instead of at most
+/// 240, so that its lags span longer and separate two poles of one sensor shape by frequency
+/// alone; a mode of that run within 20 % of the flagged one and at least three spectral
+/// lines from every reported mode is reported (`long_lag_ssi`). Its cost falls only on
+/// records with such a mode. A larger Hankel matrix for every record was measured and not
+/// kept: at 400 rows it found 10 more saddle partners on seeds 401-464 and 501-564 but
+/// reported 16 spurious modes instead of 1, and took 1.6 times the CPU of the whole
+/// `identify`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PartnerSearch {
+    /// Rows of the second run's Hankel matrix (channels x block rows).
+    pub hankel_rows: usize,
+}
+
+impl Default for PartnerSearch {
+    fn default() -> Self {
+        Self { hankel_rows: 400 }
+    }
 }
 
 /// The command's defaults: SSI-cov runs (it gives the reported estimates).
@@ -346,6 +371,7 @@ impl Default for IdentifyOptions {
             agreement: Agreement::default(),
             ssi_only: SsiOnlyRule::default(),
             fdd_only: FddOnlyRule::default(),
+            partner_search: Some(PartnerSearch::default()),
         }
     }
 }

@@ -11,9 +11,14 @@
 //! warning names the boom angle where one more sensor would see the other orientation. The
 //! flag says what the layout cannot show; it is not evidence that a partner exists.
 
+use crate::error::Result;
+
+use super::fdd_stage::{FddMode, ModalStageInput};
 use super::flags::ModeFlag;
+use super::merge::{Merged, flag_close_pairs, merge};
 use super::nodal::NodalClassification;
 use super::result::IdentifiedMode;
+use super::ssi_cov::SsiResult;
 
 /// Relative frequency window within which two modes of one sensor shape are a pair (the
 /// same window as the same-shape rule of `close_pair`; the randomised suite's saddle pairs are
@@ -40,11 +45,11 @@ pub fn unresolved_partners(modes: &[(f64, Option<&NodalClassification>)]) -> Vec
         .collect()
 }
 
-/// Flags `unresolved_partner` on the modes [`unresolved_partners`] names, with a warning
-/// each. Modes that are not standing modes (`complex_shape`: on the Enterprise the gondolas'
-/// swing travelling round the wheel, whose phases can fit a nodal diameter) and harmonic
-/// components are neither flagged nor anyone's partner.
-pub(crate) fn flag_unresolved_partners(modes: &mut [IdentifiedMode], warnings: &mut Vec<String>) {
+/// [`unresolved_partners`] of reported modes. Modes that are not standing modes
+/// (`complex_shape`: on the Enterprise the gondolas' swing travelling round the wheel, whose
+/// phases can fit a nodal diameter) and harmonic components are neither flagged nor anyone's
+/// partner.
+fn unresolved_among(modes: &[IdentifiedMode]) -> Vec<Option<f64>> {
     let keys: Vec<(f64, Option<&NodalClassification>)> = modes
         .iter()
         .map(|m| {
@@ -52,7 +57,104 @@ pub(crate) fn flag_unresolved_partners(modes: &mut [IdentifiedMode], warnings: &
             (m.frequency_hz, m.nodal.as_ref().filter(|_| standing))
         })
         .collect();
-    let verdicts = unresolved_partners(&keys);
+    unresolved_partners(&keys)
+}
+
+/// The second look ([`super::options::PartnerSearch`]): when a reported mode's partner is
+/// unresolved, SSI-cov runs again through `rerun` (given the block rows) and the paired FDD
+/// modes `fdd` are merged with it as in the first pass; each mode of that merge within
+/// [`PARTNER_WINDOW_REL`] of an unresolved mode and at least three spectral lines (the
+/// shared-peak rule's distance) from every reported mode joins `merged`, flagged
+/// `long_lag_ssi`. The first run's clusters stay in the stabilisation diagram; a cluster of
+/// `ssi_unmatched` at a joined mode's frequency is dropped from that list.
+pub(crate) fn second_look<R>(
+    merged: &mut Merged,
+    fdd: Vec<FddMode>,
+    first: &SsiResult,
+    rerun: R,
+    input: &ModalStageInput<'_>,
+    warnings: &mut Vec<String>,
+) -> Result<()>
+where
+    R: FnOnce(usize) -> Result<SsiResult>,
+{
+    let Some(search) = input.options.partner_search.as_ref() else {
+        return Ok(());
+    };
+    let hosts: Vec<f64> = merged
+        .modes
+        .iter()
+        .zip(unresolved_among(&merged.modes))
+        .filter(|(_, look_at)| look_at.is_some())
+        .map(|(m, _)| m.frequency_hz)
+        .collect();
+    let channels = input.chans.len().max(1);
+    let block_rows = search.hankel_rows / channels;
+    if hosts.is_empty() || block_rows <= first.block_rows {
+        return Ok(());
+    }
+    let second = match rerun(block_rows) {
+        Ok(s) => s,
+        Err(e) => {
+            warnings.push(format!(
+                "the second SSI-cov run for unresolved partners ({block_rows} block rows) did                  not run: {e}"
+            ));
+            return Ok(());
+        }
+    };
+    let mut ignored = Vec::new();
+    let candidates = merge(fdd, Some(&second), input, &mut ignored)?.modes;
+    let df = input.stage.spectra.resolution_hz();
+    let min_distance = input.options.ssi_only.shared_peak.min_distance_lines * df;
+    let mut joined = Vec::new();
+    for mut m in candidates {
+        let f = m.frequency_hz;
+        let host = hosts
+            .iter()
+            .copied()
+            .find(|h| (f - h).abs() <= PARTNER_WINDOW_REL * f.min(*h));
+        let clear = merged
+            .modes
+            .iter()
+            .chain(&joined)
+            .all(|r: &IdentifiedMode| (r.frequency_hz - f).abs() >= min_distance);
+        let Some(host) = host.filter(|_| clear) else {
+            continue;
+        };
+        warnings.push(format!(
+            "SSI-cov with {block_rows} block rows instead of {} separates a mode at {f:.4} Hz \
+             beside the mode at {host:.4} Hz, whose partner the sensors cannot tell by shape; \
+             reported (long_lag_ssi)",
+            first.block_rows
+        ));
+        m.flags.retain(|g| *g != ModeFlag::ClosePair);
+        m.flags.push(ModeFlag::LongLagSsi);
+        joined.push(m);
+    }
+    if joined.is_empty() {
+        return Ok(());
+    }
+    let separation = input.options.ssi_only.min_separation_rel;
+    merged.unmatched.retain(|c| {
+        joined
+            .iter()
+            .all(|m| (c.frequency_hz / m.frequency_hz - 1.0).abs() >= separation)
+    });
+    merged.modes.extend(joined);
+    merged
+        .modes
+        .sort_by(|a, b| a.frequency_hz.total_cmp(&b.frequency_hz));
+    for m in &mut merged.modes {
+        m.flags.retain(|g| *g != ModeFlag::ClosePair);
+    }
+    flag_close_pairs(&mut merged.modes, df);
+    Ok(())
+}
+
+/// Flags `unresolved_partner` on the modes [`unresolved_partners`] names (standing modes
+/// only, see [`unresolved_among`]), with a warning each.
+pub(crate) fn flag_unresolved_partners(modes: &mut [IdentifiedMode], warnings: &mut Vec<String>) {
+    let verdicts = unresolved_among(modes);
     for (m, look_at) in modes.iter_mut().zip(verdicts) {
         let (Some(look_at), Some(c)) = (look_at, m.nodal.as_ref()) else {
             continue;

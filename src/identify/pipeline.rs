@@ -33,6 +33,7 @@ use super::fdd_stage::{ModalStageInput, fdd_modes};
 use super::hammer::{HammerAnalysis, HammerInput, hammer_analysis};
 use super::merge::{Merged, merge};
 use super::options::{Excitation, IdentifyOptions, PreprocessOptions};
+use super::partners::{flag_unresolved_partners, second_look};
 use super::result::{AnalysedSignals, IdentifyResult};
 use super::spectral::{
     SpectralStage, lowest_of_interest, segment_rule_text, spectral_stage, welch_options_for,
@@ -256,13 +257,18 @@ pub(crate) fn assemble(p: ResultParts) -> IdentifyResult {
 /// Runs the per-peak stage and SSI-cov side by side and merges them. `ssi` runs on a second
 /// thread (it needs only the band, the peaks and the signals), about halving the wall time
 /// of a whole `identify` on a two-core machine.
-pub(crate) fn modal_and_ssi<F>(
+/// `rerun` runs SSI-cov again with other block rows, for the second look of
+/// [`super::partners::second_look`]; `None` where it cannot (the streamed record's Hankel
+/// estimate holds only the first run's lags).
+pub(crate) fn modal_and_ssi<F, R>(
     input: &ModalStageInput<'_>,
     ssi: Option<F>,
+    rerun: Option<R>,
     warnings: &mut Vec<String>,
 ) -> Result<(Merged, Option<SsiResult>)>
 where
     F: FnOnce() -> Result<SsiResult> + Send,
+    R: FnOnce(usize) -> Result<SsiResult>,
 {
     let (fdd, ssi_result) = std::thread::scope(|scope| {
         let handle = ssi.map(|run| scope.spawn(run));
@@ -279,7 +285,12 @@ where
         }
         None => None,
     };
-    let merged = merge(fdd, ssi.as_ref(), input, warnings)?;
+    let fdd_again = rerun.as_ref().map(|_| fdd.clone());
+    let mut merged = merge(fdd, ssi.as_ref(), input, warnings)?;
+    if let (Some(rerun), Some(fdd), Some(first)) = (rerun, fdd_again, ssi.as_ref()) {
+        second_look(&mut merged, fdd, first, rerun, input, warnings)?;
+    }
+    flag_unresolved_partners(&mut merged.modes, warnings);
     Ok((merged, ssi))
 }
 
@@ -503,12 +514,25 @@ pub fn identify(
         options,
         hammer: hammer.as_ref(),
     };
-    let ssi_run = options.ssi.as_ref().map(|ssi_options| {
-        let ssi_plan: SsiPlan = ssi_plan(fs, stage.band, &stage.peaks, chans.len(), ssi_options);
-        let chans = &chans;
-        move || run_ssi(chans, fs, &ssi_plan, ssi_options)
+    let plan_of_ssi = options.ssi.as_ref().map(|ssi_options| {
+        let plan: SsiPlan = ssi_plan(fs, stage.band, &stage.peaks, chans.len(), ssi_options);
+        (plan, ssi_options)
     });
-    let (merged, ssi) = modal_and_ssi(&modal_input, ssi_run, &mut warnings)?;
+    let ssi_run = plan_of_ssi.as_ref().map(|(plan, ssi_options)| {
+        let chans = &chans;
+        move || run_ssi(chans, fs, plan, ssi_options)
+    });
+    let rerun = plan_of_ssi.as_ref().map(|(plan, ssi_options)| {
+        let chans = &chans;
+        move |block_rows: usize| {
+            let longer = SsiPlan {
+                block_rows,
+                ..plan.clone()
+            };
+            run_ssi(chans, fs, &longer, ssi_options)
+        }
+    });
+    let (merged, ssi) = modal_and_ssi(&modal_input, ssi_run, rerun, &mut warnings)?;
 
     Ok(assemble(ResultParts {
         source: source.clone(),
