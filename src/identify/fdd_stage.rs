@@ -16,7 +16,7 @@ use super::nodal::{NodalClassification, classify_nodal_diameter};
 use super::options::{COMPLEX_SHAPE_MPC, Excitation, FDD_FALLBACK_PHASE_MPC, IdentifyOptions};
 use super::peaks::Peak;
 use super::phase_shapes::{PhaseShape, phase_shape, shape_band};
-use super::result::{Estimator, FddEstimate, FrfAtMode};
+use super::result::{Estimator, FddEstimate, FrfAtMode, IdentifiedMode};
 use super::spectral::{SpectralStage, refine_peak};
 
 /// What the per-peak stage works on.
@@ -48,6 +48,41 @@ pub(crate) struct FddMode {
     pub(crate) nodal: Option<NodalClassification>,
     pub(crate) frf: Vec<FrfAtMode>,
     pub(crate) flags: Vec<ModeFlag>,
+}
+
+impl FddMode {
+    /// The FDD mode behind a reported mode, for pairing with another SSI run: its estimate
+    /// without the band-passed excerpt (the one large part, channels x seconds of samples,
+    /// which only the mode's own report uses); `None` for a mode FDD did not pick.
+    pub(crate) fn for_pairing(mode: &IdentifiedMode) -> Option<FddMode> {
+        let e = mode.fdd.as_ref()?;
+        let p = &e.phase;
+        let estimate = FddEstimate {
+            frequency_hz: e.frequency_hz,
+            frequency_estimator: e.frequency_estimator,
+            damping_ratio: e.damping_ratio,
+            peak: e.peak.clone(),
+            damping: e.damping.clone(),
+            phase: PhaseShape {
+                band_hz: p.band_hz,
+                shape: p.shape.clone(),
+                mpc: p.mpc,
+                excerpt_start_s: p.excerpt_start_s,
+                excerpt: Vec::new(),
+                kurtosis: p.kurtosis,
+                envelope_decay: p.envelope_decay,
+                pre_onset_level: p.pre_onset_level,
+            },
+            fdd_shape: e.fdd_shape.clone(),
+            mac_fdd_phase: e.mac_fdd_phase,
+        };
+        Some(FddMode {
+            estimate,
+            nodal: mode.nodal.clone(),
+            frf: mode.frf.clone(),
+            flags: Vec::new(),
+        })
+    }
 }
 
 /// Channels divided by the stage's scales (when the SVD was normalised), for the shapes.

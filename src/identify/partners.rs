@@ -61,15 +61,15 @@ fn unresolved_among(modes: &[IdentifiedMode]) -> Vec<Option<f64>> {
 }
 
 /// The second look ([`super::options::PartnerSearch`]): when a reported mode's partner is
-/// unresolved, SSI-cov runs again through `rerun` (given the block rows) and the paired FDD
-/// modes `fdd` are merged with it as in the first pass; each mode of that merge within
+/// unresolved, SSI-cov runs again through `rerun` (given the block rows) and the reported
+/// modes' FDD estimates are merged with it as in the first pass; each SSI-only mode of that
+/// merge within
 /// [`PARTNER_WINDOW_REL`] of an unresolved mode and at least three spectral lines (the
 /// shared-peak rule's distance) from every reported mode joins `merged`, flagged
 /// `long_lag_ssi`. The first run's clusters stay in the stabilisation diagram; a cluster of
 /// `ssi_unmatched` at a joined mode's frequency is dropped from that list.
 pub(crate) fn second_look<R>(
     merged: &mut Merged,
-    fdd: Vec<FddMode>,
     first: &SsiResult,
     rerun: R,
     input: &ModalStageInput<'_>,
@@ -102,12 +102,18 @@ where
             return Ok(());
         }
     };
+    let fdd: Vec<FddMode> = merged
+        .modes
+        .iter()
+        .filter_map(FddMode::for_pairing)
+        .collect();
     let mut ignored = Vec::new();
     let candidates = merge(fdd, Some(&second), input, &mut ignored)?.modes;
     let df = input.stage.spectra.resolution_hz();
     let min_distance = input.options.ssi_only.shared_peak.min_distance_lines * df;
     let mut joined = Vec::new();
-    for mut m in candidates {
+    // Only modes SSI separated (the FDD modes' copies have no band-passed excerpt).
+    for mut m in candidates.into_iter().filter(|m| m.fdd.is_none()) {
         let f = m.frequency_hz;
         let host = hosts
             .iter()

@@ -285,10 +285,9 @@ where
         }
         None => None,
     };
-    let fdd_again = rerun.as_ref().map(|_| fdd.clone());
     let mut merged = merge(fdd, ssi.as_ref(), input, warnings)?;
-    if let (Some(rerun), Some(fdd), Some(first)) = (rerun, fdd_again, ssi.as_ref()) {
-        second_look(&mut merged, fdd, first, rerun, input, warnings)?;
+    if let (Some(rerun), Some(first)) = (rerun, ssi.as_ref()) {
+        second_look(&mut merged, first, rerun, input, warnings)?;
     }
     flag_unresolved_partners(&mut merged.modes, warnings);
     Ok((merged, ssi))
