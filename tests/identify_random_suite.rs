@@ -9,7 +9,10 @@
 //! over 64 records the reported standard deviations cover the true errors about as often as
 //! a normal distribution says. Printed but not yet met (see [`check_met_criteria`]).
 
-use enterprise_modal::identify::{IdentifyOptions, IdentifyResult, identify};
+use enterprise_modal::identify::{
+    IdentifiedMode, IdentifyOptions, IdentifyResult, ModeFlag, identify,
+};
+use enterprise_modal::synth::impulse_test::ExpectedMode;
 use enterprise_modal::synth::random::{RandomTestRanges, random_enterprise_test};
 
 /// What one record gave.
@@ -29,12 +32,7 @@ struct RecordOutcome {
 /// Identifies the record of `seed` and matches reported modes to the true ones (closest
 /// first, one to one, within 5 %).
 fn run_seed(seed: u64) -> RecordOutcome {
-    let test = random_enterprise_test(seed, &RandomTestRanges::default()).unwrap();
-    let recording = test.generate().unwrap();
-    let layout = test.sensor_layout();
-    let res: IdentifyResult =
-        identify(&recording, Some(&layout), &IdentifyOptions::default()).unwrap();
-    let truth = test.expected_modes();
+    let (truth, res) = identified(seed, &IdentifyOptions::default());
     let mut candidates = Vec::new();
     for (ti, t) in truth.iter().enumerate() {
         for (mi, m) in res.modes.iter().enumerate() {
@@ -204,6 +202,25 @@ fn sixty_four_random_records_meet_the_accuracy_and_coverage_criteria() {
     check_coverage("damping", &dz, (0.55, 0.82), 0.88);
 }
 
+/// The truth and the identification (with `options`) of the record of `seed`.
+fn identified(seed: u64, options: &IdentifyOptions) -> (Vec<ExpectedMode>, IdentifyResult) {
+    let test = random_enterprise_test(seed, &RandomTestRanges::default()).unwrap();
+    let recording = test.generate().unwrap();
+    let res = identify(&recording, Some(&test.sensor_layout()), options).unwrap();
+    (test.expected_modes(), res)
+}
+
+/// The reported mode within `tol` (relative) of `f` Hz, if any.
+fn mode_near(res: &IdentifyResult, f: f64, tol: f64) -> Option<&IdentifiedMode> {
+    res.modes
+        .iter()
+        .find(|m| (m.frequency_hz / f - 1.0).abs() < tol)
+}
+
+fn nodal_diameter(m: &IdentifiedMode) -> Option<usize> {
+    m.nodal.as_ref().and_then(|n| n.nodal_diameter)
+}
+
 /// Seed 34: the n = 1 pair at 1.576 / 1.949 Hz (damping 1.74 / 1.05 %), one jump, on boom 0,
 /// where the weaker mode's shape is 0.3. Its bump under the stronger mode's tail in the first
 /// singular value is too small for the peak rule; SSI-cov has it in a quarter of the orders,
@@ -211,23 +228,12 @@ fn sixty_four_random_records_meet_the_accuracy_and_coverage_criteria() {
 /// `ssi_unmatched` and the record had three modes.
 #[test]
 fn a_weak_mode_orthogonal_to_its_strong_neighbour_is_reported() {
-    use enterprise_modal::identify::ModeFlag;
-    let test = random_enterprise_test(34, &RandomTestRanges::default()).unwrap();
-    let truth = test.expected_modes();
-    let res = identify(
-        &test.generate().unwrap(),
-        Some(&test.sensor_layout()),
-        &IdentifyOptions::default(),
-    )
-    .unwrap();
+    let (truth, res) = identified(34, &IdentifyOptions::default());
     let weak = truth[1].frequency_hz;
-    let found = res
-        .modes
-        .iter()
-        .find(|m| (m.frequency_hz / weak - 1.0).abs() < 0.005)
+    let found = mode_near(&res, weak, 0.005)
         .unwrap_or_else(|| panic!("no mode within 0.5 % of {weak} Hz: {:?}", res.modes.len()));
     assert!(found.has(ModeFlag::SsiOnly) && found.has(ModeFlag::DistinctShape));
-    assert_eq!(found.nodal.as_ref().and_then(|n| n.nodal_diameter), Some(1));
+    assert_eq!(nodal_diameter(found), Some(1));
     assert!(
         res.ssi_unmatched
             .iter()
@@ -237,34 +243,18 @@ fn a_weak_mode_orthogonal_to_its_strong_neighbour_is_reported() {
 
 /// Seed 416: one jump, at boom 234 deg, and a saddle pair at 4.299 / 4.535 Hz (damping 0.69 /
 /// 2.09 %) that the four sensors 90 deg apart see with one shape. The weaker mode is in no
-/// stable SSI-cov cluster (its poles scatter by 1-2 % over the orders) and is not reported;
-/// the reported saddle mode says that the layout cannot separate its partner by shape and
-/// that a sensor at 45 deg would.
+/// stable SSI-cov cluster, in the first run or the second look (its poles scatter by 1-2 %
+/// over the orders), and is not reported; the reported saddle mode says that the layout
+/// cannot separate its partner by shape and that a sensor at 45 deg would.
 #[test]
 fn a_lone_saddle_mode_names_where_a_sensor_would_see_its_partner() {
-    use enterprise_modal::identify::ModeFlag;
-    let test = random_enterprise_test(416, &RandomTestRanges::default()).unwrap();
-    let truth = test.expected_modes();
-    let res = identify(
-        &test.generate().unwrap(),
-        Some(&test.sensor_layout()),
-        &IdentifyOptions::default(),
-    )
-    .unwrap();
-    let near = |f: f64, tol: f64| {
-        res.modes
-            .iter()
-            .find(|m| (m.frequency_hz / f - 1.0).abs() < tol)
-    };
+    let (truth, res) = identified(416, &IdentifyOptions::default());
     assert!(
-        near(truth[3].frequency_hz, 0.05).is_none(),
+        mode_near(&res, truth[3].frequency_hz, 0.05).is_none(),
         "the weak partner was found"
     );
-    let saddle = near(truth[2].frequency_hz, 0.005).expect("the strong saddle mode");
-    assert_eq!(
-        saddle.nodal.as_ref().and_then(|n| n.nodal_diameter),
-        Some(2)
-    );
+    let saddle = mode_near(&res, truth[2].frequency_hz, 0.005).expect("the strong saddle mode");
+    assert_eq!(nodal_diameter(saddle), Some(2));
     assert!(
         saddle.has(ModeFlag::UnresolvedPartner),
         "{:?}",
@@ -278,10 +268,8 @@ fn a_lone_saddle_mode_names_where_a_sensor_would_see_its_partner() {
         res.warnings
     );
     // The n = 1 pair is seen in both orientations by the same sensors.
-    for m in &res.modes {
-        if m.nodal.as_ref().and_then(|n| n.nodal_diameter) == Some(1) {
-            assert!(!m.has(ModeFlag::UnresolvedPartner), "{} Hz", m.frequency_hz);
-        }
+    for m in res.modes.iter().filter(|m| nodal_diameter(m) == Some(1)) {
+        assert!(!m.has(ModeFlag::UnresolvedPartner), "{} Hz", m.frequency_hz);
     }
 }
 
@@ -291,36 +279,24 @@ fn a_lone_saddle_mode_names_where_a_sensor_would_see_its_partner() {
 /// the lower one within 0.1 %. Without the second look it stays missing.
 #[test]
 fn the_second_look_with_longer_lags_finds_a_hidden_saddle_partner() {
-    use enterprise_modal::identify::ModeFlag;
-    let test = random_enterprise_test(25, &RandomTestRanges::default()).unwrap();
-    let truth = test.expected_modes();
-    let recording = test.generate().unwrap();
-    let run = |options: &IdentifyOptions| {
-        identify(&recording, Some(&test.sensor_layout()), options).unwrap()
-    };
-    let near = |res: &IdentifyResult, f: f64, tol: f64| {
-        res.modes
-            .iter()
-            .find(|m| (m.frequency_hz / f - 1.0).abs() < tol)
-            .cloned()
-    };
-    let res = run(&IdentifyOptions::default());
-    let found = near(&res, truth[2].frequency_hz, 0.005).expect("the hidden partner");
+    let (truth, res) = identified(25, &IdentifyOptions::default());
+    let found = mode_near(&res, truth[2].frequency_hz, 0.005).expect("the hidden partner");
     assert!(found.has(ModeFlag::LongLagSsi), "{:?}", found.flags);
     assert!(found.has(ModeFlag::ClosePair), "{:?}", found.flags);
-    assert_eq!(found.nodal.as_ref().and_then(|n| n.nodal_diameter), Some(2));
+    assert_eq!(nodal_diameter(found), Some(2));
     assert!(found.frequency_std_hz.is_some_and(|s| s > 0.0));
-    let host = near(&res, truth[3].frequency_hz, 0.01).expect("the saddle mode");
+    let host = mode_near(&res, truth[3].frequency_hz, 0.01).expect("the saddle mode");
     assert!(!host.has(ModeFlag::UnresolvedPartner), "{:?}", host.flags);
     assert!(!host.has(ModeFlag::LongLagSsi), "{:?}", host.flags);
     // The first run's stabilisation diagram is the one reported.
     assert_eq!(res.ssi.as_ref().map(|s| s.block_rows), Some(60));
 
-    let without = run(&IdentifyOptions {
+    let without = IdentifyOptions {
         partner_search: None,
         ..IdentifyOptions::default()
-    });
-    assert!(near(&without, truth[2].frequency_hz, 0.05).is_none());
-    let host = near(&without, truth[3].frequency_hz, 0.01).expect("the saddle mode");
+    };
+    let (_, res) = identified(25, &without);
+    assert!(mode_near(&res, truth[2].frequency_hz, 0.05).is_none());
+    let host = mode_near(&res, truth[3].frequency_hz, 0.01).expect("the saddle mode");
     assert!(host.has(ModeFlag::UnresolvedPartner), "{:?}", host.flags);
 }
