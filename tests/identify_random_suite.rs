@@ -187,7 +187,12 @@ fn eight_random_records_meet_the_accuracy_criteria() {
     check_met_criteria(&summarise(&block));
 }
 
-/// 64 records (256 modes), and the coverage of the standard deviations over them.
+/// 64 records (256 modes), and the coverage of the standard deviations over them. On these
+/// seeds every block of 8 records also has all but one of its 32 modes within 1 % and a mode
+/// of the identical-shape pair is missed in one record only (since the second look for
+/// partners; 5 before): asserted here as a regression check of these seeds, not as the
+/// criterion met in general (on the nine seed sets of docs/identify.md about one block in
+/// three still has two modes or more off by over 1 %).
 #[test]
 #[ignore = "heavy: 64 records; run with --release -- --ignored"]
 fn sixty_four_random_records_meet_the_accuracy_and_coverage_criteria() {
@@ -195,9 +200,23 @@ fn sixty_four_random_records_meet_the_accuracy_and_coverage_criteria() {
     let fz: Vec<f64> = all.iter().flat_map(|r| r.frequency_z.clone()).collect();
     let dz: Vec<f64> = all.iter().flat_map(|r| r.damping_z.clone()).collect();
     for block in all.chunks(8) {
-        summarise(block);
+        let b = summarise(block);
+        assert!(
+            b.within_one_percent + 1 >= b.modes,
+            "seeds {}-{}: {}/{} within 1 %",
+            block[0].seed,
+            block[block.len() - 1].seed,
+            b.within_one_percent,
+            b.modes
+        );
     }
-    check_met_criteria(&summarise(&all));
+    let s = summarise(&all);
+    check_met_criteria(&s);
+    assert!(
+        s.pair_missed.len() <= 1,
+        "pair missed in {:?}",
+        s.pair_missed
+    );
     check_coverage("frequency", &fz, (0.55, 0.82), 0.88);
     check_coverage("damping", &dz, (0.55, 0.82), 0.88);
 }
