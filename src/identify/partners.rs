@@ -63,9 +63,8 @@ fn unresolved_among(modes: &[IdentifiedMode]) -> Vec<Option<f64>> {
 /// The second look ([`super::options::PartnerSearch`]): when a reported mode's partner is
 /// unresolved, SSI-cov runs again through `rerun` (given the block rows) and the reported
 /// modes' FDD estimates are merged with it as in the first pass; each SSI-only mode of that
-/// merge within
-/// [`PARTNER_WINDOW_REL`] of an unresolved mode and at least three spectral lines (the
-/// shared-peak rule's distance) from every reported mode joins `merged`, flagged
+/// merge within [`PARTNER_WINDOW_REL`] of an unresolved mode and at least three spectral
+/// lines (the shared-peak rule's distance) from every reported mode joins `merged`, flagged
 /// `long_lag_ssi`. The first run's clusters stay in the stabilisation diagram; a cluster of
 /// `ssi_unmatched` at a joined mode's frequency is dropped from that list.
 pub(crate) fn second_look<R>(
@@ -97,7 +96,8 @@ where
         Ok(s) => s,
         Err(e) => {
             warnings.push(format!(
-                "the second SSI-cov run for unresolved partners ({block_rows} block rows) did                  not run: {e}"
+                "the second SSI-cov run for unresolved partners ({block_rows} block rows) did \
+                 not run: {e}"
             ));
             return Ok(());
         }
