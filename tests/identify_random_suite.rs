@@ -7,7 +7,8 @@
 //! Asserted: at least 28 of 32 reported frequencies within 0.5 % of the true natural
 //! frequency (over each test's records), at most one spurious mode per record in 1-6 Hz, and
 //! over 64 records the reported standard deviations cover the true errors about as often as
-//! a normal distribution says. Printed but not yet met (see [`check_met_criteria`]).
+//! a normal distribution says; on seeds 101-164 also the per-block criteria (see
+//! [`check_met_criteria`]).
 
 use enterprise_modal::identify::{
     IdentifiedMode, IdentifyOptions, IdentifyResult, ModeFlag, identify,
@@ -133,15 +134,15 @@ fn summarise(records: &[RecordOutcome]) -> Summary {
     s
 }
 
-/// The criteria met today, on the records given: at least 28 of 32 modes within 0.5 % and at
-/// most one spurious mode per record. Pending (printed, to be asserted once met): 28 of 32
-/// in *every* block of 8 records, all but one of every 32 within 1 %, and both modes of every
-/// identical-shape pair reported. Measured on seeds 101-164 with the default options:
-/// 237/256 within 0.5 % (blocks of 8: 31, 30, 27, 30, 28, 30, 31, 30 of 32), 251/256 within
-/// 1 % (blocks: 32, 31, 31, 31, 31, 31, 32, 32), a mode of the identical-shape pair missed in
-/// 1 of 64 records (seed 140). Before the second look for partners (`long_lag_ssi`): 235, 248
-/// and 5 misses; before the `shares_fdd_peak` rule: 230, 241 and 12 misses; before the
-/// `distinct_shape` rule, 247 within 1 % and an n = 1 mode missed (seed 121).
+/// The criteria asserted on any records given: at least 28 of 32 modes within 0.5 % and at
+/// most one spurious mode per record. The heavy test below asserts the per-block criteria on
+/// seeds 101-164. Measured there with the default options: 243/256 within 0.5 % (blocks of
+/// 8: 31, 29, 30, 31, 30, 29, 31, 32 of 32), 251/256 within 1 % (blocks: 32, 31, 31, 31, 31,
+/// 31, 32, 32), a mode of the identical-shape pair missed in 1 of 64 records (seed 140).
+/// Before the free-decay refinement (`free_decay`): 237/256 within 0.5 % with a block at 27;
+/// before the second look for partners (`long_lag_ssi`): 235, 248 and 5 misses; before the
+/// `shares_fdd_peak` rule: 230, 241 and 12 misses; before the `distinct_shape` rule, 247
+/// within 1 % and an n = 1 mode missed (seed 121).
 fn check_met_criteria(s: &Summary) {
     assert!(
         s.within_half_percent * 32 >= 28 * s.modes,
@@ -188,11 +189,12 @@ fn eight_random_records_meet_the_accuracy_criteria() {
 }
 
 /// 64 records (256 modes), and the coverage of the standard deviations over them. On these
-/// seeds every block of 8 records also has all but one of its 32 modes within 1 % and a mode
-/// of the identical-shape pair is missed in one record only (since the second look for
-/// partners; 5 before): asserted here as a regression check of these seeds, not as the
-/// criterion met in general (on the nine seed sets of docs/identify.md about one block in
-/// three still has two modes or more off by over 1 %).
+/// seeds every block of 8 records meets both per-block criteria (28 of its 32 modes within
+/// 0.5 %, all but one within 1 %; the first since the free-decay refinement, a block had 27
+/// before) and a mode of the identical-shape pair is missed in one record only (since the
+/// second look for partners; 5 before): asserted here as a regression check of these seeds,
+/// not as the criteria met in general (on the nine seed sets of docs/identify.md one block
+/// in six still has two modes or more off by over 1 %, most of them a missed mode).
 #[test]
 #[ignore = "heavy: 64 records; run with --release -- --ignored"]
 fn sixty_four_random_records_meet_the_accuracy_and_coverage_criteria() {
@@ -201,6 +203,14 @@ fn sixty_four_random_records_meet_the_accuracy_and_coverage_criteria() {
     let dz: Vec<f64> = all.iter().flat_map(|r| r.damping_z.clone()).collect();
     for block in all.chunks(8) {
         let b = summarise(block);
+        assert!(
+            b.within_half_percent * 32 >= 28 * b.modes,
+            "seeds {}-{}: {}/{} within 0.5 %",
+            block[0].seed,
+            block[block.len() - 1].seed,
+            b.within_half_percent,
+            b.modes
+        );
         assert!(
             b.within_one_percent + 1 >= b.modes,
             "seeds {}-{}: {}/{} within 1 %",
@@ -217,8 +227,8 @@ fn sixty_four_random_records_meet_the_accuracy_and_coverage_criteria() {
         "pair missed in {:?}",
         s.pair_missed
     );
-    check_coverage("frequency", &fz, (0.55, 0.82), 0.88);
-    check_coverage("damping", &dz, (0.55, 0.82), 0.88);
+    check_coverage("frequency", &fz, (0.60, 0.80), 0.90);
+    check_coverage("damping", &dz, (0.60, 0.80), 0.90);
 }
 
 /// The truth and the identification (with `options`) of the record of `seed`.
@@ -296,9 +306,17 @@ fn a_lone_saddle_mode_names_where_a_sensor_would_see_its_partner() {
 /// sensors. The first SSI-cov run (60 block rows) has no stable cluster for the lower mode and
 /// the upper one is flagged `unresolved_partner`; the second look with 100 block rows finds
 /// the lower one within 0.1 %. Without the second look it stays missing.
+///
+/// The free-decay refinement is off here: the test is about what the second look reports (on
+/// this record the refinement moves the pair to -0.96 / +0.98 %, within 2.6 of its standard
+/// deviations).
 #[test]
 fn the_second_look_with_longer_lags_finds_a_hidden_saddle_partner() {
-    let (truth, res) = identified(25, &IdentifyOptions::default());
+    let with = IdentifyOptions {
+        free_decay: None,
+        ..IdentifyOptions::default()
+    };
+    let (truth, res) = identified(25, &with);
     let found = mode_near(&res, truth[2].frequency_hz, 0.005).expect("the hidden partner");
     assert!(found.has(ModeFlag::LongLagSsi), "{:?}", found.flags);
     assert!(found.has(ModeFlag::ClosePair), "{:?}", found.flags);
@@ -312,7 +330,7 @@ fn the_second_look_with_longer_lags_finds_a_hidden_saddle_partner() {
 
     let without = IdentifyOptions {
         partner_search: None,
-        ..IdentifyOptions::default()
+        ..with
     };
     let (_, res) = identified(25, &without);
     assert!(mode_near(&res, truth[2].frequency_hz, 0.05).is_none());

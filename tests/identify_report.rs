@@ -50,12 +50,16 @@ fn writes_modes_json_with_the_v1_schema_and_all_figures() {
         assert!(f > last, "modes sorted by frequency");
         last = f;
         assert!(m["damping_ratio"].as_f64().unwrap() > 0.0);
-        // The reported numbers are SSI's, with standard deviations, and say so.
-        assert_eq!(m["method"], "ssi_cov");
-        assert_eq!(m["estimator"]["frequency"], "ssi_cov");
-        assert_eq!(m["estimator"]["damping"], "ssi_cov");
+        // The reported numbers are the free-decay fit's (an impulse test), with standard
+        // deviations, and say so; SSI's are beside them.
+        assert_eq!(m["method"], "free_decay");
+        assert_eq!(m["estimator"]["frequency"], "free_decay");
+        assert_eq!(m["estimator"]["damping"], "free_decay");
         assert_eq!(m["estimator"]["shape"], "phase_bandpass");
-        assert_eq!(m["frequency_hz"], m["ssi"]["frequency_hz"]);
+        assert_eq!(m["estimator"]["std"], "free_decay_sandwich");
+        assert_eq!(m["frequency_hz"], m["free_decay"]["frequency_hz"]);
+        assert_eq!(m["free_decay"]["adopted"], true);
+        assert!(m["free_decay"]["reason"].is_null());
         assert!(m["frequency_std_hz"].as_f64().unwrap() > 0.0);
         assert!(m["damping_std"].as_f64().unwrap() > 0.0);
         assert!(m["fdd"]["frequency_hz"].as_f64().is_some());
@@ -70,6 +74,13 @@ fn writes_modes_json_with_the_v1_schema_and_all_figures() {
         assert!(m["ssi"]["damping_ratio"].as_f64().is_some());
     }
     assert!(json["warnings"].is_array());
+    // What the free-decay refinement did: one event, its window, the noise stretch.
+    let fd = &json["analysis"]["free_decay"];
+    assert_eq!(fd["events_s"].as_array().map(Vec::len), Some(1));
+    assert_eq!(fd["windows_s"].as_array().map(Vec::len), Some(1));
+    assert_eq!(fd["adopted"], 4);
+    assert_eq!(fd["converged"], true);
+    assert!(fd["noise_s"].as_f64().unwrap() > 10.0);
     let csv = std::fs::read_to_string(out.join("spectra.csv")).unwrap();
     let header = csv.lines().next().unwrap();
     assert!(
@@ -95,7 +106,7 @@ fn writes_modes_json_with_the_v1_schema_and_all_figures() {
         assert_eq!(cells.len(), rows[0].split(',').count());
         let f: f64 = cells[1].parse().unwrap();
         assert_eq!(f, m["frequency_hz"].as_f64().unwrap());
-        assert_eq!(cells[5], "ssi_cov");
+        assert_eq!(cells[5], "free_decay");
     }
     // The singular values are named SV1.., never like the sensors s1..
     let spectra = std::fs::read_to_string(out.join("spectra.svg")).unwrap();

@@ -81,10 +81,22 @@ fn check_modes(
             m.mpc,
             m.shape
         );
-        // SSI finds the same mode, and its estimate is the reported one.
+        // SSI finds the same mode; on these impulse tests the reported numbers are the
+        // free-decay fit's, with SSI's beside them.
         let ssi = m.ssi.as_ref().expect("an SSI match");
-        assert_eq!(m.frequency_estimator, Estimator::SsiCov);
-        assert_eq!(m.frequency_hz, ssi.cluster.frequency_hz);
+        let fd = m.free_decay.as_ref().expect("a free-decay estimate");
+        assert!(fd.adopted, "{} Hz: {:?}", t.frequency_hz, fd.reason);
+        assert_eq!(m.frequency_estimator, Estimator::FreeDecay);
+        assert_eq!(m.frequency_hz, fd.frequency_hz);
+        assert_eq!(m.damping_ratio, Some(fd.damping_ratio));
+        eprintln!(
+            "{} Hz: free decay {:+.4} %, SSI {:+.4} %; damping {:+.1} % / {:+.1} %",
+            t.frequency_hz,
+            100.0 * (fd.frequency_hz / t.frequency_hz - 1.0),
+            100.0 * (ssi.cluster.frequency_hz / t.frequency_hz - 1.0),
+            100.0 * (fd.damping_ratio / t.damping_ratio - 1.0),
+            100.0 * (ssi.cluster.damping_ratio / t.damping_ratio - 1.0)
+        );
         assert!(
             (ssi.cluster.frequency_hz / t.frequency_hz - 1.0).abs() < 0.005,
             "{ssi:?}"

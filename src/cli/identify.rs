@@ -5,9 +5,9 @@
 use std::path::PathBuf;
 
 use enterprise_modal::identify::{
-    Excitation, FrfKind, HammerAnalysis, IdentifyOptions, IdentifyRequest, IdentifyResult,
-    ModeGuide, PartnerSearch, PreprocessOptions, SsiOptions, StreamMode, WelchSettings,
-    run_identify,
+    Excitation, FreeDecayOptions, FrfKind, HammerAnalysis, IdentifyOptions, IdentifyRequest,
+    IdentifyResult, ModeGuide, PartnerSearch, PreprocessOptions, SsiOptions, StreamMode,
+    WelchSettings, run_identify,
 };
 use enterprise_modal::ingest::units::parse_channel_units;
 use enterprise_modal::ingest::{IngestOptions, Unit};
@@ -172,6 +172,12 @@ pub struct Options {
     #[arg(long)]
     pub no_partner_search: bool,
 
+    /// Skip the free-decay refinement: the reported frequencies and damping ratios then stay
+    /// SSI-cov's (or FDD's) on records with impulsive events (jumps), where by default damped
+    /// sinusoids fitted to the decays after each event give them (`free_decay`).
+    #[arg(long)]
+    pub no_free_decay: bool,
+
     /// Stream the file in two passes with bounded memory instead of loading it (automatic
     /// for files of 64 MiB or more). Causal preprocessing filters; mode shapes from a
     /// buffer of at most 2^19 channel-samples around the strongest event (see modes.json
@@ -315,6 +321,7 @@ impl Options {
                 ..SsiOptions::default()
             }),
             partner_search: (!self.no_partner_search).then(PartnerSearch::default),
+            free_decay: (!self.no_free_decay).then(FreeDecayOptions::default),
             ..IdentifyOptions::default()
         }
     }

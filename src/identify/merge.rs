@@ -60,6 +60,8 @@ pub const CLOSE_PAIR_LINES: f64 = 4.0;
 /// reported.
 pub(crate) struct Merged {
     pub(crate) modes: Vec<IdentifiedMode>,
+    /// What the free-decay refinement did, when it ran ([`super::free_decay`]).
+    pub(crate) free_decay: Option<super::free_decay::FreeDecaySummary>,
     pub(crate) unmatched: Vec<SsiMode>,
     pub(crate) fdd_candidates: Vec<FddCandidate>,
 }
@@ -134,6 +136,7 @@ pub(crate) fn merge(
     }
     Ok(Merged {
         modes,
+        free_decay: None,
         unmatched,
         fdd_candidates,
     })
@@ -495,6 +498,7 @@ fn fdd_mode_report(
         pre_onset_level: Some(estimate.phase.pre_onset_level),
         fdd: Some(estimate),
         ssi,
+        free_decay: None,
         frf,
         flags,
     }
@@ -605,6 +609,7 @@ fn ssi_only_report(c: &SsiMode, input: &ModalStageInput<'_>) -> Result<Identifie
             damping_difference_rel: None,
             agrees: None,
         }),
+        free_decay: None,
         frf: super::fdd_stage::frf_at(input, c.frequency_hz),
         kurtosis,
         envelope_decay,

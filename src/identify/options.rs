@@ -328,6 +328,9 @@ pub struct IdentifyOptions {
     /// The second SSI-cov run for split partners the sensors cannot tell by shape; `None`
     /// skips it.
     pub partner_search: Option<PartnerSearch>,
+    /// The free-decay refinement of the reported modes after impulsive events
+    /// ([`super::free_decay`]); `None` skips it.
+    pub free_decay: Option<super::free_decay::FreeDecayOptions>,
 }
 
 /// The second look for the partner of a mode flagged `unresolved_partner`
@@ -372,6 +375,7 @@ impl Default for IdentifyOptions {
             ssi_only: SsiOnlyRule::default(),
             fdd_only: FddOnlyRule::default(),
             partner_search: Some(PartnerSearch::default()),
+            free_decay: Some(super::free_decay::FreeDecayOptions::default()),
         }
     }
 }

@@ -30,6 +30,7 @@ use super::checks::{
     find_outlier, spectral_duplicates,
 };
 use super::fdd_stage::{ModalStageInput, fdd_modes};
+use super::free_decay::refine_with_free_decays;
 use super::hammer::{HammerAnalysis, HammerInput, hammer_analysis};
 use super::merge::{Merged, merge};
 use super::options::{Excitation, IdentifyOptions, PreprocessOptions};
@@ -246,6 +247,7 @@ pub(crate) fn assemble(p: ResultParts) -> IdentifyResult {
         ssi: p.ssi,
         ssi_unmatched: p.merged.unmatched,
         fdd_candidates: p.merged.fdd_candidates,
+        free_decay: p.merged.free_decay,
         hammer: p.hammer,
         warnings: p.warnings,
         excitation: p.excitation,
@@ -259,11 +261,14 @@ pub(crate) fn assemble(p: ResultParts) -> IdentifyResult {
 /// of a whole `identify` on a two-core machine.
 /// `rerun` runs SSI-cov again with other block rows, for the second look of
 /// [`super::partners::second_look`]; `None` where it cannot (the streamed record's Hankel
-/// estimate holds only the first run's lags).
+/// estimate holds only the first run's lags). `whole_record`: `input.chans` is the whole
+/// analysed record, so the free-decay refinement can run ([`super::free_decay`]; not on a
+/// streamed record's buffer).
 pub(crate) fn modal_and_ssi<F, R>(
     input: &ModalStageInput<'_>,
     ssi: Option<F>,
     rerun: Option<R>,
+    whole_record: bool,
     warnings: &mut Vec<String>,
 ) -> Result<(Merged, Option<SsiResult>)>
 where
@@ -290,6 +295,13 @@ where
         second_look(&mut merged, first, rerun, input, warnings)?;
     }
     flag_unresolved_partners(&mut merged.modes, warnings);
+    if let (true, Some(options), None) = (
+        whole_record,
+        input.options.free_decay.as_ref(),
+        input.hammer,
+    ) {
+        merged.free_decay = refine_with_free_decays(&mut merged.modes, input, options, warnings);
+    }
     Ok((merged, ssi))
 }
 
@@ -531,7 +543,7 @@ pub fn identify(
             run_ssi(chans, fs, &longer, ssi_options)
         }
     });
-    let (merged, ssi) = modal_and_ssi(&modal_input, ssi_run, rerun, &mut warnings)?;
+    let (merged, ssi) = modal_and_ssi(&modal_input, ssi_run, rerun, true, &mut warnings)?;
 
     Ok(assemble(ResultParts {
         source: source.clone(),

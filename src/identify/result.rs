@@ -34,6 +34,9 @@ pub enum Estimator {
     FddPeak,
     /// The half-power bandwidth of the first singular value.
     HalfPower,
+    /// Damped sinusoids fitted to the free decays after impulsive events
+    /// ([`super::free_decay`]).
+    FreeDecay,
 }
 
 impl Estimator {
@@ -44,6 +47,7 @@ impl Estimator {
             Estimator::Efdd => "efdd",
             Estimator::FddPeak => "fdd_peak",
             Estimator::HalfPower => "half_power",
+            Estimator::FreeDecay => "free_decay",
         }
     }
 }
@@ -223,6 +227,8 @@ pub struct IdentifiedMode {
     pub fdd: Option<FddEstimate>,
     /// The SSI estimate (absent for FDD modes SSI did not find).
     pub ssi: Option<SsiEstimate>,
+    /// The free-decay estimate, when the record has events and the mode was in the fit.
+    pub free_decay: Option<super::free_decay::FreeDecayEstimate>,
     /// FRF values with a measured force.
     pub frf: Vec<FrfAtMode>,
     /// Kurtosis of the band-passed modal signal (3 for random response, 1.5 for a sinusoid).
@@ -300,6 +306,8 @@ pub struct IdentifyResult {
     pub ssi_unmatched: Vec<SsiMode>,
     /// FDD peaks without SSI support that fail the FDD-only rule (not reported as modes).
     pub fdd_candidates: Vec<FddCandidate>,
+    /// What the free-decay refinement did (`None`: it did not run or found no event).
+    pub free_decay: Option<super::free_decay::FreeDecaySummary>,
     /// The hammer test with a measured force: hits, H1 / H2 / coherence, modes from the
     /// FRF.
     pub hammer: Option<HammerAnalysis>,

@@ -556,9 +556,10 @@ pub fn identify_stream<R: Read, F: FnMut() -> Result<CsvStream<R>>>(
         }
         _ => None,
     };
-    // The streamed Hankel estimate holds only this run's lags: no second look for partners.
+    // The streamed Hankel estimate holds only this run's lags: no second look for partners;
+    // the buffer is not the whole record: no free-decay refinement.
     let no_rerun: Option<fn(usize) -> Result<super::ssi_cov::SsiResult>> = None;
-    let (merged, ssi) = modal_and_ssi(&modal_input, ssi_run, no_rerun, &mut warnings)?;
+    let (merged, ssi) = modal_and_ssi(&modal_input, ssi_run, no_rerun, false, &mut warnings)?;
     let report = streaming_report(&p1, options, &plan, &buffer, chans[0].len(), hankel_bytes);
     let units = p1.plan.outputs.iter().map(|&i| p1.all_units[i].clone());
     Ok(assemble(ResultParts {

@@ -210,6 +210,9 @@ pub struct AnalysisSection {
     /// How a streamed record was analysed (absent when it was held in memory).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub streaming: Option<StreamingReport>,
+    /// The free-decay refinement: events, windows, noise stretch (`null`: it did not run or
+    /// found no event).
+    pub free_decay: Option<crate::identify::FreeDecaySummary>,
 }
 
 /// Which estimator gave each reported number.
@@ -221,7 +224,7 @@ pub struct EstimatorEntry {
     pub damping: Option<Estimator>,
     /// Of `shape`.
     pub shape: ShapeSource,
-    /// Of the standard deviations: `ssi_first_order_and_order_spread`,
+    /// Of the standard deviations: `free_decay_sandwich`, `ssi_first_order_and_order_spread`,
     /// `ssi_order_spread` or `none`.
     pub std: &'static str,
 }
@@ -285,6 +288,9 @@ pub struct ModeEntry {
     pub fdd: Option<FddEntry>,
     /// The SSI-cov estimate (cluster, shape, comparison), `null` if none.
     pub ssi: Option<crate::identify::SsiEstimate>,
+    /// The free-decay estimate (and whether it is the reported one), `null` when the mode
+    /// was not in a free-decay fit.
+    pub free_decay: Option<crate::identify::FreeDecayEstimate>,
     /// Details of the nodal-diameter fit.
     pub nodal: Option<crate::identify::NodalClassification>,
     /// FRF values at the mode, with a force channel.
@@ -347,6 +353,7 @@ pub fn modes_document(r: &IdentifyResult) -> ModesDocument {
             ssi_sample_rate_hz: r.ssi.as_ref().map(|s| s.sample_rate_hz),
             ssi_uncertainty_blocks: r.ssi.as_ref().map(|s| s.uncertainty_blocks),
             streaming: r.streaming.clone(),
+            free_decay: r.free_decay.clone(),
         },
         modes: r.modes.iter().map(|m| mode_entry(r, m)).collect(),
         ssi_unmatched: r.ssi_unmatched.clone(),
@@ -360,6 +367,7 @@ pub fn modes_document(r: &IdentifyResult) -> ModesDocument {
 fn mode_entry(r: &IdentifyResult, m: &IdentifiedMode) -> ModeEntry {
     let std = match &m.ssi {
         _ if m.frequency_std_hz.is_none() => "none",
+        _ if m.frequency_estimator == Estimator::FreeDecay => "free_decay_sandwich",
         Some(s) if s.cluster.covariance.is_some() => "ssi_first_order_and_order_spread",
         Some(_) => "ssi_order_spread",
         None => "none",
@@ -414,6 +422,7 @@ fn mode_entry(r: &IdentifyResult, m: &IdentifiedMode) -> ModeEntry {
             mac_fdd_phase: f.mac_fdd_phase,
         }),
         ssi: m.ssi.clone(),
+        free_decay: m.free_decay.clone(),
         nodal: m.nodal.clone(),
         frf: m.frf.clone(),
     }
@@ -829,6 +838,23 @@ fn stabilisation_svg(r: &IdentifyResult) -> Result<String> {
 
 /// Damping against frequency of every mode, SSI with +-1 standard deviation in both, FDD
 /// beside it: how far apart the estimators are and how certain each number is.
+/// Points of the estimates figure with their standard deviations (frequency in Hz, damping
+/// in %).
+#[derive(Default)]
+struct ErrorPoints {
+    xy: Vec<(f64, f64)>,
+    x_std: Vec<f64>,
+    y_std: Vec<f64>,
+}
+
+impl ErrorPoints {
+    fn push(&mut self, m: &IdentifiedMode, damping: f64) {
+        self.xy.push((m.frequency_hz, 100.0 * damping));
+        self.x_std.push(m.frequency_std_hz.unwrap_or(0.0));
+        self.y_std.push(100.0 * m.damping_std.unwrap_or(0.0));
+    }
+}
+
 fn estimates_svg(r: &IdentifyResult) -> Result<String> {
     let range = shown_range(r);
     let mut chart = Chart::new(
@@ -838,13 +864,21 @@ fn estimates_svg(r: &IdentifyResult) -> Result<String> {
     )
     .with_legend_outside()
     .with_x_range(range.0, range.1);
-    let (mut ssi, mut fx, mut zx) = (Vec::new(), Vec::new(), Vec::new());
-    let mut fdd = Vec::new();
+    // The reported numbers with their error bars, one series per estimator that gave them;
+    // SSI-cov's own values beside the free-decay ones where those are reported.
+    let mut reported_fd = ErrorPoints::default();
+    let mut reported_ssi = ErrorPoints::default();
+    let (mut ssi_beside, mut fdd) = (Vec::new(), Vec::new());
     for m in &r.modes {
-        if let Some(s) = &m.ssi {
-            ssi.push((s.cluster.frequency_hz, 100.0 * s.cluster.damping_ratio));
-            fx.push(s.cluster.frequency_std_hz);
-            zx.push(100.0 * s.cluster.damping_std);
+        match (m.frequency_estimator, m.damping_ratio) {
+            (Estimator::FreeDecay, Some(z)) => reported_fd.push(m, z),
+            (Estimator::SsiCov, Some(z)) => reported_ssi.push(m, z),
+            _ => {}
+        }
+        if m.frequency_estimator != Estimator::SsiCov
+            && let Some(s) = &m.ssi
+        {
+            ssi_beside.push((s.cluster.frequency_hz, 100.0 * s.cluster.damping_ratio));
         }
         if let Some(f) = &m.fdd
             && let Some(z) = f.damping_ratio
@@ -852,19 +886,32 @@ fn estimates_svg(r: &IdentifyResult) -> Result<String> {
             fdd.push((f.frequency_hz, 100.0 * z));
         }
     }
-    chart = chart
-        .with_series(
-            Series::points("SSI-cov (reported)", ssi)
+    for (name, points, color) in [
+        ("free decay (reported)", reported_fd, 2),
+        ("SSI-cov (reported)", reported_ssi, 1),
+    ] {
+        if !points.xy.is_empty() {
+            chart = chart.with_series(
+                Series::points(name, points.xy)
+                    .with_color(color)
+                    .with_size(5)
+                    .with_x_errors(points.x_std)
+                    .with_y_errors(points.y_std),
+            );
+        }
+    }
+    if !ssi_beside.is_empty() {
+        chart = chart.with_series(
+            Series::points("SSI-cov", ssi_beside)
                 .with_color(1)
-                .with_size(5)
-                .with_x_errors(fx)
-                .with_y_errors(zx),
-        )
-        .with_series(
-            Series::points("enhanced FDD", fdd)
-                .with_color(0)
-                .with_size(4),
+                .with_size(3),
         );
+    }
+    chart = chart.with_series(
+        Series::points("enhanced FDD", fdd)
+            .with_color(0)
+            .with_size(4),
+    );
     for m in &r.modes {
         chart = chart.with_marker(m.frequency_hz, mode_label(m));
     }
