@@ -41,7 +41,8 @@
 //!    lags up to [`FreeDecayOptions::noise_lag_s`] (evaluated by FFT).
 //! 6. **Adoption** ([`refine_with_free_decays`]). A mode's free-decay frequency and damping
 //!    become the reported ones when the fit converged, the mode has at least
-//!    [`FreeDecayOptions::min_cycles`] periods in a window, its frequency lies within
+//!    [`FreeDecayOptions::min_cycles`] periods in a window, the fitted decays explain at least
+//!    [`FreeDecayOptions::min_explained`] of the windows' energy, its frequency lies within
 //!    [`FreeDecayOptions::max_shift_std`] standard deviations of the previously reported
 //!    value, and both standard deviations could be estimated. The previous estimates stay
 //!    beside it (`ssi`, `fdd`); the free-decay estimate is listed for every fitted mode,
@@ -92,6 +93,11 @@ pub struct FreeDecayOptions {
     pub min_noise_s: f64,
     /// Largest move from the previously reported frequency, in its standard deviations.
     pub max_shift_std: f64,
+    /// Least fraction of the windows' energy the fitted decays must explain: below it the
+    /// windows are not clean free decays (measured: 0.92-1.0 on the randomised suite's
+    /// records, 0.9994 on the shipped one, 0.60 on a third-party record of a person walking and
+    /// jumping on a slab, whose events follow each other within seconds).
+    pub min_explained: f64,
     /// Most Levenberg-Marquardt iterations.
     pub max_iterations: usize,
 }
@@ -112,6 +118,7 @@ impl Default for FreeDecayOptions {
             noise_lag_s: 6.0,
             min_noise_s: 10.0,
             max_shift_std: 3.0,
+            min_explained: 0.9,
             max_iterations: 60,
         }
     }
@@ -155,6 +162,8 @@ pub struct FreeDecaySummary {
     pub converged: bool,
     /// Modes whose reported numbers are now the free-decay ones.
     pub adopted: usize,
+    /// Fraction of the windows' energy the fitted decays explain (`1 - residual / total`).
+    pub explained: f64,
 }
 
 /// Energy of all channels per sample, smoothed by a centred moving average of `width`
@@ -739,6 +748,12 @@ pub(crate) fn refine_with_free_decays(
         })
         .collect();
     let fit = fit_free_decays(&blocks, fsd, &init, options.max_iterations)?;
+    let total: f64 = blocks.iter().map(|b| b.norm_squared()).sum();
+    let explained = if total > 0.0 {
+        1.0 - fit.cost / total
+    } else {
+        0.0
+    };
 
     // Noise: the record outside the windows and the forced intervals, each window's decay
     // extrapolated up to the next event's forced interval and subtracted.
@@ -812,6 +827,13 @@ pub(crate) fn refine_with_free_decays(
                  would be missing from the fitted model, beside this mode"
                     .to_string(),
             )
+        } else if explained < options.min_explained {
+            Some(format!(
+                "the fitted decays explain {:.0} % of the windows' energy (at least {:.0} % \
+                 needed): not clean free decays",
+                100.0 * explained,
+                100.0 * options.min_explained
+            ))
         } else if !fit.converged {
             Some(format!(
                 "the fit did not converge in {} iterations",
@@ -867,6 +889,7 @@ pub(crate) fn refine_with_free_decays(
         iterations: fit.iterations,
         converged: fit.converged,
         adopted,
+        explained,
     })
 }
 
