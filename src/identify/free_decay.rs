@@ -39,7 +39,7 @@
 //!    the next event, and the covariance of the poles is the sandwich
 //!    `H^-1 (sum_t sum_l J(t)^T C(l) J(t + l)) H^-1`, `H = J^T J`, with a Bartlett taper over
 //!    lags up to [`FreeDecayOptions::noise_lag_s`] (evaluated by FFT).
-//! 6. **Adoption** ([`refine_with_free_decays`]). A mode's free-decay frequency and damping
+//! 6. **Adoption** (`refine_with_free_decays`). A mode's free-decay frequency and damping
 //!    become the reported ones when the fit converged, the mode has at least
 //!    [`FreeDecayOptions::min_cycles`] periods in a window, the fitted decays explain at least
 //!    [`FreeDecayOptions::min_explained`] of the windows' energy, its frequency lies within
