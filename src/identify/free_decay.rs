@@ -48,7 +48,7 @@
 //!    beside it (`ssi`, `fdd`); the free-decay estimate is listed for every fitted mode,
 //!    with the reason when it is not adopted.
 
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, DVector};
 use realfft::RealFftPlanner;
 use realfft::num_complex::Complex64;
 use serde::Serialize;
@@ -320,22 +320,16 @@ fn design(m: usize, fs: f64, modes: &[DampedSinusoid]) -> DMatrix<f64> {
     a
 }
 
-/// One evaluation of the projected residual: its cost and, on request, the Jacobians and
-/// amplitudes per window.
+/// One evaluation of the projected residual: its cost, and per window the Jacobian, the
+/// amplitudes and the residual (flattened in the Jacobian's row order).
 struct Evaluation {
     cost: f64,
     jacobians: Vec<DMatrix<f64>>,
     amplitudes: Vec<DMatrix<f64>>,
-    residuals: Vec<DMatrix<f64>>,
+    residuals: Vec<DVector<f64>>,
 }
 
-fn evaluate(
-    windows: &[DMatrix<f64>],
-    fs: f64,
-    f: &[f64],
-    zeta: &[f64],
-    jacobian: bool,
-) -> Option<Evaluation> {
+fn evaluate(windows: &[DMatrix<f64>], fs: f64, f: &[f64], zeta: &[f64]) -> Option<Evaluation> {
     let k = f.len();
     let modes: Vec<DampedSinusoid> = f
         .iter()
@@ -364,34 +358,33 @@ fn evaluate(
         let proj = &ur * (ur.transpose() * y);
         let r = y - proj;
         out.cost += r.norm_squared();
-        if jacobian {
-            let t: Vec<f64> = (0..m).map(|i| i as f64 / fs).collect();
-            let mut jac = DMatrix::zeros(m * s, 2 * k);
-            for (mode, d) in modes.iter().enumerate() {
-                for (col, (ds, dwd)) in [(mode, d.by_f), (k + mode, d.by_zeta)] {
-                    // dA/dtheta for the mode's two columns times their amplitudes.
-                    let mut dd = DMatrix::zeros(m, s);
-                    for i in 0..m {
-                        let (ti, cr, ci) = (t[i], a[(i, 2 * mode)], a[(i, 2 * mode + 1)]);
-                        let dcos = -ti * (ds * cr + dwd * ci);
-                        let dsin = ti * (dwd * cr - ds * ci);
-                        for ch in 0..s {
-                            dd[(i, ch)] =
-                                dcos * coef[(2 * mode, ch)] + dsin * coef[(2 * mode + 1, ch)];
-                        }
+        let t: Vec<f64> = (0..m).map(|i| i as f64 / fs).collect();
+        let mut jac = DMatrix::zeros(m * s, 2 * k);
+        for (mode, d) in modes.iter().enumerate() {
+            for (col, (ds, dwd)) in [(mode, d.by_f), (k + mode, d.by_zeta)] {
+                // dA/dtheta for the mode's two columns times their amplitudes.
+                let mut dd = DMatrix::zeros(m, s);
+                for i in 0..m {
+                    let (ti, cr, ci) = (t[i], a[(i, 2 * mode)], a[(i, 2 * mode + 1)]);
+                    let dcos = -ti * (ds * cr + dwd * ci);
+                    let dsin = ti * (dwd * cr - ds * ci);
+                    for ch in 0..s {
+                        dd[(i, ch)] = dcos * coef[(2 * mode, ch)] + dsin * coef[(2 * mode + 1, ch)];
                     }
-                    let perp = &dd - &ur * (ur.transpose() * &dd);
-                    for i in 0..m {
-                        for ch in 0..s {
-                            jac[(i * s + ch, col)] = -perp[(i, ch)];
-                        }
+                }
+                let perp = &dd - &ur * (ur.transpose() * &dd);
+                for i in 0..m {
+                    for ch in 0..s {
+                        jac[(i * s + ch, col)] = -perp[(i, ch)];
                     }
                 }
             }
-            out.jacobians.push(jac);
         }
+        out.jacobians.push(jac);
         out.amplitudes.push(coef);
-        out.residuals.push(r);
+        // Rows (t, channel) with the channel fastest, as the Jacobian's.
+        out.residuals
+            .push(DVector::from_iterator(m * s, r.transpose().iter().copied()));
     }
     Some(out)
 }
@@ -425,7 +418,7 @@ pub fn fit_free_decays(
         .chain(init.iter().map(|m| m.1))
         .collect();
     clamp(&mut x);
-    let mut current = evaluate(windows, fs, &x[..k], &x[k..], true)?;
+    let mut current = evaluate(windows, fs, &x[..k], &x[k..])?;
     let mut lambda = 1e-3;
     let mut converged = false;
     let mut iterations = 0;
@@ -434,16 +427,10 @@ pub fn fit_free_decays(
         // Normal equations of the stacked windows.
         let p = 2 * k;
         let mut h = DMatrix::<f64>::zeros(p, p);
-        let mut g = nalgebra::DVector::<f64>::zeros(p);
+        let mut g = DVector::<f64>::zeros(p);
         for (j, r) in current.jacobians.iter().zip(&current.residuals) {
             h += j.transpose() * j;
-            let rv = nalgebra::DVector::from_iterator(
-                r.nrows() * r.ncols(),
-                (0..r.nrows())
-                    .flat_map(|i| (0..r.ncols()).map(move |c| (i, c)))
-                    .map(|ic| r[ic]),
-            );
-            g += j.transpose() * rv;
+            g += j.transpose() * r;
         }
         let mut accepted = false;
         for _ in 0..12 {
@@ -457,7 +444,7 @@ pub fn fit_free_decays(
             };
             let mut trial: Vec<f64> = x.iter().zip(step.iter()).map(|(a, b)| a + b).collect();
             clamp(&mut trial);
-            let Some(eval) = evaluate(windows, fs, &trial[..k], &trial[k..], true) else {
+            let Some(eval) = evaluate(windows, fs, &trial[..k], &trial[k..]) else {
                 lambda *= 10.0;
                 continue;
             };
