@@ -138,8 +138,8 @@ fn summarise(records: &[RecordOutcome]) -> Summary {
 /// most one spurious mode per record. The heavy test below asserts the per-block criteria on
 /// seeds 101-164. Measured there with the default options: 243/256 within 0.5 % (blocks of
 /// 8: 31, 29, 30, 31, 30, 29, 31, 32 of 32), 251/256 within 1 % (blocks: 32, 31, 31, 31, 31,
-/// 31, 32, 32), a mode of the identical-shape pair missed in 1 of 64 records (seed 140).
-/// Before the free-decay refinement (`free_decay`): 237/256 within 0.5 % with a block at 27;
+/// 31, 32, 32), no mode of the identical-shape pair missed (seed 140's before the partner
+/// search in the free decays, `decay_partner`). Before the free-decay refinement (`free_decay`): 237/256 within 0.5 % with a block at 27;
 /// before the second look for partners (`long_lag_ssi`): 235, 248 and 5 misses; before the
 /// `shares_fdd_peak` rule: 230, 241 and 12 misses; before the `distinct_shape` rule, 247
 /// within 1 % and an n = 1 mode missed (seed 121).
@@ -191,10 +191,10 @@ fn eight_random_records_meet_the_accuracy_criteria() {
 /// 64 records (256 modes), and the coverage of the standard deviations over them. On these
 /// seeds every block of 8 records meets both per-block criteria (28 of its 32 modes within
 /// 0.5 %, all but one within 1 %; the first since the free-decay refinement, a block had 27
-/// before) and a mode of the identical-shape pair is missed in one record only (since the
-/// second look for partners; 5 before): asserted here as a regression check of these seeds,
-/// not as the criteria met in general (on the nine seed sets of docs/identify.md one block
-/// in six still has two modes or more off by over 1 %, most of them a missed mode).
+/// before) and no mode of the identical-shape pair is missed (since the partner search in
+/// the free decays; one before, 5 before the second look for partners): asserted here as a
+/// regression check of these seeds, not as the criteria met in general (on the nine seed sets
+/// of docs/identify.md 3 blocks of 72 still have two modes or more off by over 1 %).
 #[test]
 #[ignore = "heavy: 64 records; run with --release -- --ignored"]
 fn sixty_four_random_records_meet_the_accuracy_and_coverage_criteria() {
@@ -223,7 +223,7 @@ fn sixty_four_random_records_meet_the_accuracy_and_coverage_criteria() {
     let s = summarise(&all);
     check_met_criteria(&s);
     assert!(
-        s.pair_missed.len() <= 1,
+        s.pair_missed.is_empty(),
         "pair missed in {:?}",
         s.pair_missed
     );
@@ -267,6 +267,52 @@ fn a_weak_mode_orthogonal_to_its_strong_neighbour_is_reported() {
         res.ssi_unmatched
             .iter()
             .all(|c| (c.frequency_hz / weak - 1.0).abs() > 0.01)
+    );
+}
+
+/// Seed 208: a saddle pair at 3.645 / 3.845 Hz (damping 1.37 / 2.32 %) that the four
+/// sensors 90 deg apart see with one shape. SSI-cov (both runs) has no stable cluster of the
+/// weaker mode; the partner search in the free decays finds it (Wald test far below its 1 %
+/// level), with the lone mode's nodal diameter, and the lone mode is no longer
+/// `unresolved_partner`. Without the search the record has three modes.
+#[test]
+fn a_saddle_partner_that_ssi_misses_is_found_in_the_free_decays() {
+    let (truth, res) = identified(208, &IdentifyOptions::default());
+    let weak = truth[3].frequency_hz;
+    let found = mode_near(&res, weak, 0.005)
+        .unwrap_or_else(|| panic!("no mode within 0.5 % of {weak} Hz: {:?}", res.modes));
+    assert!(found.has(ModeFlag::DecayPartner), "{:?}", found.flags);
+    assert_eq!(found.shape_source.name(), "free_decay_amplitudes");
+    assert_eq!(nodal_diameter(found), Some(2));
+    let std = found.frequency_std_hz.expect("a standard deviation");
+    assert!(
+        (found.frequency_hz - weak).abs() < 3.0 * std,
+        "{} +- {std}",
+        found.frequency_hz
+    );
+    let strong = mode_near(&res, truth[2].frequency_hz, 0.005).expect("the strong saddle mode");
+    assert!(
+        !strong.has(ModeFlag::UnresolvedPartner),
+        "{:?}",
+        strong.flags
+    );
+    let summary = res.free_decay.as_ref().expect("the free-decay summary");
+    let kept: Vec<_> = summary.partner_tests.iter().filter(|t| t.kept).collect();
+    assert_eq!(kept.len(), 1, "{:?}", summary.partner_tests);
+    assert!(
+        kept[0].false_alarm.is_some_and(|p| p < 1e-6),
+        "{:?}",
+        kept[0]
+    );
+
+    let mut without = IdentifyOptions::default();
+    if let Some(fd) = without.free_decay.as_mut() {
+        fd.partner = None;
+    }
+    let (_, res) = identified(208, &without);
+    assert!(
+        mode_near(&res, weak, 0.02).is_none(),
+        "found without the search"
     );
 }
 

@@ -44,11 +44,13 @@ pub enum ModeFlag {
     UnresolvedPartner,
     /// Found by the second SSI-cov run with longer lags that looks for an unresolved partner.
     LongLagSsi,
+    /// Found in the free decays as the partner of a lone pair mode.
+    DecayPartner,
 }
 
 impl ModeFlag {
     /// Every flag, in the glossary's order.
-    pub const ALL: [ModeFlag; 17] = [
+    pub const ALL: [ModeFlag; 18] = [
         ModeFlag::SsiOnly,
         ModeFlag::SharesFddPeak,
         ModeFlag::DistinctShape,
@@ -66,6 +68,7 @@ impl ModeFlag {
         ModeFlag::LowCoherence,
         ModeFlag::UnresolvedPartner,
         ModeFlag::LongLagSsi,
+        ModeFlag::DecayPartner,
     ];
 
     /// The name written in `modes.json` and printed.
@@ -88,6 +91,7 @@ impl ModeFlag {
             ModeFlag::LowCoherence => "low_coherence",
             ModeFlag::UnresolvedPartner => "unresolved_partner",
             ModeFlag::LongLagSsi => "long_lag_ssi",
+            ModeFlag::DecayPartner => "decay_partner",
         }
     }
 
@@ -190,6 +194,15 @@ impl ModeFlag {
                  its frequency, damping and shape come from that run's stable cluster, reported \
                  under the same rules as any mode, within 20 % of the first mode and at least \
                  three spectral lines from every other"
+            }
+            ModeFlag::DecayPartner => {
+                "the partner of a lone pair mode (a standing mode with n >= 1 nodal diameters \
+                 and no other mode of that n within 40 %), found in the free decays after the \
+                 record's impulsive events: one more damped sinusoid in the fit of the decays, \
+                 kept when a Wald test of its amplitudes against the noise outside the decays \
+                 rejects 'no partner' at 1 % false alarms, counting every frequency the search \
+                 tried. Frequency, damping and their standard deviations come from that fit, \
+                 the shape from its amplitudes (free_decay_amplitudes)"
             }
         }
     }

@@ -39,7 +39,11 @@
 //!    the next event, and the covariance of the poles is the sandwich
 //!    `H^-1 (sum_t sum_l J(t)^T C(l) J(t + l)) H^-1`, `H = J^T J`, with a Bartlett taper over
 //!    lags up to [`FreeDecayOptions::noise_lag_s`] (evaluated by FFT).
-//! 6. **Adoption** (`refine_with_free_decays`). A mode's free-decay frequency and damping
+//! 6. **Partners** ([`super::decay_partner`]). Before adoption, each lone pair mode (a
+//!    standing mode with `n >= 1` nodal diameters and no other mode of that diameter near
+//!    it) gets a search for its partner in the decays; a partner found is added to the model
+//!    and reported as a mode (`decay_partner`).
+//! 7. **Adoption** (`refine_with_free_decays`). A mode's free-decay frequency and damping
 //!    become the reported ones when the fit converged, the mode has at least
 //!    [`FreeDecayOptions::min_cycles`] periods in a window, the fitted decays explain at least
 //!    [`FreeDecayOptions::min_explained`] of the windows' energy, its frequency lies within
@@ -55,6 +59,7 @@ use serde::Serialize;
 
 use crate::signal::{FilterBand, butterworth};
 
+use super::decay_partner::{DecayPartnerOptions, PartnerFound, SearchSpace, search_partner};
 use super::fdd_stage::ModalStageInput;
 use super::flags::ModeFlag;
 use super::result::{Estimator, IdentifiedMode};
@@ -100,6 +105,9 @@ pub struct FreeDecayOptions {
     pub min_explained: f64,
     /// Most Levenberg-Marquardt iterations.
     pub max_iterations: usize,
+    /// The search for the partners of lone pair modes in the decays
+    /// ([`super::decay_partner`]); `None` skips it.
+    pub partner: Option<DecayPartnerOptions>,
 }
 
 impl Default for FreeDecayOptions {
@@ -120,6 +128,7 @@ impl Default for FreeDecayOptions {
             max_shift_std: 3.0,
             min_explained: 0.9,
             max_iterations: 60,
+            partner: Some(DecayPartnerOptions::default()),
         }
     }
 }
@@ -164,6 +173,8 @@ pub struct FreeDecaySummary {
     pub adopted: usize,
     /// Fraction of the windows' energy the fitted decays explain (`1 - residual / total`).
     pub explained: f64,
+    /// The searches for partners of lone pair modes ([`super::decay_partner`]).
+    pub partner_tests: Vec<PartnerTest>,
 }
 
 /// Energy of all channels per sample, smoothed by a centred moving average of `width`
@@ -278,7 +289,7 @@ pub struct DecayFit {
 
 /// `exp(-sigma t) cos(w_d t)`, `exp(-sigma t) sin(w_d t)` and the rates of the mode
 /// `(f, zeta)`: `sigma`, `w_d`, and their derivatives by `f` and by `zeta`.
-struct DampedSinusoid {
+pub(crate) struct DampedSinusoid {
     sigma: f64,
     wd: f64,
     /// `(d sigma / d f, d w_d / d f)`.
@@ -288,7 +299,7 @@ struct DampedSinusoid {
 }
 
 impl DampedSinusoid {
-    fn new(f: f64, zeta: f64) -> Self {
+    pub(crate) fn new(f: f64, zeta: f64) -> Self {
         let w = std::f64::consts::TAU * f;
         let root = (1.0 - zeta * zeta).max(1e-12).sqrt();
         Self {
@@ -301,7 +312,7 @@ impl DampedSinusoid {
 }
 
 /// The design matrix of one window: `m` samples at `fs`, two columns per mode.
-fn design(m: usize, fs: f64, modes: &[DampedSinusoid]) -> DMatrix<f64> {
+pub(crate) fn design(m: usize, fs: f64, modes: &[DampedSinusoid]) -> DMatrix<f64> {
     let mut a = DMatrix::zeros(m, 2 * modes.len());
     for (k, d) in modes.iter().enumerate() {
         // The recurrence of a rotation keeps the columns exact to rounding and avoids
@@ -643,10 +654,126 @@ fn refinable(m: &IdentifiedMode) -> bool {
     !m.has(ModeFlag::Harmonic) && !m.has(ModeFlag::ComplexShape) && m.damping_ratio.is_some()
 }
 
-/// Runs the refinement on the analysed responses of `input` and updates `modes` (module
-/// docs). `None` when no event is found or there is nothing to refine.
+/// The noise of the sandwich (module docs, step 5): the cross-covariance functions of the
+/// record `y` outside the windows and the forced intervals, each window's fitted decay
+/// extrapolated up to the next event's forced interval and subtracted, with the seconds of
+/// record they come from. `None` when fewer than [`FreeDecayOptions::min_noise_s`] remain.
+fn decay_noise(
+    y: &[Vec<f64>],
+    events: &[usize],
+    windows: &[(usize, usize)],
+    fit: &DecayFit,
+    fsd: f64,
+    options: &FreeDecayOptions,
+) -> (Option<Vec<Vec<f64>>>, f64) {
+    let n = y.first().map_or(0, Vec::len);
+    let lookback = (options.lookback_s * fsd).round() as usize;
+    let after = (options.start_after_peak_s * fsd).round() as usize;
+    let mut remainder = y.to_vec();
+    let mut mask = vec![true; n];
+    let sinusoids: Vec<DampedSinusoid> = fit
+        .frequency_hz
+        .iter()
+        .zip(&fit.damping_ratio)
+        .map(|(&f, &z)| DampedSinusoid::new(f, z))
+        .collect();
+    for (w, &(a, b)) in windows.iter().enumerate() {
+        // The window starts after its own event's peak: the first event after its start is
+        // the next one.
+        let next = events
+            .iter()
+            .find(|&&e| e > a)
+            .map_or(n, |&e| e.saturating_sub(lookback))
+            .max(b);
+        let ext = design(next - a, fsd, &sinusoids) * &fit.amplitudes[w];
+        for (c, rc) in remainder.iter_mut().enumerate() {
+            for t in a..next {
+                rc[t] -= ext[(t - a, c)];
+            }
+        }
+        mask[a..b].iter_mut().for_each(|v| *v = false);
+    }
+    for &e in events {
+        let lo = e.saturating_sub(lookback);
+        let hi = (e + after).min(n);
+        mask[lo..hi].iter_mut().for_each(|v| *v = false);
+    }
+    let noise_samples = mask.iter().filter(|&&v| v).count();
+    let noise_s = noise_samples as f64 / fsd;
+    let lags = (options.noise_lag_s * fsd).round() as usize;
+    let noise = (noise_s >= options.min_noise_s && noise_samples > 2 * lags)
+        .then(|| masked_cross_covariance(&remainder, &mask, lags));
+    (noise, noise_s)
+}
+
+/// The poles `(frequency Hz, damping ratio)` of a fit.
+fn poles_of(fit: &DecayFit) -> Vec<(f64, f64)> {
+    fit.frequency_hz
+        .iter()
+        .copied()
+        .zip(fit.damping_ratio.iter().copied())
+        .collect()
+}
+
+/// One partner search of [`super::decay_partner`], as `analysis.free_decay.partner_tests`
+/// lists it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PartnerTest {
+    /// The lone mode's frequency, Hz.
+    pub lone_mode_hz: f64,
+    /// The scanned range, Hz.
+    pub range_hz: (f64, f64),
+    /// The candidate's fitted frequency, Hz (`null`: the scan or the fit found none).
+    pub candidate_hz: Option<f64>,
+    /// Its fitted damping ratio.
+    pub candidate_damping: Option<f64>,
+    /// The Wald statistic of its amplitudes.
+    pub statistic: Option<f64>,
+    /// Its degrees of freedom.
+    pub dof: Option<usize>,
+    /// Probability of a statistic this large somewhere in the range without a partner.
+    pub false_alarm: Option<f64>,
+    /// Whether the candidate is reported (`decay_partner`).
+    pub kept: bool,
+}
+
+/// The lone pair modes among `in_model` (module docs of [`super::decay_partner`]): standing
+/// modes with `n >= 1` nodal diameters, enough periods in a window, and no other standing
+/// mode of that nodal diameter within `window_rel`.
+fn lone_pair_modes(
+    modes: &[IdentifiedMode],
+    in_model: &[usize],
+    targets: &[usize],
+    window_rel: f64,
+) -> Vec<usize> {
+    let diameter = |m: &IdentifiedMode| {
+        m.nodal
+            .as_ref()
+            .and_then(|c| c.nodal_diameter)
+            .filter(|_| refinable(m))
+    };
+    (0..in_model.len())
+        .filter(|&slot| {
+            let i = in_model[slot];
+            let Some(n) = diameter(&modes[i]).filter(|&n| n >= 1) else {
+                return false;
+            };
+            let f = modes[i].frequency_hz;
+            targets.contains(&i)
+                && !modes.iter().enumerate().any(|(j, o)| {
+                    j != i
+                        && diameter(o) == Some(n)
+                        && (o.frequency_hz - f).abs() <= window_rel * f.min(o.frequency_hz)
+                })
+        })
+        .collect()
+}
+
+/// Runs the refinement on the analysed responses of `input` and updates `modes`, adding the
+/// partners found in the decays (module docs). `None` when no event is found or there is
+/// nothing to refine.
 pub(crate) fn refine_with_free_decays(
-    modes: &mut [IdentifiedMode],
+    modes: &mut Vec<IdentifiedMode>,
     input: &ModalStageInput<'_>,
     options: &FreeDecayOptions,
     warnings: &mut Vec<String>,
@@ -734,70 +861,138 @@ pub(crate) fn refine_with_free_decays(
             (m.frequency_hz, zeta)
         })
         .collect();
-    let fit = fit_free_decays(&blocks, fsd, &init, options.max_iterations)?;
+    let mut fit = fit_free_decays(&blocks, fsd, &init, options.max_iterations)?;
     let total: f64 = blocks.iter().map(|b| b.norm_squared()).sum();
-    let explained = if total > 0.0 {
-        1.0 - fit.cost / total
-    } else {
-        0.0
+    let explained_by = |fit: &DecayFit| {
+        if total > 0.0 {
+            1.0 - fit.cost / total
+        } else {
+            0.0
+        }
     };
+    let (mut noise, mut noise_s) = decay_noise(&y, &events, &windows, &fit, fsd, options);
 
-    // Noise: the record outside the windows and the forced intervals, each window's decay
-    // extrapolated up to the next event's forced interval and subtracted.
-    let lookback = (options.lookback_s * fsd).round() as usize;
-    let after = (options.start_after_peak_s * fsd).round() as usize;
-    let mut remainder = y.clone();
-    let mut mask = vec![true; n];
-    let sinusoids: Vec<DampedSinusoid> = fit
-        .frequency_hz
-        .iter()
-        .zip(&fit.damping_ratio)
-        .map(|(&f, &z)| DampedSinusoid::new(f, z))
-        .collect();
-    for (w, &(a, b)) in windows.iter().enumerate() {
-        // The window starts after its own event's peak: the first event after its start is
-        // the next one.
-        let next = events
+    // Partners of lone pair modes, searched in the decays (module docs of decay_partner).
+    let mut partner_tests = Vec::new();
+    // (lone mode's index in `modes`, the partner's slot in the fit)
+    let mut partners: Vec<(usize, usize)> = Vec::new();
+    if let (Some(search), Some(noise_now)) = (options.partner.as_ref(), noise.as_ref())
+        && fit.converged
+        && explained_by(&fit) >= options.min_explained
+    {
+        let gap = search.min_separation_cells / options.window_s;
+        // The test's windows start later (module docs of decay_partner): the same model
+        // fitted to them first.
+        let test_options = FreeDecayOptions {
+            start_after_peak_s: search.start_after_peak_s,
+            ..options.clone()
+        };
+        let test_blocks: Vec<DMatrix<f64>> = decay_windows(&events, n, fsd, &test_options)
             .iter()
-            .find(|&&e| e > a)
-            .map_or(n, |&e| e.saturating_sub(lookback))
-            .max(b);
-        let ext = design(next - a, fsd, &sinusoids) * &fit.amplitudes[w];
-        for (c, rc) in remainder.iter_mut().enumerate() {
-            for t in a..next {
-                rc[t] -= ext[(t - a, c)];
+            .map(|&(a, b)| DMatrix::from_fn(b - a, s, |t, c| y[c][a + t]))
+            .collect();
+        let mut test_fit = (test_blocks.len() == blocks.len())
+            .then(|| fit_free_decays(&test_blocks, fsd, &poles_of(&fit), options.max_iterations))
+            .flatten()
+            .filter(|f| f.converged);
+        for slot in lone_pair_modes(modes, &in_model, &targets, search.window_rel) {
+            let Some(base) = test_fit.as_ref() else {
+                break;
+            };
+            let f = modes[in_model[slot]].frequency_hz;
+            let range = (
+                (f / (1.0 + search.window_rel)).max(edges.0),
+                (f * (1.0 + search.window_rel)).min(edges.1),
+            );
+            let space = SearchSpace {
+                range_hz: range,
+                gap_hz: gap,
+                window_s: options.window_s,
+            };
+            let found: Option<PartnerFound> = search_partner(
+                &test_blocks,
+                fsd,
+                base,
+                &space,
+                noise_now,
+                options.max_iterations,
+            );
+            let significant = found
+                .as_ref()
+                .is_some_and(|p| p.false_alarm <= search.false_alarm);
+            // The enlarged model fitted again to the refinement's windows, from the test's
+            // poles; its new pole must stay clear of the others there too.
+            let refitted = found
+                .as_ref()
+                .filter(|_| significant)
+                .and_then(|p| {
+                    fit_free_decays(&blocks, fsd, &poles_of(&p.fit), options.max_iterations)
+                })
+                .filter(|e| {
+                    let last = e.frequency_hz.len() - 1;
+                    let (fp, zp) = (e.frequency_hz[last], e.damping_ratio[last]);
+                    e.converged
+                        && zp > 1e-4
+                        && zp < 0.3
+                        && e.frequency_hz[..last]
+                            .iter()
+                            .zip(&e.damping_ratio[..last])
+                            .all(|(q, z)| (q - fp).abs() >= gap.max(zp * fp + z * q))
+                });
+            // A partner has its lone mode's nodal diameter.
+            let diameter = modes[in_model[slot]]
+                .nodal
+                .as_ref()
+                .and_then(|c| c.nodal_diameter);
+            let refitted = refitted.filter(|e| {
+                super::decay_partner::partner_diameter(e, e.frequency_hz.len() - 1, input)
+                    == diameter
+            });
+            let kept = refitted.is_some();
+            let last = |v: &[f64]| v.last().copied();
+            partner_tests.push(PartnerTest {
+                lone_mode_hz: f,
+                range_hz: range,
+                candidate_hz: found.as_ref().and_then(|p| last(&p.fit.frequency_hz)),
+                candidate_damping: found.as_ref().and_then(|p| last(&p.fit.damping_ratio)),
+                statistic: found.as_ref().map(|p| p.statistic),
+                dof: found.as_ref().map(|p| p.dof),
+                false_alarm: found.as_ref().map(|p| p.false_alarm),
+                kept,
+            });
+            if let (Some(full), Some(p)) = (refitted, found) {
+                partners.push((in_model[slot], full.frequency_hz.len() - 1));
+                fit = full;
+                test_fit = Some(p.fit);
             }
         }
-        mask[a..b].iter_mut().for_each(|v| *v = false);
+        if !partners.is_empty() {
+            (noise, noise_s) = decay_noise(&y, &events, &windows, &fit, fsd, options);
+        }
     }
-    for &e in &events {
-        let lo = e.saturating_sub(lookback);
-        let hi = (e + after).min(n);
-        mask[lo..hi].iter_mut().for_each(|v| *v = false);
+    let explained = explained_by(&fit);
+    let covariance = noise
+        .as_ref()
+        .and_then(|noise| sandwich_covariance(&fit.jacobians, noise, s));
+    let p = fit.frequency_hz.len();
+    let std = |idx: usize| {
+        covariance
+            .as_ref()
+            .map(|v| v[(idx, idx)])
+            .filter(|v| v.is_finite() && *v > 0.0)
+            .map(f64::sqrt)
+    };
+    for &(lone, _) in &partners {
+        modes[lone]
+            .flags
+            .retain(|g| *g != ModeFlag::UnresolvedPartner);
     }
-    let noise_samples = mask.iter().filter(|&&v| v).count();
-    let noise_s = noise_samples as f64 / fsd;
-    let lags = (options.noise_lag_s * fsd).round() as usize;
-    let covariance = (noise_s >= options.min_noise_s && noise_samples > 2 * lags)
-        .then(|| {
-            let noise = masked_cross_covariance(&remainder, &mask, lags);
-            sandwich_covariance(&fit.jacobians, &noise, s)
-        })
-        .flatten();
 
-    let k = in_model.len();
     let mut adopted = 0;
     for (slot, &i) in in_model.iter().enumerate() {
         let m = &mut modes[i];
-        let std = |idx: usize| {
-            covariance
-                .as_ref()
-                .map(|v| v[(idx, idx)])
-                .filter(|v| v.is_finite() && *v > 0.0)
-                .map(f64::sqrt)
-        };
         let (f, zeta) = (fit.frequency_hz[slot], fit.damping_ratio[slot]);
-        let (f_std, z_std) = (std(slot), std(k + slot));
+        let (f_std, z_std) = (std(slot), std(p + slot));
         let allowed = options.max_shift_std * m.frequency_std_hz.unwrap_or(0.01 * m.frequency_hz);
         let reason = if !targets.contains(&i) {
             Some(if refinable(m) {
@@ -862,6 +1057,32 @@ pub(crate) fn refine_with_free_decays(
             reason,
         });
     }
+    for &(lone, slot) in &partners {
+        let host = modes[lone].frequency_hz;
+        let estimate = FreeDecayEstimate {
+            frequency_hz: fit.frequency_hz[slot],
+            frequency_std_hz: std(slot),
+            damping_ratio: fit.damping_ratio[slot],
+            damping_std: std(p + slot),
+            adopted: true,
+            reason: None,
+        };
+        let mode = super::decay_partner::partner_mode(&fit, slot, estimate, input);
+        warnings.push(format!(
+            "a partner of the mode at {host:.4} Hz, which no other mode of its nodal diameter \
+             accompanies, found in the free decays at {:.4} Hz; reported (decay_partner)",
+            mode.frequency_hz
+        ));
+        modes.push(mode);
+        adopted += 1;
+    }
+    if !partners.is_empty() {
+        modes.sort_by(|a, b| a.frequency_hz.total_cmp(&b.frequency_hz));
+        for m in modes.iter_mut() {
+            m.flags.retain(|g| *g != ModeFlag::ClosePair);
+        }
+        super::merge::flag_close_pairs(modes, input.stage.spectra.resolution_hz());
+    }
     let t0 = 1.0 / fsd;
     Some(FreeDecaySummary {
         band_hz: edges,
@@ -872,11 +1093,12 @@ pub(crate) fn refine_with_free_decays(
             .map(|&(a, b)| (a as f64 * t0, b as f64 * t0))
             .collect(),
         noise_s,
-        modes_in_model: k,
+        modes_in_model: p,
         iterations: fit.iterations,
         converged: fit.converged,
         adopted,
         explained,
+        partner_tests,
     })
 }
 

@@ -15,6 +15,7 @@
 //! remark a mode can carry.
 
 pub mod checks;
+pub mod decay_partner;
 pub mod efdd;
 pub mod energy_profile;
 pub mod fdd;

@@ -60,6 +60,9 @@ pub enum ShapeSource {
     PhaseBandpass,
     /// The SSI-cov mode vector `C psi` of the cluster's representative pole.
     SsiModeVector,
+    /// The dominant vector of the mode's amplitudes in the free-decay fit
+    /// ([`super::decay_partner`]).
+    FreeDecayAmplitudes,
 }
 
 impl ShapeSource {
@@ -68,6 +71,7 @@ impl ShapeSource {
         match self {
             ShapeSource::PhaseBandpass => "phase_bandpass",
             ShapeSource::SsiModeVector => "ssi_mode_vector",
+            ShapeSource::FreeDecayAmplitudes => "free_decay_amplitudes",
         }
     }
 }

@@ -1061,6 +1061,7 @@ fn draw_wheel(
         match m.shape_source {
             ShapeSource::PhaseBandpass => "band-passed shape",
             ShapeSource::SsiModeVector => "SSI mode vector",
+            ShapeSource::FreeDecayAmplitudes => "free-decay amplitudes",
         }
     );
     let mut chart = ChartBuilder::on(area)
