@@ -199,3 +199,72 @@ fn malformed_csvs_exit_2_naming_file_line_and_column() {
     );
     assert!(!d.join("out").join("modes.json").exists());
 }
+
+/// SYNTHETIC record of the randomised suite (seed 208: a saddle pair at 3.645 / 3.845 Hz that
+/// the four sensors 90 deg apart see with one shape, SSI-cov misses the weaker one) through
+/// the command line: the partner search in the free decays reports it as a mode flagged
+/// `decay_partner`, with the shape of its amplitudes, and `--no-decay-partner` skips it.
+#[test]
+fn the_partner_found_in_the_free_decays_reaches_modes_json_and_the_flag_skips_it() {
+    use enterprise_modal::synth::csv::recording_to_csv;
+    use enterprise_modal::synth::random::{RandomTestRanges, random_enterprise_test};
+    let root = env!("CARGO_MANIFEST_DIR");
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    let test = random_enterprise_test(208, &RandomTestRanges::default()).unwrap();
+    let csv = write(
+        dir,
+        "seed208.csv",
+        &recording_to_csv(&test.generate().unwrap()),
+    );
+    let sensors = format!("{root}/measurements/enterprise-sensors.toml");
+    let weak = test.expected_modes()[3].frequency_hz;
+    let run = |out: &str, extra: &[&str]| -> serde_json::Value {
+        let out = dir.join(out);
+        let mut args = vec![
+            csv.as_str(),
+            "--sensors",
+            &sensors,
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        let o = identify(&args);
+        assert_eq!(
+            o.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        serde_json::from_str(&std::fs::read_to_string(out.join("modes.json")).unwrap()).unwrap()
+    };
+    let near = |j: &serde_json::Value| -> Vec<serde_json::Value> {
+        j["modes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|m| (m["frequency_hz"].as_f64().unwrap() / weak - 1.0).abs() < 0.005)
+            .cloned()
+            .collect()
+    };
+    let with = run("with", &[]);
+    let found = near(&with);
+    assert_eq!(found.len(), 1, "{:#?}", with["modes"]);
+    let flags: Vec<&str> = found[0]["flags"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f.as_str().unwrap())
+        .collect();
+    assert!(flags.contains(&"decay_partner"), "{flags:?}");
+    assert_eq!(found[0]["estimator"]["shape"], "free_decay_amplitudes");
+    assert_eq!(found[0]["estimator"]["frequency"], "free_decay");
+    assert_eq!(found[0]["nodal_diameter"], 2);
+    let tests = with["analysis"]["free_decay"]["partner_tests"]
+        .as_array()
+        .unwrap();
+    assert!(tests.iter().any(|t| t["kept"] == true), "{tests:?}");
+
+    let without = run("without", &["--no-decay-partner"]);
+    assert!(near(&without).is_empty(), "{:#?}", without["modes"]);
+}

@@ -5,9 +5,9 @@
 use std::path::PathBuf;
 
 use enterprise_modal::identify::{
-    Excitation, FreeDecayOptions, FrfKind, HammerAnalysis, IdentifyOptions, IdentifyRequest,
-    IdentifyResult, ModeGuide, PartnerSearch, PreprocessOptions, SsiOptions, StreamMode,
-    WelchSettings, run_identify,
+    DecayPartnerOptions, Excitation, FreeDecayOptions, FrfKind, HammerAnalysis, IdentifyOptions,
+    IdentifyRequest, IdentifyResult, ModeGuide, PartnerSearch, PreprocessOptions, SsiOptions,
+    StreamMode, WelchSettings, run_identify,
 };
 use enterprise_modal::ingest::units::parse_channel_units;
 use enterprise_modal::ingest::{IngestOptions, Unit};
@@ -178,6 +178,12 @@ pub struct Options {
     #[arg(long)]
     pub no_free_decay: bool,
 
+    /// Skip the search in the free decays for the partner of a lone pair mode (a standing
+    /// mode with n >= 1 nodal diameters and no other mode of that n within 40 %); a partner
+    /// found is reported as a mode flagged `decay_partner`.
+    #[arg(long)]
+    pub no_decay_partner: bool,
+
     /// Stream the file in two passes with bounded memory instead of loading it (automatic
     /// for files of 64 MiB or more). Causal preprocessing filters; mode shapes from a
     /// buffer of at most 2^19 channel-samples around the strongest event (see modes.json
@@ -321,7 +327,10 @@ impl Options {
                 ..SsiOptions::default()
             }),
             partner_search: (!self.no_partner_search).then(PartnerSearch::default),
-            free_decay: (!self.no_free_decay).then(FreeDecayOptions::default),
+            free_decay: (!self.no_free_decay).then(|| FreeDecayOptions {
+                partner: (!self.no_decay_partner).then(DecayPartnerOptions::default),
+                ..FreeDecayOptions::default()
+            }),
             ..IdentifyOptions::default()
         }
     }

@@ -42,10 +42,11 @@ pub mod state_eigen;
 pub mod streaming;
 
 pub use checks::InputReport;
+pub use decay_partner::DecayPartnerOptions;
 pub use efdd::{DampingEstimate, DampingMethod, EfddOptions};
 pub use fdd::{SingularValueSpectrum, singular_value_spectrum};
 pub use flags::ModeFlag;
-pub use free_decay::{FreeDecayEstimate, FreeDecayOptions, FreeDecaySummary};
+pub use free_decay::{FreeDecayEstimate, FreeDecayOptions, FreeDecaySummary, PartnerTest};
 pub use hammer::{FrfKind, FrfMode, HammerAnalysis, HitReport, hammer_analysis};
 pub use mac::{mac, mpc};
 pub use nodal::{NodalClassification, NodalOptions, classify_nodal_diameter};
