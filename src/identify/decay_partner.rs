@@ -58,7 +58,9 @@ use serde::Serialize;
 
 use super::fdd_stage::ModalStageInput;
 use super::flags::ModeFlag;
-use super::free_decay::{DampedSinusoid, DecayFit, FreeDecayEstimate, design, fit_free_decays};
+use super::free_decay::{
+    DampedSinusoid, DecayFit, FreeDecayEstimate, design, fit_free_decays_unless,
+};
 use super::hermitian::hermitian_eigen;
 use super::mac::mpc;
 use super::nodal::classify_nodal_diameter;
@@ -152,6 +154,70 @@ pub fn projected_cost(windows: &[DMatrix<f64>], fs: f64, poles: &[(f64, f64)]) -
         .sum()
 }
 
+/// One window projected off the damped sinusoids of fixed poles, so that the residual with
+/// one more sinusoid costs two columns' work instead of a new decomposition (the scan
+/// evaluates a hundred candidates or more).
+struct BaseProjection {
+    /// Orthonormal basis of the fixed poles' design columns, `samples x rank`.
+    basis: DMatrix<f64>,
+    /// The window's residual off that basis, `samples x channels`.
+    residual: DMatrix<f64>,
+    fs: f64,
+}
+
+impl BaseProjection {
+    fn new(y: &DMatrix<f64>, fs: f64, poles: &[(f64, f64)]) -> Self {
+        let modes: Vec<DampedSinusoid> = poles
+            .iter()
+            .map(|&(f, z)| DampedSinusoid::new(f, z))
+            .collect();
+        let svd = design(y.nrows(), fs, &modes).svd(true, false);
+        let tol = svd.singular_values.max() * 1e-10;
+        let kept: Vec<usize> = (0..svd.singular_values.len())
+            .filter(|&i| svd.singular_values[i] > tol)
+            .collect();
+        let basis = svd
+            .u
+            .map_or_else(|| DMatrix::zeros(y.nrows(), 0), |u| u.select_columns(&kept));
+        let residual = y - &basis * (basis.transpose() * y);
+        Self {
+            basis,
+            residual,
+            fs,
+        }
+    }
+
+    /// The projected residual (as [`projected_cost`]) with the sinusoid `(f, zeta)` added:
+    /// the residual less its projection on that sinusoid's columns made orthogonal to the
+    /// basis (Gram-Schmidt, twice for accuracy).
+    fn cost_with(&self, f: f64, zeta: f64) -> f64 {
+        let m = self.residual.nrows();
+        let mut c = design(m, self.fs, &[DampedSinusoid::new(f, zeta)]);
+        let scales: Vec<f64> = c.column_iter().map(|col| col.norm()).collect();
+        for _ in 0..2 {
+            c -= &self.basis * (self.basis.transpose() * &c);
+        }
+        let total = self.residual.norm_squared();
+        let mut q: Vec<DVector<f64>> = Vec::with_capacity(2);
+        for (j, scale) in scales.into_iter().enumerate() {
+            let mut v = c.column(j).into_owned();
+            for qi in &q {
+                v -= qi * qi.dot(&v);
+            }
+            let norm = v.norm();
+            // A column that the basis (or the other column) already spans adds nothing.
+            if norm > 1e-8 * scale.max(f64::MIN_POSITIVE) {
+                q.push(v / norm);
+            }
+        }
+        let explained: f64 = q
+            .iter()
+            .map(|qi| (qi.transpose() * &self.residual).norm_squared())
+            .sum();
+        (total - explained).max(0.0)
+    }
+}
+
 /// The grid points `(frequency Hz, damping ratio)` in `range` Hz, at least `gap_hz` from
 /// every pole of `poles`, whose damped sinusoid added to `poles` leaves a projected residual
 /// that is a local minimum along the frequency grid (the least over the damping ratios at
@@ -170,8 +236,10 @@ pub fn scan_for_partner(
         return Vec::new();
     }
     let points = ((range.1 - range.0) / step_hz).floor() as usize;
-    let mut trial = poles.to_vec();
-    trial.push((0.0, 0.0));
+    let projections: Vec<BaseProjection> = windows
+        .iter()
+        .map(|y| BaseProjection::new(y, fs, poles))
+        .collect();
     // Per grid frequency: the least cost over the damping ratios (None where excluded).
     let grid: Vec<Option<(f64, (f64, f64))>> = (0..=points)
         .map(|i| {
@@ -182,10 +250,8 @@ pub fn scan_for_partner(
             SCAN_DAMPING
                 .iter()
                 .map(|&zeta| {
-                    if let Some(last) = trial.last_mut() {
-                        *last = (f, zeta);
-                    }
-                    (projected_cost(windows, fs, &trial), (f, zeta))
+                    let cost: f64 = projections.iter().map(|b| b.cost_with(f, zeta)).sum();
+                    (cost, (f, zeta))
                 })
                 .min_by(|a, b| a.0.total_cmp(&b.0))
         })
@@ -330,7 +396,14 @@ pub fn search_partner(
         .filter_map(|start| {
             let mut init = poles.clone();
             init.push(start);
-            let e = fit_free_decays(windows, fs, &init, max_iterations)?;
+            // The candidate at a bound of the fit (damping, or its frequency's 10 %) fails
+            // the checks below whatever follows.
+            let (lo, hi) = (0.9 * start.0 * (1.0 + 1e-6), 1.1 * start.0 * (1.0 - 1e-6));
+            let hopeless = |f: &[f64], z: &[f64]| {
+                let (f, z) = (f[k], z[k]);
+                z >= 0.3 || z <= 1e-4 || f <= lo || f >= hi
+            };
+            let e = fit_free_decays_unless(windows, fs, &init, max_iterations, hopeless)?;
             let (f, zeta) = (e.frequency_hz[k], e.damping_ratio[k]);
             let apart = e.frequency_hz[..k]
                 .iter()
@@ -344,7 +417,7 @@ pub fn search_partner(
                 .all(|(&(p0, z0), p1)| (p1 - p0).abs() <= z0 * p0);
             // Inside the fit's bounds, not stopped by one (a pole pressed against its bound
             // is fitting something the model cannot place).
-            let free = f > 0.9 * start.0 * (1.0 + 1e-6) && f < 1.1 * start.0 * (1.0 - 1e-6);
+            let free = f > lo && f < hi;
             let inside = free && f >= reach.0 && f <= reach.1 && zeta > 1e-4 && zeta < 0.3;
             (e.converged && apart && in_place && inside).then_some(e)
         })
@@ -453,7 +526,9 @@ pub(crate) fn partner_mode(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::identify::free_decay::{masked_cross_covariance, sandwich_covariance};
+    use crate::identify::free_decay::{
+        fit_free_decays, masked_cross_covariance, sandwich_covariance,
+    };
     use crate::synth::prng::Xoshiro256PlusPlus;
 
     const FS: f64 = 19.2;
@@ -541,6 +616,28 @@ mod tests {
         }
         assert!(chi_square_survival_even(3, 1.0).is_none());
         assert!(chi_square_survival_even(24, 5000.0).unwrap() < 1e-300);
+    }
+
+    #[test]
+    fn the_scan_s_projection_update_is_the_direct_projection() {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(24);
+        let (windows, _) = record(&mut rng, true);
+        let poles = [(3.9, 0.012), (2.1, 0.02)];
+        for y in &windows {
+            let base = BaseProjection::new(y, FS, &poles);
+            for (f, zeta) in [(4.3, 0.015), (3.2, 0.01), (5.0, 0.025), (4.0, 0.012)] {
+                let direct = projected_cost(
+                    std::slice::from_ref(y),
+                    FS,
+                    &[poles[0], poles[1], (f, zeta)],
+                );
+                let fast = base.cost_with(f, zeta);
+                assert!(
+                    (fast - direct).abs() <= 1e-9 * y.norm_squared(),
+                    "{f}: {fast} vs {direct}"
+                );
+            }
+        }
     }
 
     #[test]

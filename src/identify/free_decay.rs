@@ -370,24 +370,29 @@ fn evaluate(windows: &[DMatrix<f64>], fs: f64, f: &[f64], zeta: &[f64]) -> Optio
         let r = y - proj;
         out.cost += r.norm_squared();
         let t: Vec<f64> = (0..m).map(|i| i as f64 / fs).collect();
-        let mut jac = DMatrix::zeros(m * s, 2 * k);
+        // dA/dtheta for each parameter's mode columns times their amplitudes, all parameters
+        // side by side (columns `col * s + channel`), projected off the design's range in
+        // one product.
+        let mut dd = DMatrix::zeros(m, 2 * k * s);
         for (mode, d) in modes.iter().enumerate() {
             for (col, (ds, dwd)) in [(mode, d.by_f), (k + mode, d.by_zeta)] {
-                // dA/dtheta for the mode's two columns times their amplitudes.
-                let mut dd = DMatrix::zeros(m, s);
                 for i in 0..m {
                     let (ti, cr, ci) = (t[i], a[(i, 2 * mode)], a[(i, 2 * mode + 1)]);
                     let dcos = -ti * (ds * cr + dwd * ci);
                     let dsin = ti * (dwd * cr - ds * ci);
                     for ch in 0..s {
-                        dd[(i, ch)] = dcos * coef[(2 * mode, ch)] + dsin * coef[(2 * mode + 1, ch)];
+                        dd[(i, col * s + ch)] =
+                            dcos * coef[(2 * mode, ch)] + dsin * coef[(2 * mode + 1, ch)];
                     }
                 }
-                let perp = &dd - &ur * (ur.transpose() * &dd);
-                for i in 0..m {
-                    for ch in 0..s {
-                        jac[(i * s + ch, col)] = -perp[(i, ch)];
-                    }
+            }
+        }
+        let perp = &dd - &ur * (ur.transpose() * &dd);
+        let mut jac = DMatrix::zeros(m * s, 2 * k);
+        for col in 0..2 * k {
+            for i in 0..m {
+                for ch in 0..s {
+                    jac[(i * s + ch, col)] = -perp[(i, col * s + ch)];
                 }
             }
         }
@@ -410,6 +415,22 @@ pub fn fit_free_decays(
     init: &[(f64, f64)],
     max_iterations: usize,
 ) -> Option<DecayFit> {
+    fit_free_decays_unless(windows, fs, init, max_iterations, |_, _| false)
+}
+
+/// [`fit_free_decays`], abandoned (`None`) as soon as an accepted step's frequencies and
+/// damping ratios satisfy `hopeless` (a candidate pole that reached a bound cannot pass the
+/// partner search's checks, and iterating it to the limit costs most of the search).
+pub(crate) fn fit_free_decays_unless<H>(
+    windows: &[DMatrix<f64>],
+    fs: f64,
+    init: &[(f64, f64)],
+    max_iterations: usize,
+    hopeless: H,
+) -> Option<DecayFit>
+where
+    H: Fn(&[f64], &[f64]) -> bool,
+{
     let k = init.len();
     if k == 0 || windows.is_empty() {
         return None;
@@ -470,6 +491,9 @@ pub fn fit_free_decays(
                     })
                     .fold(0.0, f64::max);
                 let small_gain = current.cost - eval.cost <= 1e-12 * current.cost;
+                if hopeless(&trial[..k], &trial[k..]) {
+                    return None;
+                }
                 x = trial;
                 current = eval;
                 lambda = (lambda / 10.0).max(1e-12);
