@@ -304,6 +304,15 @@ fn a_saddle_partner_that_ssi_misses_is_found_in_the_free_decays() {
         "{:?}",
         kept[0]
     );
+    // Every search that keeps nothing says why.
+    assert!(
+        summary
+            .partner_tests
+            .iter()
+            .all(|t| t.kept == t.reason.is_none()),
+        "{:?}",
+        summary.partner_tests
+    );
 
     let mut without = IdentifyOptions::default();
     if let Some(fd) = without.free_decay.as_mut() {

@@ -759,6 +759,8 @@ pub struct PartnerTest {
     pub false_alarm: Option<f64>,
     /// Whether the candidate is reported (`decay_partner`).
     pub kept: bool,
+    /// Why not, when it is not.
+    pub reason: Option<String>,
 }
 
 /// The lone pair modes among `in_model` (module docs of [`super::decay_partner`]): standing
@@ -941,38 +943,55 @@ pub(crate) fn refine_with_free_decays(
                 noise_now,
                 options.max_iterations,
             );
-            let significant = found
-                .as_ref()
-                .is_some_and(|p| p.false_alarm <= search.false_alarm);
-            // The enlarged model fitted again to the refinement's windows, from the test's
-            // poles; its new pole must stay clear of the others there too.
-            let refitted = found
-                .as_ref()
-                .filter(|_| significant)
-                .and_then(|p| {
-                    fit_free_decays(&blocks, fsd, &poles_of(&p.fit), options.max_iterations)
-                })
-                .filter(|e| {
-                    let last = e.frequency_hz.len() - 1;
-                    let (fp, zp) = (e.frequency_hz[last], e.damping_ratio[last]);
-                    e.converged
-                        && zp > 1e-4
-                        && zp < 0.3
-                        && e.frequency_hz[..last]
-                            .iter()
-                            .zip(&e.damping_ratio[..last])
-                            .all(|(q, z)| (q - fp).abs() >= gap.max(zp * fp + z * q))
-                });
             // A partner has its lone mode's nodal diameter.
             let diameter = modes[in_model[slot]]
                 .nodal
                 .as_ref()
                 .and_then(|c| c.nodal_diameter);
-            let refitted = refitted.filter(|e| {
-                super::decay_partner::partner_diameter(e, e.frequency_hz.len() - 1, input)
-                    == diameter
-            });
-            let kept = refitted.is_some();
+            // The enlarged model fitted again to the refinement's windows, from the test's
+            // poles; its new pole must stay clear of the others there too.
+            let clear = |e: &DecayFit| {
+                let last = e.frequency_hz.len() - 1;
+                let (fp, zp) = (e.frequency_hz[last], e.damping_ratio[last]);
+                e.converged
+                    && zp > 1e-4
+                    && zp < 0.3
+                    && e.frequency_hz[..last]
+                        .iter()
+                        .zip(&e.damping_ratio[..last])
+                        .all(|(q, z)| (q - fp).abs() >= gap.max(zp * fp + z * q))
+            };
+            let verdict: Result<DecayFit, String> = match found.as_ref() {
+                None => Err(
+                    "no candidate: no fit from the scan's starts passed its checks \
+                             (bounds, separation, the other poles in place)"
+                        .to_string(),
+                ),
+                Some(p) if p.false_alarm > search.false_alarm => Err(format!(
+                    "false-alarm probability {:.2e} above the level {}",
+                    p.false_alarm, search.false_alarm
+                )),
+                Some(p) => {
+                    match fit_free_decays(&blocks, fsd, &poles_of(&p.fit), options.max_iterations) {
+                        Some(e) if clear(&e) => {
+                            let last = e.frequency_hz.len() - 1;
+                            let got = super::decay_partner::partner_diameter(&e, last, input);
+                            if got == diameter {
+                                Ok(e)
+                            } else {
+                                Err(format!(
+                                    "its shape is not a standing mode of the lone mode's nodal \
+                                     diameter ({})",
+                                    got.map_or("none".to_string(), |n| format!("n = {n}"))
+                                ))
+                            }
+                        }
+                        _ => Err("the enlarged model fitted to the refinement's windows did \
+                                  not converge or its new pole came too close to another"
+                            .to_string()),
+                    }
+                }
+            };
             let last = |v: &[f64]| v.last().copied();
             partner_tests.push(PartnerTest {
                 lone_mode_hz: f,
@@ -982,9 +1001,10 @@ pub(crate) fn refine_with_free_decays(
                 statistic: found.as_ref().map(|p| p.statistic),
                 dof: found.as_ref().map(|p| p.dof),
                 false_alarm: found.as_ref().map(|p| p.false_alarm),
-                kept,
+                kept: verdict.is_ok(),
+                reason: verdict.as_ref().err().cloned(),
             });
-            if let (Some(full), Some(p)) = (refitted, found) {
+            if let (Ok(full), Some(p)) = (verdict, found) {
                 partners.push((in_model[slot], full.frequency_hz.len() - 1));
                 fit = full;
                 test_fit = Some(p.fit);
