@@ -283,12 +283,7 @@ pub fn amplitude_statistic(
 ) -> Option<f64> {
     let s = windows.first()?.ncols();
     let lags = noise.len().checked_sub(1)?;
-    let modes: Vec<DampedSinusoid> = fit
-        .frequency_hz
-        .iter()
-        .zip(&fit.damping_ratio)
-        .map(|(&f, &z)| DampedSinusoid::new(f, z))
-        .collect();
+    let modes = fit.sinusoids();
     let mut total = 0.0;
     for y in windows {
         let m = y.nrows();
@@ -526,6 +521,7 @@ pub(crate) fn partner_mode(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::identify::free_decay::tests as free_decay_tests;
     use crate::identify::free_decay::{
         fit_free_decays, masked_cross_covariance, sandwich_covariance,
     };
@@ -534,36 +530,14 @@ mod tests {
     const FS: f64 = 19.2;
     const WINDOW: usize = 115; // 6 s at 19.2 Hz
 
-    /// `sum_k exp(-zeta w t) (a cos(w_d t) + b sin(w_d t))` at `m` samples of `fs`.
     fn decay(m: usize, modes: &[(f64, f64, f64, f64)]) -> Vec<f64> {
-        (0..m)
-            .map(|i| {
-                let t = i as f64 / FS;
-                modes
-                    .iter()
-                    .map(|&(f, z, a, b)| {
-                        let w = std::f64::consts::TAU * f;
-                        let wd = w * (1.0 - z * z).sqrt();
-                        (-z * w * t).exp() * (a * (wd * t).cos() + b * (wd * t).sin())
-                    })
-                    .sum()
-            })
-            .collect()
+        free_decay_tests::decay(m, FS, modes)
     }
 
-    /// Noise as narrow-band as the ambient response of a mode at 4.1 Hz (white noise through
-    /// a lightly damped oscillator), RMS `sigma`, independent per channel.
+    /// Noise as narrow-band as the ambient response of a mode at 4.1 Hz, RMS `sigma`,
+    /// independent per channel.
     fn narrow_band(rng: &mut Xoshiro256PlusPlus, n: usize, sigma: f64) -> Vec<f64> {
-        let (w, zeta, dt) = (std::f64::consts::TAU * 4.1, 0.02, 1.0 / FS);
-        let r = (-zeta * w * dt).exp();
-        let (a1, a2) = (2.0 * r * (w * dt).cos(), -r * r);
-        let mut y = vec![0.0; n + 1000];
-        for i in 2..y.len() {
-            y[i] = a1 * y[i - 1] + a2 * y[i - 2] + rng.standard_normal();
-        }
-        let tail = &y[1000..];
-        let rms = (tail.iter().map(|v| v * v).sum::<f64>() / n as f64).sqrt();
-        tail.iter().map(|v| sigma * v / rms).collect()
+        free_decay_tests::narrow_band_noise(rng, n, FS, (4.1, 0.02), sigma)
     }
 
     /// Two windows (two events) of two channels: a mode at 3.9 Hz with the sensor shape

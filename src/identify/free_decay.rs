@@ -287,6 +287,17 @@ pub struct DecayFit {
     pub converged: bool,
 }
 
+impl DecayFit {
+    /// The fitted poles as damped sinusoids (the design's columns).
+    pub(crate) fn sinusoids(&self) -> Vec<DampedSinusoid> {
+        self.frequency_hz
+            .iter()
+            .zip(&self.damping_ratio)
+            .map(|(&f, &z)| DampedSinusoid::new(f, z))
+            .collect()
+    }
+}
+
 /// `exp(-sigma t) cos(w_d t)`, `exp(-sigma t) sin(w_d t)` and the rates of the mode
 /// `(f, zeta)`: `sigma`, `w_d`, and their derivatives by `f` and by `zeta`.
 pub(crate) struct DampedSinusoid {
@@ -695,12 +706,7 @@ fn decay_noise(
     let after = (options.start_after_peak_s * fsd).round() as usize;
     let mut remainder = y.to_vec();
     let mut mask = vec![true; n];
-    let sinusoids: Vec<DampedSinusoid> = fit
-        .frequency_hz
-        .iter()
-        .zip(&fit.damping_ratio)
-        .map(|(&f, &z)| DampedSinusoid::new(f, z))
-        .collect();
+    let sinusoids = fit.sinusoids();
     for (w, &(a, b)) in windows.iter().enumerate() {
         // The window starts after its own event's peak: the first event after its start is
         // the next one.
@@ -1147,12 +1153,34 @@ pub(crate) fn refine_with_free_decays(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::synth::prng::Xoshiro256PlusPlus;
 
+    /// White noise through a lightly damped oscillator at `f` Hz with damping `zeta` (the
+    /// ambient response of a mode), `n` samples at `fs` after 2000 of warm-up, scaled to RMS
+    /// `sigma`.
+    pub(crate) fn narrow_band_noise(
+        rng: &mut Xoshiro256PlusPlus,
+        n: usize,
+        fs: f64,
+        (f, zeta): (f64, f64),
+        sigma: f64,
+    ) -> Vec<f64> {
+        let (w, dt) = (std::f64::consts::TAU * f, 1.0 / fs);
+        let r = (-zeta * w * dt).exp();
+        let (a1, a2) = (2.0 * r * (w * dt).cos(), -r * r);
+        let mut y = vec![0.0; n + 2000];
+        for i in 2..y.len() {
+            y[i] = a1 * y[i - 1] + a2 * y[i - 2] + rng.standard_normal();
+        }
+        let tail = &y[2000..];
+        let rms = (tail.iter().map(|v| v * v).sum::<f64>() / n as f64).sqrt();
+        tail.iter().map(|v| sigma * v / rms).collect()
+    }
+
     /// `sum_k exp(-zeta w t) (a cos(w_d t) + b sin(w_d t))` at `m` samples of `fs`.
-    fn decay(m: usize, fs: f64, modes: &[(f64, f64, f64, f64)]) -> Vec<f64> {
+    pub(crate) fn decay(m: usize, fs: f64, modes: &[(f64, f64, f64, f64)]) -> Vec<f64> {
         (0..m)
             .map(|i| {
                 let t = i as f64 / fs;
@@ -1236,21 +1264,9 @@ mod tests {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
         // Narrow band: white noise through a lightly damped oscillator at 2.1 Hz (the
         // ambient response of a neighbouring mode), scaled to the same RMS.
-        let oscillator = |rng: &mut Xoshiro256PlusPlus, n: usize| -> Vec<f64> {
-            let (w, zeta, dt) = (std::f64::consts::TAU * 2.1, 0.01, 1.0 / fs);
-            let r = (-zeta * w * dt).exp();
-            let (a1, a2) = (2.0 * r * (w * dt).cos(), -r * r);
-            let mut y = vec![0.0; n + 2000];
-            for i in 2..y.len() {
-                y[i] = a1 * y[i - 1] + a2 * y[i - 2] + rng.standard_normal();
-            }
-            let tail = &y[2000..];
-            let rms = (tail.iter().map(|v| v * v).sum::<f64>() / n as f64).sqrt();
-            tail.iter().map(|v| sigma * v / rms).collect()
-        };
         let draw = |rng: &mut Xoshiro256PlusPlus, n: usize| -> Vec<f64> {
             if narrow_band {
-                oscillator(rng, n)
+                narrow_band_noise(rng, n, fs, (2.1, 0.01), sigma)
             } else {
                 (0..n).map(|_| sigma * rng.standard_normal()).collect()
             }
