@@ -9,7 +9,9 @@
 //! is not reported in about one record in eight). A reported mode with no other mode of its
 //! nodal diameter within [`PARTNER_WINDOW_REL`] is then flagged `unresolved_partner`, and the
 //! warning names the boom angle where one more sensor would see the other orientation. The
-//! flag says what the layout cannot show; it is not evidence that a partner exists.
+//! flag says what the layout cannot show; it is not evidence that a partner exists. On a
+//! record with impulsive events the free-decay refinement then searches the partner in the
+//! decays ([`super::decay_partner`]) and removes the flag when it reports one.
 
 use crate::error::Result;
 
