@@ -128,32 +128,6 @@ pub fn chi_square_survival_even(dof: usize, x: f64) -> Option<f64> {
     Some(log_sum.exp().min(1.0))
 }
 
-/// Sum of squared residuals of `windows` (each `samples x channels` at `fs`) projected off
-/// the damped sinusoids of `poles` `(frequency Hz, damping ratio)`, their amplitudes free
-/// per window and channel.
-pub fn projected_cost(windows: &[DMatrix<f64>], fs: f64, poles: &[(f64, f64)]) -> f64 {
-    let modes: Vec<DampedSinusoid> = poles
-        .iter()
-        .map(|&(f, z)| DampedSinusoid::new(f, z))
-        .collect();
-    windows
-        .iter()
-        .map(|y| {
-            let a = design(y.nrows(), fs, &modes);
-            let svd = a.svd(true, false);
-            let tol = svd.singular_values.max() * 1e-10;
-            let Some(u) = svd.u.as_ref() else {
-                return y.norm_squared();
-            };
-            let kept: Vec<usize> = (0..svd.singular_values.len())
-                .filter(|&i| svd.singular_values[i] > tol)
-                .collect();
-            let ur = u.select_columns(&kept);
-            (y - &ur * (ur.transpose() * y)).norm_squared()
-        })
-        .sum()
-}
-
 /// One window projected off the damped sinusoids of fixed poles, so that the residual with
 /// one more sinusoid costs two columns' work instead of a new decomposition (the scan
 /// evaluates a hundred candidates or more).
@@ -187,7 +161,7 @@ impl BaseProjection {
         }
     }
 
-    /// The projected residual (as [`projected_cost`]) with the sinusoid `(f, zeta)` added:
+    /// The projected residual of the window with the sinusoid `(f, zeta)` added to the poles:
     /// the residual less its projection on that sinusoid's columns made orthogonal to the
     /// basis (Gram-Schmidt, twice for accuracy).
     fn cost_with(&self, f: f64, zeta: f64) -> f64 {
@@ -590,6 +564,32 @@ mod tests {
         }
         assert!(chi_square_survival_even(3, 1.0).is_none());
         assert!(chi_square_survival_even(24, 5000.0).unwrap() < 1e-300);
+    }
+
+    /// The direct computation the scan's update replaces: the sum of squared residuals of
+    /// `windows` (each `samples x channels` at `fs`) projected off the damped sinusoids of
+    /// `poles` `(frequency Hz, damping ratio)`, their amplitudes free per window and channel.
+    fn projected_cost(windows: &[DMatrix<f64>], fs: f64, poles: &[(f64, f64)]) -> f64 {
+        let modes: Vec<DampedSinusoid> = poles
+            .iter()
+            .map(|&(f, z)| DampedSinusoid::new(f, z))
+            .collect();
+        windows
+            .iter()
+            .map(|y| {
+                let a = design(y.nrows(), fs, &modes);
+                let svd = a.svd(true, false);
+                let tol = svd.singular_values.max() * 1e-10;
+                let Some(u) = svd.u.as_ref() else {
+                    return y.norm_squared();
+                };
+                let kept: Vec<usize> = (0..svd.singular_values.len())
+                    .filter(|&i| svd.singular_values[i] > tol)
+                    .collect();
+                let ur = u.select_columns(&kept);
+                (y - &ur * (ur.transpose() * y)).norm_squared()
+            })
+            .sum()
     }
 
     #[test]

@@ -62,6 +62,7 @@ use crate::signal::{FilterBand, butterworth};
 use super::decay_partner::{DecayPartnerOptions, PartnerFound, SearchSpace, search_partner};
 use super::fdd_stage::ModalStageInput;
 use super::flags::ModeFlag;
+use super::partners::has_partner_within;
 use super::result::{Estimator, IdentifiedMode};
 
 /// Settings of the free-decay refinement (module docs).
@@ -778,25 +779,19 @@ fn lone_pair_modes(
     targets: &[usize],
     window_rel: f64,
 ) -> Vec<usize> {
-    let diameter = |m: &IdentifiedMode| {
-        m.nodal
-            .as_ref()
-            .and_then(|c| c.nodal_diameter)
-            .filter(|_| refinable(m))
-    };
+    let keys: Vec<(f64, Option<usize>)> = modes
+        .iter()
+        .map(|m| {
+            let n = m.nodal.as_ref().and_then(|c| c.nodal_diameter);
+            (m.frequency_hz, n.filter(|_| refinable(m)))
+        })
+        .collect();
     (0..in_model.len())
         .filter(|&slot| {
             let i = in_model[slot];
-            let Some(n) = diameter(&modes[i]).filter(|&n| n >= 1) else {
-                return false;
-            };
-            let f = modes[i].frequency_hz;
-            targets.contains(&i)
-                && !modes.iter().enumerate().any(|(j, o)| {
-                    j != i
-                        && diameter(o) == Some(n)
-                        && (o.frequency_hz - f).abs() <= window_rel * f.min(o.frequency_hz)
-                })
+            keys[i].1.is_some_and(|n| n >= 1)
+                && targets.contains(&i)
+                && !has_partner_within(&keys, i, window_rel)
         })
         .collect()
 }

@@ -32,19 +32,33 @@ pub const PARTNER_WINDOW_REL: f64 = 0.2;
 /// and no other mode of the same nodal diameter lies within [`PARTNER_WINDOW_REL`]; `None`
 /// otherwise.
 pub fn unresolved_partners(modes: &[(f64, Option<&NodalClassification>)]) -> Vec<Option<f64>> {
-    let diameter = |c: Option<&NodalClassification>| c.and_then(|c| c.nodal_diameter);
+    let keys: Vec<(f64, Option<usize>)> = modes
+        .iter()
+        .map(|&(f, c)| (f, c.and_then(|c| c.nodal_diameter)))
+        .collect();
     modes
         .iter()
         .enumerate()
-        .map(|(a, &(fa, ca))| {
+        .map(|(a, &(_, ca))| {
             let look_at = ca?.unseen_orientation_deg()?;
-            let n = diameter(ca);
-            let partnered = modes.iter().enumerate().any(|(b, &(fb, cb))| {
-                b != a && diameter(cb) == n && (fb - fa).abs() <= PARTNER_WINDOW_REL * fa.min(fb)
-            });
-            (!partnered).then_some(look_at)
+            (!has_partner_within(&keys, a, PARTNER_WINDOW_REL)).then_some(look_at)
         })
         .collect()
+}
+
+/// Whether a mode of `modes` (frequency in Hz, nodal diameter) other than mode `a` has its
+/// nodal diameter and lies within `window_rel` of its frequency (relative to the lower of
+/// the two).
+pub(crate) fn has_partner_within(
+    modes: &[(f64, Option<usize>)],
+    a: usize,
+    window_rel: f64,
+) -> bool {
+    let (fa, n) = modes[a];
+    modes
+        .iter()
+        .enumerate()
+        .any(|(b, &(fb, nb))| b != a && nb == n && (fb - fa).abs() <= window_rel * fa.min(fb))
 }
 
 /// [`unresolved_partners`] of reported modes. Modes that are not standing modes
