@@ -325,6 +325,49 @@ fn a_saddle_partner_that_ssi_misses_is_found_in_the_free_decays() {
     );
 }
 
+/// Seed 453: one jump and a saddle pair at 4.161 / 4.456 Hz (damping 2.35 / 1.82 %), both
+/// SSI-only, with a third SSI mode at 4.198 Hz between them whose decay the window does not
+/// hold. In the free-decay model that pole ran to the damping bound and the fit stopped
+/// after 60 iterations without converging, so every mode kept its SSI estimate (the upper
+/// saddle mode 1.1 % low). The mode is now taken out of the model, the fit of the others
+/// converges, and both saddle modes take their free-decay estimates (measured -0.67 % and
+/// -0.11 %, within 2 standard deviations).
+#[test]
+fn a_model_mode_without_a_decay_no_longer_stops_the_free_decay_fit() {
+    let (truth, res) = identified(453, &IdentifyOptions::default());
+    let summary = res.free_decay.as_ref().expect("the free-decay summary");
+    assert!(summary.converged, "{summary:?}");
+    let removed: Vec<&IdentifiedMode> = res
+        .modes
+        .iter()
+        .filter(|m| {
+            m.free_decay.as_ref().is_some_and(|e| {
+                e.reason
+                    .as_deref()
+                    .is_some_and(|r| r.contains("taken out of the model"))
+            })
+        })
+        .collect();
+    assert_eq!(removed.len(), 1, "{:?}", res.modes);
+    assert!(
+        truth
+            .iter()
+            .all(|t| (removed[0].frequency_hz / t.frequency_hz - 1.0).abs() > 0.005)
+    );
+    for t in &truth[2..] {
+        let m = mode_near(&res, t.frequency_hz, 0.01)
+            .unwrap_or_else(|| panic!("no mode within 1 % of {} Hz", t.frequency_hz));
+        assert_eq!(m.frequency_estimator.name(), "free_decay", "{m:?}");
+        let std = m.frequency_std_hz.expect("a standard deviation");
+        assert!(
+            (m.frequency_hz - t.frequency_hz).abs() < 3.0 * std,
+            "{} +- {std} against {}",
+            m.frequency_hz,
+            t.frequency_hz
+        );
+    }
+}
+
 /// Seed 416: one jump, at boom 234 deg, and a saddle pair at 4.299 / 4.535 Hz (damping 0.69 /
 /// 2.09 %) that the four sensors 90 deg apart see with one shape. The weaker mode is in no
 /// stable SSI-cov cluster, in the first run or the second look (its poles scatter by 1-2 %

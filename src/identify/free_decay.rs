@@ -28,7 +28,9 @@
 //!    channel (each event starts its own decay; no assumption about the impulse). The
 //!    amplitudes are eliminated by linear least squares (variable projection, Golub &
 //!    Pereyra 1973, with Kaufman's Jacobian) and the poles found by Levenberg-Marquardt from
-//!    the reported values.
+//!    the reported values. A mode whose decay the windows do not hold (mostly a spurious
+//!    SSI pole) is driven to a bound of the fit and keeps it from converging; such modes are
+//!    taken out of the model and the others fitted again ([`fit_supported_decays`]).
 //! 5. **Uncertainty** ([`sandwich_covariance`]). The windows' residuals are not white: the
 //!    ambient response under the decay is narrow-band around the modes, and inside a window
 //!    the free amplitudes absorb much of it, so the residuals understate it (measured: the
@@ -737,6 +739,70 @@ fn decay_noise(
     (noise, noise_s)
 }
 
+/// [`fit_free_decays`] of the model `init`, fitted again without the modes whose decay
+/// the windows do not hold. Such a mode (mostly a spurious or barely excited SSI pole) has
+/// its pole driven to a bound, and the fit then stops without converging, which would cost
+/// every other mode its free-decay estimate (measured on the random suite: 8 of 576 records
+/// lost all their free-decay estimates this way, their SSI-only modes up to 1.2 % off).
+pub(crate) fn fit_supported_decays(
+    windows: &[DMatrix<f64>],
+    fs: f64,
+    init: &[(f64, f64)],
+    max_iterations: usize,
+) -> Option<SupportedFit> {
+    let mut kept: Vec<usize> = (0..init.len()).collect();
+    let mut model = init.to_vec();
+    let mut removed = Vec::new();
+    let mut fit = fit_free_decays(windows, fs, &model, max_iterations)?;
+    while !fit.converged {
+        let pinned = poles_at_bounds(&fit, &model);
+        if pinned.is_empty() || pinned.len() == model.len() {
+            break;
+        }
+        let smaller: Vec<(f64, f64)> = (0..model.len())
+            .filter(|i| !pinned.contains(i))
+            .map(|i| model[i])
+            .collect();
+        let Some(next) = fit_free_decays(windows, fs, &smaller, max_iterations) else {
+            break;
+        };
+        for &slot in pinned.iter().rev() {
+            removed.push((
+                kept.remove(slot),
+                (fit.frequency_hz[slot], fit.damping_ratio[slot]),
+            ));
+        }
+        (model, fit) = (smaller, next);
+    }
+    removed.sort_by_key(|r| r.0);
+    Some(SupportedFit { fit, kept, removed })
+}
+
+/// The result of [`fit_supported_decays`].
+pub(crate) struct SupportedFit {
+    /// The fit of the modes kept.
+    pub fit: DecayFit,
+    /// The slots of the initial model it keeps, in order.
+    pub kept: Vec<usize>,
+    /// The slots taken out, with the pole `(Hz, damping ratio)` each had then.
+    pub removed: Vec<(usize, (f64, f64))>,
+}
+
+/// The slots of `fit` whose pole ended on a bound of [`fit_free_decays`]: damping ratio at
+/// 1e-4 or 0.3, or frequency 10 % from its start in `init`.
+fn poles_at_bounds(fit: &DecayFit, init: &[(f64, f64)]) -> Vec<usize> {
+    const EDGE: f64 = 1e-9;
+    (0..init.len())
+        .filter(|&i| {
+            let (f, zeta, f0) = (fit.frequency_hz[i], fit.damping_ratio[i], init[i].0);
+            zeta <= 1e-4 * (1.0 + EDGE)
+                || zeta >= 0.3 * (1.0 - EDGE)
+                || f <= 0.9 * f0 * (1.0 + EDGE)
+                || f >= 1.1 * f0 * (1.0 - EDGE)
+        })
+        .collect()
+}
+
 /// The poles `(frequency Hz, damping ratio)` of a fit.
 fn poles_of(fit: &DecayFit) -> Vec<(f64, f64)> {
     fit.frequency_hz
@@ -888,7 +954,29 @@ pub(crate) fn refine_with_free_decays(
             (m.frequency_hz, zeta)
         })
         .collect();
-    let mut fit = fit_free_decays(&blocks, fsd, &init, options.max_iterations)?;
+    let SupportedFit {
+        mut fit,
+        kept,
+        removed: unsupported,
+    } = fit_supported_decays(&blocks, fsd, &init, options.max_iterations)?;
+    let pruned: Vec<(usize, FreeDecayEstimate)> = unsupported
+        .into_iter()
+        .map(|(slot, (f, zeta))| {
+            let estimate = FreeDecayEstimate {
+                frequency_hz: f,
+                frequency_std_hz: None,
+                damping_ratio: zeta,
+                damping_std: None,
+                adopted: false,
+                reason: Some(format!(
+                    "its decay is not in the windows: the fit drove it to a bound ({f:.4} Hz, \
+                     damping {zeta:.4}) and it was taken out of the model"
+                )),
+            };
+            (in_model[slot], estimate)
+        })
+        .collect();
+    let in_model: Vec<usize> = kept.iter().map(|&slot| in_model[slot]).collect();
     let total: f64 = blocks.iter().map(|b| b.norm_squared()).sum();
     let explained_by = |fit: &DecayFit| {
         if total > 0.0 {
@@ -1102,6 +1190,9 @@ pub(crate) fn refine_with_free_decays(
             reason,
         });
     }
+    for (i, estimate) in pruned {
+        modes[i].free_decay = Some(estimate);
+    }
     for &(lone, slot) in &partners {
         let host = modes[lone].frequency_hz;
         let estimate = FreeDecayEstimate {
@@ -1285,6 +1376,77 @@ pub(crate) mod tests {
             (estimates.iter().map(|e| (e - mean).powi(2)).sum::<f64>() / (runs - 1) as f64).sqrt();
         let typical = reported.iter().sum::<f64>() / runs as f64;
         (spread, typical)
+    }
+
+    #[test]
+    fn a_model_mode_without_a_decay_is_taken_out_and_the_others_fitted() {
+        // Two decays under narrow-band noise at 3.4 Hz (an ambient response without a
+        // decay); the model also holds a pole at 2.35 Hz that the windows do not hold, as a
+        // spurious SSI mode would. It is drawn towards the 2.2 Hz decay with its damping at
+        // the bound, the fit of all three does not converge, and the one without it does,
+        // with the two true poles.
+        let fs = 25.6;
+        let truth = [(1.6, 0.02), (2.2, 0.012)];
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(2);
+        let windows: Vec<DMatrix<f64>> = [(1.0, -0.4), (0.3, 0.8)]
+            .iter()
+            .map(|&(g1, g2)| {
+                let chans: Vec<Vec<f64>> = [(1.0, 0.5), (-0.7, 1.0), (0.2, -0.9)]
+                    .iter()
+                    .map(|&(p1, p2)| {
+                        let noise = narrow_band_noise(&mut rng, 154, fs, (3.4, 0.002), 0.05);
+                        decay(
+                            154,
+                            fs,
+                            &[
+                                (truth[0].0, truth[0].1, g1 * p1, 0.3 * g1 * p1),
+                                (truth[1].0, truth[1].1, g2 * p2, -0.5 * g2 * p2),
+                            ],
+                        )
+                        .iter()
+                        .zip(&noise)
+                        .map(|(a, b)| a + b)
+                        .collect()
+                    })
+                    .collect();
+                DMatrix::from_fn(154, 3, |t, c| chans[c][t])
+            })
+            .collect();
+        let init = [(1.61, 0.025), (2.19, 0.01), (2.35, 0.01)];
+        let all = fit_free_decays(&windows, fs, &init, 60).expect("fit");
+        let SupportedFit { fit, kept, removed } =
+            fit_supported_decays(&windows, fs, &init, 60).expect("fit");
+        assert!(!all.converged);
+        assert!(fit.converged);
+        assert_eq!(kept, vec![0, 1]);
+        assert_eq!(removed.len(), 1);
+        assert_eq!(removed[0].0, 2);
+        assert!(removed[0].1.1 <= 1.0001e-4, "{removed:?}");
+        for (i, &(f, z)) in truth.iter().enumerate() {
+            assert!(
+                (fit.frequency_hz[i] / f - 1.0).abs() < 2e-3,
+                "{:?}",
+                fit.frequency_hz
+            );
+            assert!(
+                (fit.damping_ratio[i] / z - 1.0).abs() < 0.15,
+                "{:?}",
+                fit.damping_ratio
+            );
+        }
+        // A model whose every pole is supported is the plain fit.
+        let SupportedFit {
+            fit: plain,
+            kept,
+            removed,
+        } = fit_supported_decays(&windows, fs, &init[..2], 60).expect("fit");
+        assert!(removed.is_empty() && kept == vec![0, 1]);
+        assert_eq!(
+            plain.frequency_hz,
+            fit_free_decays(&windows, fs, &init[..2], 60)
+                .expect("fit")
+                .frequency_hz
+        );
     }
 
     #[test]
