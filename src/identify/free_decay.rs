@@ -30,7 +30,7 @@
 //!    Pereyra 1973, with Kaufman's Jacobian) and the poles found by Levenberg-Marquardt from
 //!    the reported values. A mode whose decay the windows do not hold (mostly a spurious
 //!    SSI pole) is driven to a bound of the fit and keeps it from converging; such modes are
-//!    taken out of the model and the others fitted again ([`fit_supported_decays`]).
+//!    taken out of the model and the others fitted again (`fit_supported_decays`).
 //! 5. **Uncertainty** ([`sandwich_covariance`]). The windows' residuals are not white: the
 //!    ambient response under the decay is narrow-band around the modes, and inside a window
 //!    the free amplitudes absorb much of it, so the residuals understate it (measured: the
@@ -1282,6 +1282,36 @@ pub(crate) mod tests {
             .collect()
     }
 
+    /// Two windows (two events with other amplitudes) of 154 samples at `fs`, three
+    /// channels, each the decays of the two poles `truth` plus `noise(samples)`.
+    fn two_decay_windows(
+        fs: f64,
+        truth: [(f64, f64); 2],
+        mut noise: impl FnMut(usize) -> Vec<f64>,
+    ) -> Vec<DMatrix<f64>> {
+        let m = 154;
+        [(1.0, -0.4), (0.3, 0.8)]
+            .iter()
+            .map(|&(g1, g2)| {
+                let chans: Vec<Vec<f64>> = [(1.0, 0.5), (-0.7, 1.0), (0.2, -0.9)]
+                    .iter()
+                    .map(|&(p1, p2)| {
+                        let clean = decay(
+                            m,
+                            fs,
+                            &[
+                                (truth[0].0, truth[0].1, g1 * p1, 0.3 * g1 * p1),
+                                (truth[1].0, truth[1].1, g2 * p2, -0.5 * g2 * p2),
+                            ],
+                        );
+                        clean.iter().zip(noise(m)).map(|(a, b)| a + b).collect()
+                    })
+                    .collect();
+                DMatrix::from_fn(m, 3, |t, c| chans[c][t])
+            })
+            .collect()
+    }
+
     #[test]
     fn the_design_columns_are_the_damped_sinusoids() {
         let (fs, f, z) = (32.0, 2.2, 0.015);
@@ -1300,25 +1330,7 @@ pub(crate) mod tests {
         // start is 1 % off in frequency and 30 % in damping.
         let fs = 25.6;
         let truth = [(1.6, 0.02), (2.2, 0.012)];
-        let windows: Vec<DMatrix<f64>> = [(1.0, -0.4), (0.3, 0.8)]
-            .iter()
-            .map(|&(g1, g2)| {
-                let chans: Vec<Vec<f64>> = [(1.0, 0.5), (-0.7, 1.0), (0.2, -0.9)]
-                    .iter()
-                    .map(|&(p1, p2)| {
-                        decay(
-                            154,
-                            fs,
-                            &[
-                                (truth[0].0, truth[0].1, g1 * p1, 0.3 * g1 * p1),
-                                (truth[1].0, truth[1].1, g2 * p2, -0.5 * g2 * p2),
-                            ],
-                        )
-                    })
-                    .collect();
-                DMatrix::from_fn(154, 3, |t, c| chans[c][t])
-            })
-            .collect();
+        let windows = two_decay_windows(fs, truth, |_| vec![0.0; 154]);
         let init = [(1.616, 0.026), (2.178, 0.0084)];
         let fit = fit_free_decays(&windows, fs, &init, 60).expect("a fit");
         assert!(fit.converged, "{} iterations", fit.iterations);
@@ -1388,30 +1400,9 @@ pub(crate) mod tests {
         let fs = 25.6;
         let truth = [(1.6, 0.02), (2.2, 0.012)];
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(2);
-        let windows: Vec<DMatrix<f64>> = [(1.0, -0.4), (0.3, 0.8)]
-            .iter()
-            .map(|&(g1, g2)| {
-                let chans: Vec<Vec<f64>> = [(1.0, 0.5), (-0.7, 1.0), (0.2, -0.9)]
-                    .iter()
-                    .map(|&(p1, p2)| {
-                        let noise = narrow_band_noise(&mut rng, 154, fs, (3.4, 0.002), 0.05);
-                        decay(
-                            154,
-                            fs,
-                            &[
-                                (truth[0].0, truth[0].1, g1 * p1, 0.3 * g1 * p1),
-                                (truth[1].0, truth[1].1, g2 * p2, -0.5 * g2 * p2),
-                            ],
-                        )
-                        .iter()
-                        .zip(&noise)
-                        .map(|(a, b)| a + b)
-                        .collect()
-                    })
-                    .collect();
-                DMatrix::from_fn(154, 3, |t, c| chans[c][t])
-            })
-            .collect();
+        let windows = two_decay_windows(fs, truth, |n| {
+            narrow_band_noise(&mut rng, n, fs, (3.4, 0.002), 0.05)
+        });
         let init = [(1.61, 0.025), (2.19, 0.01), (2.35, 0.01)];
         let all = fit_free_decays(&windows, fs, &init, 60).expect("fit");
         let SupportedFit { fit, kept, removed } =
