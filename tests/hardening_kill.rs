@@ -61,10 +61,19 @@ fn temporaries(out: &Path) -> Vec<String> {
 fn killed_runs_never_leave_a_manifest_that_lies() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
-    let start = Instant::now();
     assert!(identify(&out).status().unwrap().success());
-    let full = start.elapsed();
     assert_eq!(manifest_state(&out), Ok(true));
+    // The length of a warm run: the first one also pays for loading the binary from disk,
+    // and kill points spread over a run that long once left all 30 kills after the files
+    // were written (a CI failure, "no kill landed").
+    let full = (0..3)
+        .map(|_| {
+            let start = Instant::now();
+            assert!(identify(&out).status().unwrap().success());
+            start.elapsed()
+        })
+        .min()
+        .unwrap();
 
     // Kill points spread over the whole run (a fixed pseudo-random sequence, so a failure
     // can be replayed), with the process started fresh each time.
