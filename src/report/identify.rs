@@ -863,7 +863,8 @@ fn estimates_svg(r: &IdentifyResult) -> Result<String> {
         "damping ratio (%)",
     )
     .with_legend_outside()
-    .with_x_range(range.0, range.1);
+    .with_x_range(range.0, range.1)
+    .with_y_floor(0.0);
     // The reported numbers with their error bars, one series per estimator that gave them;
     // SSI-cov's own values beside the free-decay ones where those are reported.
     let mut reported_fd = ErrorPoints::default();

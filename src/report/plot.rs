@@ -160,6 +160,9 @@ pub struct Chart {
     pub x_range: Option<(f64, f64)>,
     /// Fixed y range; `None` fits the data (for a log axis: in data units, not decades).
     pub y_range: Option<(f64, f64)>,
+    /// Least possible y value (a damping ratio is not negative): error bars end there and do
+    /// not stretch the axis below it. `None`: no such bound.
+    pub y_floor: Option<f64>,
     /// Draw the legend to the right of the plot area instead of over its upper right corner
     /// (nothing is hidden behind it).
     pub legend_outside: bool,
@@ -181,6 +184,7 @@ impl Chart {
             log_y: false,
             x_range: None,
             y_range: None,
+            y_floor: None,
             legend_outside: false,
         }
     }
@@ -216,6 +220,17 @@ impl Chart {
     pub fn with_y_range(mut self, lo: f64, hi: f64) -> Self {
         self.y_range = Some((lo, hi));
         self
+    }
+
+    /// Sets the least possible y value ([`Chart::y_floor`]).
+    pub fn with_y_floor(mut self, lo: f64) -> Self {
+        self.y_floor = Some(lo);
+        self
+    }
+
+    /// The lower end of an error bar of `e` below `y`, cut at the floor.
+    fn error_bar_bottom(&self, y: f64, e: f64) -> f64 {
+        self.y_floor.map_or(y - e, |lo| (y - e).max(lo.min(y)))
     }
 
     /// Puts the legend to the right of the plot area.
@@ -265,7 +280,7 @@ impl Chart {
                     if !inside || !e.is_finite() {
                         continue;
                     }
-                    for end in [y - e.abs(), y + e.abs()] {
+                    for end in [self.error_bar_bottom(y, e.abs()), y + e.abs()] {
                         if let Some(py) = self.plotted_y(end) {
                             yr = (yr.0.min(py), yr.1.max(py));
                         }
@@ -486,7 +501,9 @@ impl Chart {
                 .and_then(|e| e.get(k))
                 .filter(|e| e.is_finite() && **e > 0.0)
             {
-                let lo = self.plotted_y(y - e).or(self.plotted_y(y * 1e-3));
+                let lo = self
+                    .plotted_y(self.error_bar_bottom(y, *e))
+                    .or(self.plotted_y(y * 1e-3));
                 let hi = self.plotted_y(y + e);
                 if let (Some(lo), Some(hi)) = (lo, hi) {
                     segments.push(vec![(x, lo), (x, hi)]);
@@ -793,6 +810,25 @@ mod tests {
         );
         let (_, (y0, y1)) = chart.data_ranges();
         assert!(y0 <= 0.5 && y1 >= 3.5, "{y0} {y1}");
+    }
+
+    #[test]
+    fn error_bars_stop_at_the_floor() {
+        // A damping ratio of 1.7 +- 5 %: the bar ends at 0, and the axis goes no lower than
+        // its padding below 0 (without the floor it would reach -3.3).
+        let bars =
+            || Series::points("SSI", vec![(1.0, 1.7), (2.0, 1.0)]).with_y_errors(vec![5.0, 0.1]);
+        let floored = Chart::new("e", "f (Hz)", "zeta (%)")
+            .with_series(bars())
+            .with_y_floor(0.0);
+        let (_, (y0, y1)) = floored.data_ranges();
+        assert!((-0.5..=0.0).contains(&y0) && y1 >= 6.7, "{y0} {y1}");
+        assert_eq!(floored.error_bar_bottom(1.7, 5.0), 0.0);
+        assert_eq!(floored.error_bar_bottom(1.7, 0.5), 1.2);
+        let (_, (y0, _)) = Chart::new("e", "f (Hz)", "zeta (%)")
+            .with_series(bars())
+            .data_ranges();
+        assert!(y0 <= -3.3, "{y0}");
     }
 
     #[test]
