@@ -59,7 +59,8 @@ use serde::Serialize;
 use super::fdd_stage::ModalStageInput;
 use super::flags::ModeFlag;
 use super::free_decay::{
-    DampedSinusoid, DecayFit, FreeDecayEstimate, design, fit_free_decays_unless,
+    DampedSinusoid, DecayFit, FREQUENCY_REACH, FreeDecayEstimate, design, fit_free_decays_unless,
+    pole_at_bound,
 };
 use super::hermitian::hermitian_eigen;
 use super::mac::mpc;
@@ -358,7 +359,10 @@ pub fn search_partner(
     let step = 1.0 / (4.0 * window_s);
     let k = poles.len();
     // The fit keeps each frequency within 10 % of its start.
-    let reach = (0.9 * range.0, 1.1 * range.1);
+    let reach = (
+        (1.0 - FREQUENCY_REACH) * range.0,
+        (1.0 + FREQUENCY_REACH) * range.1,
+    );
     // The enlarged fit from each start, the least residual of those that pass.
     let enlarged = scan_for_partner(windows, fs, &poles, range, gap_hz, step, SCAN_STARTS)
         .into_iter()
@@ -367,11 +371,7 @@ pub fn search_partner(
             init.push(start);
             // The candidate at a bound of the fit (damping, or its frequency's 10 %) fails
             // the checks below whatever follows.
-            let (lo, hi) = (0.9 * start.0 * (1.0 + 1e-6), 1.1 * start.0 * (1.0 - 1e-6));
-            let hopeless = |f: &[f64], z: &[f64]| {
-                let (f, z) = (f[k], z[k]);
-                z >= 0.3 || z <= 1e-4 || f <= lo || f >= hi
-            };
+            let hopeless = |f: &[f64], z: &[f64]| pole_at_bound(f[k], z[k], start.0);
             let e = fit_free_decays_unless(windows, fs, &init, max_iterations, hopeless)?;
             let (f, zeta) = (e.frequency_hz[k], e.damping_ratio[k]);
             let apart = e.frequency_hz[..k]
@@ -386,8 +386,7 @@ pub fn search_partner(
                 .all(|(&(p0, z0), p1)| (p1 - p0).abs() <= z0 * p0);
             // Inside the fit's bounds, not stopped by one (a pole pressed against its bound
             // is fitting something the model cannot place).
-            let free = f > lo && f < hi;
-            let inside = free && f >= reach.0 && f <= reach.1 && zeta > 1e-4 && zeta < 0.3;
+            let inside = !pole_at_bound(f, zeta, start.0) && f >= reach.0 && f <= reach.1;
             (e.converged && apart && in_place && inside).then_some(e)
         })
         .min_by(|a, b| a.cost.total_cmp(&b.cost))?;

@@ -452,9 +452,12 @@ where
     let clamp = |x: &mut [f64]| {
         for (i, v) in x.iter_mut().enumerate() {
             *v = if i < k {
-                v.clamp(0.9 * init[i].0, 1.1 * init[i].0)
+                v.clamp(
+                    (1.0 - FREQUENCY_REACH) * init[i].0,
+                    (1.0 + FREQUENCY_REACH) * init[i].0,
+                )
             } else {
-                v.clamp(1e-4, 0.3)
+                v.clamp(DAMPING_BOUNDS.0, DAMPING_BOUNDS.1)
             };
         }
     };
@@ -788,18 +791,31 @@ pub(crate) struct SupportedFit {
     pub removed: Vec<(usize, (f64, f64))>,
 }
 
-/// The slots of `fit` whose pole ended on a bound of [`fit_free_decays`]: damping ratio at
-/// 1e-4 or 0.3, or frequency 10 % from its start in `init`.
+/// Damping ratios [`fit_free_decays`] keeps its poles within.
+pub(crate) const DAMPING_BOUNDS: (f64, f64) = (1e-4, 0.3);
+/// How far (relative) [`fit_free_decays`] lets a frequency move from its start.
+pub(crate) const FREQUENCY_REACH: f64 = 0.1;
+/// Relative distance from a bound within which a pole counts as stopped by it.
+const AT_BOUND: f64 = 1e-6;
+
+/// Whether a damping ratio is at one of [`DAMPING_BOUNDS`].
+pub(crate) fn damping_at_bound(zeta: f64) -> bool {
+    zeta <= DAMPING_BOUNDS.0 * (1.0 + AT_BOUND) || zeta >= DAMPING_BOUNDS.1 * (1.0 - AT_BOUND)
+}
+
+/// Whether the pole `(f, zeta)` of a fit started at `f0` Hz ended on a bound of
+/// [`fit_free_decays`] (a pole pressed against a bound is fitting something the model
+/// cannot place).
+pub(crate) fn pole_at_bound(f: f64, zeta: f64, f0: f64) -> bool {
+    damping_at_bound(zeta)
+        || f <= (1.0 - FREQUENCY_REACH) * f0 * (1.0 + AT_BOUND)
+        || f >= (1.0 + FREQUENCY_REACH) * f0 * (1.0 - AT_BOUND)
+}
+
+/// The slots of `fit` whose pole ended on a bound ([`pole_at_bound`], from `init`).
 fn poles_at_bounds(fit: &DecayFit, init: &[(f64, f64)]) -> Vec<usize> {
-    const EDGE: f64 = 1e-9;
     (0..init.len())
-        .filter(|&i| {
-            let (f, zeta, f0) = (fit.frequency_hz[i], fit.damping_ratio[i], init[i].0);
-            zeta <= 1e-4 * (1.0 + EDGE)
-                || zeta >= 0.3 * (1.0 - EDGE)
-                || f <= 0.9 * f0 * (1.0 + EDGE)
-                || f >= 1.1 * f0 * (1.0 - EDGE)
-        })
+        .filter(|&i| pole_at_bound(fit.frequency_hz[i], fit.damping_ratio[i], init[i].0))
         .collect()
 }
 
@@ -1043,8 +1059,7 @@ pub(crate) fn refine_with_free_decays(
                 let last = e.frequency_hz.len() - 1;
                 let (fp, zp) = (e.frequency_hz[last], e.damping_ratio[last]);
                 e.converged
-                    && zp > 1e-4
-                    && zp < 0.3
+                    && !damping_at_bound(zp)
                     && e.frequency_hz[..last]
                         .iter()
                         .zip(&e.damping_ratio[..last])
@@ -1166,7 +1181,7 @@ pub(crate) fn refine_with_free_decays(
                  {:.4} Hz",
                 f, options.max_shift_std, m.frequency_hz
             ))
-        } else if zeta <= 1e-4 || zeta >= 0.3 {
+        } else if damping_at_bound(zeta) {
             Some(format!("damping {zeta:.4} at the bound of the fit"))
         } else {
             None
