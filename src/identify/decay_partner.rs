@@ -494,7 +494,7 @@ pub(crate) fn partner_mode(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::identify::free_decay::tests as free_decay_tests;
+    use crate::identify::free_decay::test_signals as free_decay_tests;
     use crate::identify::free_decay::{
         fit_free_decays, masked_cross_covariance, sandwich_covariance,
     };
