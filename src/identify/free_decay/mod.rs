@@ -364,74 +364,40 @@ pub(crate) fn refine_with_free_decays(
             .retain(|g| *g != ModeFlag::UnresolvedPartner);
     }
 
+    let quality = FitQuality {
+        explained,
+        converged: fit.converged,
+        noise_s,
+    };
     let mut adopted = 0;
     for (slot, &i) in in_model.iter().enumerate() {
-        let m = &mut modes[i];
-        let (f, zeta) = (fit.frequency_hz[slot], fit.damping_ratio[slot]);
-        let (f_std, z_std) = (std(slot), std(p + slot));
-        let allowed = options.max_shift_std * m.frequency_std_hz.unwrap_or(0.01 * m.frequency_hz);
-        let reason = if !targets.contains(&i) {
-            Some(if refinable(m) {
-                format!(
-                    "fewer than {} periods in a {} s window",
-                    options.min_cycles, options.window_s
-                )
-            } else {
-                "not a standing structural mode (harmonic or travelling pattern)".to_string()
-            })
-        } else if m.has(ModeFlag::UnresolvedPartner) {
-            Some(
-                "its pair partner is not reported (unresolved_partner): a decay of the partner \
-                 would be missing from the fitted model, beside this mode"
-                    .to_string(),
-            )
-        } else if explained < options.min_explained {
-            Some(format!(
-                "the fitted decays explain {:.0} % of the windows' energy (at least {:.0} % \
-                 needed): not clean free decays",
-                100.0 * explained,
-                100.0 * options.min_explained
-            ))
-        } else if !fit.converged {
-            Some(format!(
-                "the fit did not converge in {} iterations",
-                options.max_iterations
-            ))
-        } else if f_std.is_none() || z_std.is_none() {
-            Some(format!(
-                "no standard deviation: {noise_s:.1} s of record outside the decays for the \
-                 noise estimate (at least {} s needed)",
-                options.min_noise_s
-            ))
-        } else if (f - m.frequency_hz).abs() > allowed {
-            Some(format!(
-                "{:.4} Hz is more than {} standard deviations from the previous estimate \
-                 {:.4} Hz",
-                f, options.max_shift_std, m.frequency_hz
-            ))
-        } else if damping_at_bound(zeta) {
-            Some(format!("damping {zeta:.4} at the bound of the fit"))
-        } else {
-            None
+        let mut estimate = FreeDecayEstimate {
+            frequency_hz: fit.frequency_hz[slot],
+            frequency_std_hz: std(slot),
+            damping_ratio: fit.damping_ratio[slot],
+            damping_std: std(p + slot),
+            adopted: false,
+            reason: None,
         };
-        let take = reason.is_none();
-        if take {
-            m.frequency_hz = f;
-            m.frequency_std_hz = f_std;
+        estimate.reason = adoption_reason(
+            &modes[i],
+            targets.contains(&i),
+            &estimate,
+            &quality,
+            options,
+        );
+        estimate.adopted = estimate.reason.is_none();
+        let m = &mut modes[i];
+        if estimate.adopted {
+            m.frequency_hz = estimate.frequency_hz;
+            m.frequency_std_hz = estimate.frequency_std_hz;
             m.frequency_estimator = Estimator::FreeDecay;
-            m.damping_ratio = Some(zeta);
-            m.damping_std = z_std;
+            m.damping_ratio = Some(estimate.damping_ratio);
+            m.damping_std = estimate.damping_std;
             m.damping_estimator = Some(Estimator::FreeDecay);
             adopted += 1;
         }
-        m.free_decay = Some(FreeDecayEstimate {
-            frequency_hz: f,
-            frequency_std_hz: f_std,
-            damping_ratio: zeta,
-            damping_std: z_std,
-            adopted: take,
-            reason,
-        });
+        m.free_decay = Some(estimate);
     }
     for (i, estimate) in pruned {
         modes[i].free_decay = Some(estimate);
@@ -480,4 +446,74 @@ pub(crate) fn refine_with_free_decays(
         explained,
         partner_tests,
     })
+}
+
+/// What the adoption rules (module docs, step 7) need to know of the fit as a whole.
+struct FitQuality {
+    /// Fraction of the windows' energy the fitted decays explain.
+    explained: f64,
+    /// Whether the fit converged.
+    converged: bool,
+    /// Seconds of record the noise covariance was estimated from.
+    noise_s: f64,
+}
+
+/// Why the free-decay `estimate` of `m` is not adopted (module docs, step 7); `None` when it
+/// is. `target`: whether `m` is a mode the refinement may refine (else it is only in the
+/// model, so that the others' sinusoids do not fit its decay).
+fn adoption_reason(
+    m: &IdentifiedMode,
+    target: bool,
+    estimate: &FreeDecayEstimate,
+    fit: &FitQuality,
+    options: &FreeDecayOptions,
+) -> Option<String> {
+    let allowed = options.max_shift_std * m.frequency_std_hz.unwrap_or(0.01 * m.frequency_hz);
+    if !target {
+        Some(if refinable(m) {
+            format!(
+                "fewer than {} periods in a {} s window",
+                options.min_cycles, options.window_s
+            )
+        } else {
+            "not a standing structural mode (harmonic or travelling pattern)".to_string()
+        })
+    } else if m.has(ModeFlag::UnresolvedPartner) {
+        Some(
+            "its pair partner is not reported (unresolved_partner): a decay of the partner \
+             would be missing from the fitted model, beside this mode"
+                .to_string(),
+        )
+    } else if fit.explained < options.min_explained {
+        Some(format!(
+            "the fitted decays explain {:.0} % of the windows' energy (at least {:.0} % \
+             needed): not clean free decays",
+            100.0 * fit.explained,
+            100.0 * options.min_explained
+        ))
+    } else if !fit.converged {
+        Some(format!(
+            "the fit did not converge in {} iterations",
+            options.max_iterations
+        ))
+    } else if estimate.frequency_std_hz.is_none() || estimate.damping_std.is_none() {
+        Some(format!(
+            "no standard deviation: {:.1} s of record outside the decays for the \
+             noise estimate (at least {} s needed)",
+            fit.noise_s, options.min_noise_s
+        ))
+    } else if (estimate.frequency_hz - m.frequency_hz).abs() > allowed {
+        Some(format!(
+            "{:.4} Hz is more than {} standard deviations from the previous estimate \
+             {:.4} Hz",
+            estimate.frequency_hz, options.max_shift_std, m.frequency_hz
+        ))
+    } else if damping_at_bound(estimate.damping_ratio) {
+        Some(format!(
+            "damping {:.4} at the bound of the fit",
+            estimate.damping_ratio
+        ))
+    } else {
+        None
+    }
 }
