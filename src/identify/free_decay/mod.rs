@@ -369,16 +369,18 @@ pub(crate) fn refine_with_free_decays(
         converged: fit.converged,
         noise_s,
     };
+    // The fit's estimate of the mode in `slot`, not (yet) adopted.
+    let estimate_of = |slot: usize| FreeDecayEstimate {
+        frequency_hz: fit.frequency_hz[slot],
+        frequency_std_hz: std(slot),
+        damping_ratio: fit.damping_ratio[slot],
+        damping_std: std(p + slot),
+        adopted: false,
+        reason: None,
+    };
     let mut adopted = 0;
     for (slot, &i) in in_model.iter().enumerate() {
-        let mut estimate = FreeDecayEstimate {
-            frequency_hz: fit.frequency_hz[slot],
-            frequency_std_hz: std(slot),
-            damping_ratio: fit.damping_ratio[slot],
-            damping_std: std(p + slot),
-            adopted: false,
-            reason: None,
-        };
+        let mut estimate = estimate_of(slot);
         estimate.reason = adoption_reason(
             &modes[i],
             targets.contains(&i),
@@ -405,12 +407,8 @@ pub(crate) fn refine_with_free_decays(
     for &(lone, slot) in &partners {
         let host = modes[lone].frequency_hz;
         let estimate = FreeDecayEstimate {
-            frequency_hz: fit.frequency_hz[slot],
-            frequency_std_hz: std(slot),
-            damping_ratio: fit.damping_ratio[slot],
-            damping_std: std(p + slot),
             adopted: true,
-            reason: None,
+            ..estimate_of(slot)
         };
         let mode = super::decay_partner::partner_mode(&fit, slot, estimate, input);
         warnings.push(format!(
