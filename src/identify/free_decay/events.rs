@@ -173,6 +173,64 @@ impl DecayRecord {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::identify::free_decay::test_signals::{decay, narrow_band_noise};
+    use crate::synth::prng::Xoshiro256PlusPlus;
+
+    #[test]
+    fn a_prepared_record_holds_the_decay_after_its_event() {
+        // 40 s at 128 Hz, two channels: weak narrow-band noise, and from 12 s the decay of
+        // a 2.2 Hz mode (damping 1.5 %) with other amplitudes per channel.
+        let (fs, n, onset) = (128.0, 40 * 128, 12 * 128);
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
+        let free = decay(n - onset, fs, &[(2.2, 0.015, 1.0, 0.0)]);
+        let channels: Vec<Vec<f64>> = [1.0, -0.6]
+            .iter()
+            .map(|&gain| {
+                let mut c = narrow_band_noise(&mut rng, n, fs, (2.2, 0.015), 0.01);
+                for (ci, v) in c[onset..].iter_mut().zip(&free) {
+                    *ci += gain * v;
+                }
+                c
+            })
+            .collect();
+        let views: Vec<&[f64]> = channels.iter().map(Vec::as_slice).collect();
+        let options = FreeDecayOptions::default();
+        let record = DecayRecord::prepare(&views, fs, (1.4, 3.5), &options).expect("a record");
+        // Decimated to about four samples per period of the upper edge: 128 / 9.
+        assert_eq!(record.fs, fs / 9.0);
+        assert_eq!(record.y.len(), 2);
+        assert_eq!(record.samples(), n.div_ceil(9));
+        // One event, at the decay's start (within the energy's smoothing), and its window
+        // from `start_after_peak_s` after it for `window_s`.
+        assert_eq!(record.events.len(), 1, "{:?}", record.events);
+        let peak_s = record.events[0] as f64 / record.fs;
+        assert!((peak_s - 12.0).abs() < options.smoothing_s, "{peak_s}");
+        let (a, b) = record.windows[0];
+        assert_eq!(record.windows.len(), 1);
+        assert_eq!(
+            a - record.events[0],
+            (options.start_after_peak_s * record.fs).round() as usize
+        );
+        assert_eq!(b - a, (options.window_s * record.fs).round() as usize);
+        // The blocks are those windows of the band-passed channels.
+        assert_eq!(record.blocks.len(), 1);
+        assert_eq!(record.blocks[0].shape(), (b - a, 2));
+        for t in 0..b - a {
+            for c in 0..2 {
+                assert_eq!(record.blocks[0][(t, c)], record.y[c][a + t]);
+            }
+        }
+        // The channels keep their ratio through the filter: the decay dominates the window.
+        let ratio = record.blocks[0].column(1).dot(&record.blocks[0].column(0))
+            / record.blocks[0].column(0).norm_squared();
+        assert!((ratio + 0.6).abs() < 0.02, "{ratio}");
+        // Noise alone has no event, so no record.
+        let quiet: Vec<Vec<f64>> = (0..2)
+            .map(|_| narrow_band_noise(&mut rng, n, fs, (2.2, 0.015), 0.01))
+            .collect();
+        let views: Vec<&[f64]> = quiet.iter().map(Vec::as_slice).collect();
+        assert!(DecayRecord::prepare(&views, fs, (1.4, 3.5), &options).is_none());
+    }
 
     #[test]
     fn events_are_sharp_rises_and_not_decay_tails() {
