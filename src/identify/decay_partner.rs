@@ -345,12 +345,7 @@ pub fn search_partner(
     noise: &[Vec<f64>],
     max_iterations: usize,
 ) -> Option<PartnerFound> {
-    let poles: Vec<(f64, f64)> = fit
-        .frequency_hz
-        .iter()
-        .copied()
-        .zip(fit.damping_ratio.iter().copied())
-        .collect();
+    let poles = fit.poles();
     let SearchSpace {
         range_hz: range,
         gap_hz,

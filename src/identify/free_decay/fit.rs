@@ -25,6 +25,15 @@ pub struct DecayFit {
 }
 
 impl DecayFit {
+    /// The fitted poles `(frequency Hz, damping ratio)`, in slot order.
+    pub fn poles(&self) -> Vec<(f64, f64)> {
+        self.frequency_hz
+            .iter()
+            .copied()
+            .zip(self.damping_ratio.iter().copied())
+            .collect()
+    }
+
     /// The fitted poles as damped sinusoids (the design's columns).
     pub(crate) fn sinusoids(&self) -> Vec<DampedSinusoid> {
         self.frequency_hz
@@ -349,15 +358,6 @@ pub(crate) fn pole_at_bound(f: f64, zeta: f64, f0: f64) -> bool {
 fn poles_at_bounds(fit: &DecayFit, init: &[(f64, f64)]) -> Vec<usize> {
     (0..init.len())
         .filter(|&i| pole_at_bound(fit.frequency_hz[i], fit.damping_ratio[i], init[i].0))
-        .collect()
-}
-
-/// The poles `(frequency Hz, damping ratio)` of a fit.
-pub(crate) fn poles_of(fit: &DecayFit) -> Vec<(f64, f64)> {
-    fit.frequency_hz
-        .iter()
-        .copied()
-        .zip(fit.damping_ratio.iter().copied())
         .collect()
 }
 

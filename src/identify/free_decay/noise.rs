@@ -166,14 +166,7 @@ pub(crate) fn decay_noise(
     fit: &DecayFit,
     options: &FreeDecayOptions,
 ) -> (Option<Vec<Vec<f64>>>, f64) {
-    let DecayRecord {
-        y,
-        events,
-        windows,
-        fs: fsd,
-        ..
-    } = record;
-    let fsd = *fsd;
+    let (y, events, windows, fsd) = (&record.y, &record.events, &record.windows, record.fs);
     let n = record.samples();
     let lookback = (options.lookback_s * fsd).round() as usize;
     let after = (options.start_after_peak_s * fsd).round() as usize;

@@ -9,7 +9,7 @@ use crate::identify::partners::has_partner_within;
 use crate::identify::result::IdentifiedMode;
 
 use super::events::{DecayRecord, decay_windows};
-use super::fit::{DecayFit, damping_at_bound, fit_free_decays, poles_of};
+use super::fit::{DecayFit, damping_at_bound, fit_free_decays};
 use super::{FreeDecayOptions, PartnerTest, refinable};
 
 /// The reported modes and the refinement's model of them.
@@ -59,7 +59,7 @@ pub(crate) fn search_lone_partners(
         &test_options,
     ));
     let mut test_fit = (test_blocks.len() == record.blocks.len())
-        .then(|| fit_free_decays(&test_blocks, fsd, &poles_of(fit), options.max_iterations))
+        .then(|| fit_free_decays(&test_blocks, fsd, &fit.poles(), options.max_iterations))
         .flatten()
         .filter(|f| f.converged);
     for slot in lone_pair_modes(model, search.window_rel) {
@@ -112,12 +112,7 @@ pub(crate) fn search_lone_partners(
                 p.false_alarm, search.false_alarm
             )),
             Some(p) => {
-                match fit_free_decays(
-                    &record.blocks,
-                    fsd,
-                    &poles_of(&p.fit),
-                    options.max_iterations,
-                ) {
+                match fit_free_decays(&record.blocks, fsd, &p.fit.poles(), options.max_iterations) {
                     Some(e) if clear(&e) => {
                         let last = e.frequency_hz.len() - 1;
                         let got = partner_diameter(&e, last, input);
